@@ -1,0 +1,62 @@
+# lit-switch: every target creates and fills its own virtual environment on first use.
+PY      ?= python3
+VENV    ?= .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+ARGS    ?=
+export MLFLOW_DISABLE_TELEMETRY := true
+export MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR := false
+export PYTHONWARNINGS := ignore
+
+.DEFAULT_GOAL := help
+.PHONY: help venv all data stats expert-eval pretrain test test-slow lint bench ui clean
+
+help: ## list the targets
+	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-12s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	# torch first: 2.13.0 is the CPU wheel on these machines; a plain 'torch' would pull CUDA
+	$(BIN)/pip install -q torch==2.13.0
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+venv: $(STAMP) ## create the virtual environment (done by every target)
+
+all: $(STAMP) ## the main job on the embedded default: generate data, pretrain all components
+	$(BIN)/lit-switch data generate preset=default $(ARGS)
+	$(BIN)/lit-switch data stats data/default
+	$(BIN)/lit-switch pretrain preset=default $(ARGS)
+	$(BIN)/lit-switch models list
+
+data: $(STAMP) ## generate the default dataset (ARGS='preset=smoke' for the small one)
+	$(BIN)/lit-switch data generate preset=default $(ARGS)
+
+stats: $(STAMP) ## statistics of the default dataset
+	$(BIN)/lit-switch data stats data/default
+
+expert-eval: $(STAMP) ## scripted expert: 7 subtasks and 35 canonical chains, 50 episodes each
+	$(BIN)/lit-switch expert eval --episodes 50 --json
+
+pretrain: $(STAMP) ## train and register the five components (default preset)
+	$(BIN)/lit-switch pretrain preset=default $(ARGS)
+
+test: $(STAMP) ## the default test run (slow tests excluded)
+	$(BIN)/pytest -q
+
+test-slow: $(STAMP) ## only the slow tests (DDP, long rollouts)
+	$(BIN)/pytest -q -m slow
+
+lint: $(STAMP) ## ruff
+	$(BIN)/ruff check src tests bench
+
+bench: $(STAMP) ## benchmarks (last line of each: one JSON object)
+	$(BIN)/python bench/data_generation.py
+	$(BIN)/python bench/training_throughput.py
+
+ui: $(STAMP) ## MLflow UI on http://127.0.0.1:5000 over mlruns/
+	$(BIN)/mlflow server --backend-store-uri sqlite:///mlruns/mlflow.db --default-artifact-root ./mlruns --host 127.0.0.1 --port 5000 --workers 1
+
+clean: ## remove the venv and caches (keeps data/ and mlruns/)
+	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,0 +1,104 @@
+"""Command line: argument parsing and config merging only; the work is in ``pipelines``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+
+from lit_switch.errors import UserError
+
+os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
+os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="lit-switch", description=__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+
+    cfg = sub.add_parser("config", help="print the resolved config")
+    cfg.add_argument("overrides", nargs="*", help="key=value (OmegaConf dotlist)")
+
+    data = sub.add_parser("data", help="generate datasets and summarise them")
+    dsub = data.add_subparsers(dest="action", required=True)
+    gen = dsub.add_parser("generate", help="generate a dataset: preset=... out=DIR seed=N")
+    gen.add_argument("overrides", nargs="*")
+    st = dsub.add_parser("stats", help="summarise a dataset folder, a D4RL hdf5 or a Minari id")
+    st.add_argument("path")
+    st.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+    ex = sub.add_parser("expert", help="the scripted expert")
+    esub = ex.add_subparsers(dest="action", required=True)
+    ev = esub.add_parser("eval", help="success of the 7 subtasks and the canonical chains")
+    ev.add_argument("--episodes", type=int, default=50)
+    ev.add_argument("--chains", default=None,
+                    help="';'-separated chains, e.g. 'microwave,kettle,bottom burner,hinge cabinet;MW-K-LS-SC'; 'none' skips")
+    ev.add_argument("--workers", type=int, default=0, help="processes (0 = all cores)")
+    ev.add_argument("--seed", type=int, default=1000, help="first episode seed")
+    ev.add_argument("--json", action="store_true")
+
+    pre = sub.add_parser("pretrain", help="train and register the components: key=value overrides")
+    pre.add_argument("overrides", nargs="*")
+
+    mo = sub.add_parser("models", help="the model registry")
+    msub = mo.add_subparsers(dest="action", required=True)
+    ml = msub.add_parser("list", help="registered versions")
+    ml.add_argument("--json", action="store_true")
+    return p
+
+
+def _run(args) -> int:
+    if args.cmd == "config":
+        from omegaconf import OmegaConf
+
+        from lit_switch.config import load_config
+
+        print(OmegaConf.to_yaml(load_config(args.overrides)))
+        return 0
+    if args.cmd == "data" and args.action == "generate":
+        from lit_switch.config import load_config
+        from lit_switch.pipelines.generate import generate
+
+        generate(load_config(args.overrides))
+        return 0
+    if args.cmd == "data" and args.action == "stats":
+        from lit_switch.pipelines.stats import stats
+
+        stats(args.path, as_json=args.json)
+        return 0
+    if args.cmd == "expert" and args.action == "eval":
+        from lit_switch.pipelines.expert_eval import expert_eval
+
+        expert_eval(episodes=args.episodes, chains=args.chains, workers=args.workers,
+                    seed=args.seed, as_json=args.json)
+        return 0
+    if args.cmd == "pretrain":
+        from lit_switch.config import load_config
+        from lit_switch.pipelines.pretrain import pretrain
+
+        pretrain(load_config(args.overrides))
+        return 0
+    if args.cmd == "models" and args.action == "list":
+        from lit_switch.pipelines.models import list_models
+
+        list_models(as_json=args.json)
+        return 0
+    raise UserError(f"unknown command {args.cmd}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    warnings.filterwarnings("ignore")
+    args = _parser().parse_args(argv)
+    try:
+        return _run(args)
+    except UserError as e:
+        print(f"lit-switch: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("lit-switch: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

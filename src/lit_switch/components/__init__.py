@@ -1,0 +1,1 @@
+"""One LightningModule per learned part: skill_vae, distance, gcbc, bc, classifier."""

@@ -1,0 +1,1 @@
+"""Trajectories: readers (generated, D4RL, Minari), generation, cropping, samplers, DataModule."""

@@ -1,0 +1,1 @@
+"""The world: env factory, subtask and target-task definitions, the scripted expert."""

@@ -1,0 +1,1 @@
+"""Plain nn.Modules: MLPs, the LSTM skill encoder, decoders."""

@@ -1,0 +1,1 @@
+"""What the CLI and the Makefile call: generate, stats, expert eval, pretrain."""
