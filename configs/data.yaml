@@ -1,6 +1,6 @@
 # Dataset generation (lit-switch data generate) and the learner's view of the data.
+out: null                # output folder of `data generate`; null = ${paths.data}/<preset>
 data:
-  out: null              # output folder; null = ${paths.data}/${preset}
   play:
     demos: 600           # long-horizon demos kept (each does 4 distinct subtasks, all completed)
     sets: 24             # distinct 4-subtask sets covered (the original data has 24); the 5 targets always among them
