@@ -1,0 +1,15 @@
+# The lightning.Trainer every component is fitted with (lit-switch pretrain); max_steps comes
+# from each component's own section (e.g. gcbc.max_steps).
+trainer:
+  accelerator: cpu            # cpu | gpu | auto (Lightning accelerator)
+  devices: 1                  # processes (CPU) or GPUs per node; >1 with strategy=ddp
+  strategy: auto              # auto | ddp | ddp_spawn | ... (trainer.strategy=ddp trainer.devices=2)
+  num_nodes: 1                # machines; multi-node is the same command on each with MASTER_ADDR etc.
+  precision: 32-true          # Lightning precision (32-true | bf16-mixed | 16-mixed on GPU)
+  num_threads: 2              # torch.set_num_threads for one process; 0 = torch's default (DDP divides the cores itself)
+  log_every_n_steps: 50       # how often train/* metrics reach MLflow
+  progress_bar: true          # Lightning's progress bar on the terminal
+  checkpoint_every_n_steps: 500  # a resumable last.ckpt this often (under <mlruns>/checkpoints/)
+  val_check_interval: null    # steps between validations; null = Lightning's default (each epoch)
+  limit_val_batches: null     # validation batches per check; null = all of them
+  deterministic: false        # torch deterministic algorithms (slower; the seed already fixes a CPU run)

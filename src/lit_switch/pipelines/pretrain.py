@@ -1,0 +1,205 @@
+"""``lit-switch pretrain``: train the selected components and register each in MLflow.
+
+Per component (issue 3, section 3): one MLflow run under ``registry.experiment`` holding the
+resolved config (params and ``config.yaml``), the dataset fingerprint (tags) and the curves;
+after a completed fit the module becomes a new version of ``<prefix><component>`` with alias
+``registry.alias``. ``resume=true`` continues an interrupted run (same run id, from its
+``last.ckpt``) and skips components whose run already became a version, so a rerun never
+duplicates versions. Under DDP every rank runs this function (Lightning re-launches the
+command); only global rank 0 writes state, runs or versions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+import lightning as L
+from omegaconf import DictConfig, OmegaConf
+
+from lit_switch.config import to_container
+from lit_switch.errors import UserError
+from lit_switch.kitchen.tasks import TARGET_TASKS
+from lit_switch.pipelines.trainer import (
+    LAST_CKPT,
+    RegisterOnFitEnd,
+    build_trainer,
+    make_logger,
+    set_threads,
+)
+from lit_switch.registry.log import REGISTERED_TAG, log_and_register, registered_name
+from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
+
+DATASETS = ("subtask_local", "ideal")
+STATE_FILE = "run.json"  # <ckpt_dir>/run.json: {"run_id", "component", "key", "version"}
+
+
+def _components():
+    """The component registry of ``lit_switch.components`` (imported late: only pretrain needs it)."""
+    import lit_switch.components as comps
+
+    return comps
+
+
+def global_rank(cfg: DictConfig) -> int:
+    """This process's DDP rank from the launcher's environment (0 outside DDP)."""
+    if "RANK" in os.environ:
+        return int(os.environ["RANK"])
+    node, local = int(os.environ.get("NODE_RANK", 0)), int(os.environ.get("LOCAL_RANK", 0))
+    return node * int(cfg.trainer.devices) + local
+
+
+def check(cfg: DictConfig) -> list[str]:
+    """The components to train, after checking names, dataset and task (UserError otherwise)."""
+    known = tuple(_components().COMPONENTS)
+    names = [str(c) for c in cfg.components]
+    bad = [c for c in names if c not in known]
+    if bad or not names:
+        raise UserError(f"unknown component(s) {bad or names}: components=[...] takes {', '.join(known)}")
+    if cfg.dataset not in DATASETS:
+        raise UserError(f"unknown dataset {cfg.dataset!r}: use dataset=subtask_local or dataset=ideal task=task1")
+    if cfg.dataset == "ideal" and cfg.task not in TARGET_TASKS:
+        raise UserError(f"dataset=ideal needs task= one of {', '.join(TARGET_TASKS)} (got {cfg.task})")
+    return names
+
+
+def dataset_fingerprint(folder: Path) -> str:
+    """sha256 (16 hex) of the dataset folder's files, names and bytes, in sorted order."""
+    h = hashlib.sha256()
+    for p in sorted(q for q in folder.rglob("*") if q.is_file() and not q.name.startswith(".")):
+        h.update(str(p.relative_to(folder)).encode())
+        with open(p, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+    return h.hexdigest()[:16]
+
+
+def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
+    """Generate the dataset if missing, read the split; return (trajectories, dataset tags)."""
+    from lit_switch.data.store import load_split
+    from lit_switch.pipelines.generate import generate
+
+    folder = Path(generate(cfg))
+    task = cfg.task if cfg.dataset == "ideal" else None
+    trajs = load_split(folder, str(cfg.dataset), task=task)
+    tags = {"dataset_path": str(folder), "dataset_split": str(cfg.dataset), "task": str(task),
+            "dataset_fingerprint": dataset_fingerprint(folder), "preset": str(cfg.preset),
+            "seed": str(cfg.seed), "episodes": str(len(trajs))}
+    return trajs, tags
+
+
+def run_key(cfg: DictConfig, name: str, data_tags: dict[str, str]) -> str:
+    """What makes two fits the same fit (resume looks runs up by it): component config, data, seed."""
+    blob = {"component": name, "section": to_container(cfg[name]) if name in cfg else None,
+            "data": to_container(cfg.data), "seed": cfg.seed, "preset": cfg.preset,
+            "dataset": data_tags["dataset_split"], "task": data_tags["task"],
+            "fingerprint": data_tags["dataset_fingerprint"]}
+    return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def _flat_params(cfg: DictConfig, name: str) -> dict[str, str]:
+    keep = {k: cfg[k] for k in ("seed", "preset", "dataset", "task", "data", "trainer")}
+    if name in cfg:
+        keep[name] = cfg[name]
+    out: dict[str, str] = {}
+
+    def walk(prefix: str, node) -> None:
+        if isinstance(node, dict):
+            for k, v in node.items():
+                walk(f"{prefix}.{k}" if prefix else str(k), v)
+        else:
+            out[f"cfg.{prefix}"] = str(node)[:500]
+
+    walk("", to_container(OmegaConf.create(keep)))
+    return out
+
+
+def _registered_version(cfg: DictConfig, name: str, run_id: str) -> int | None:
+    """The version run ``run_id`` became, None if it never completed."""
+    versions = client(cfg).search_model_versions(f"name='{registered_name(cfg, name)}' and run_id='{run_id}'")
+    return max((int(v.version) for v in versions), default=None)
+
+
+def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]) -> dict:
+    """Fit, log and register one component; return {component, run_id, version, resumed, skipped, fit_s}."""
+    from mlflow.entities import Param
+
+    rank0 = global_rank(cfg) == 0
+    key = run_key(cfg, name, data_tags)
+    ckpt_dir = checkpoints_dir(cfg) / f"{name}-{key}"
+    state_path = ckpt_dir / STATE_FILE
+    state = json.loads(state_path.read_text()) if state_path.exists() else None
+    run_id, ckpt_path = None, None
+    if cfg.resume and state is not None:
+        run_id = state["run_id"]
+        version = _registered_version(cfg, name, run_id)
+        if version is not None:
+            print(f"{name}: already registered as {registered_name(cfg, name)} version {version} (run {run_id}); skipped")
+            return {"component": name, "run_id": run_id, "version": version, "resumed": False,
+                    "skipped": True, "fit_s": 0.0}
+        last = ckpt_dir / LAST_CKPT
+        ckpt_path = str(last) if last.exists() else None
+    elif rank0 and ckpt_dir.exists():
+        shutil.rmtree(ckpt_dir)  # a fresh fit: the old run's checkpoints are not ours
+
+    comps = _components()
+    L.seed_everything(int(cfg.seed), workers=True, verbose=False)
+    dm = comps.datamodule_for(name, cfg, trajs)
+    model = comps.build_component(name, cfg, dm)
+
+    tracking = ensure_store(cfg)
+    if rank0:
+        experiment_id(cfg, str(cfg.registry.experiment))  # created with artifacts beside the DB
+    tags = {**data_tags, "component": name, "run_key": key}
+    fresh = run_id is None
+    logger = make_logger(cfg, tracking, run_id, run_name=f"{name}-{cfg.preset}", tags=tags)
+    if rank0:
+        run_id = logger.run_id
+        ckpt_dir.mkdir(parents=True, exist_ok=True)
+        state_path.write_text(json.dumps({"run_id": run_id, "component": name, "key": key}))
+        c = client(cfg)
+        if fresh:  # params are immutable in a run: a resumed run keeps its first ones
+            params = [Param(k, v) for k, v in _flat_params(cfg, name).items()]
+            for i in range(0, len(params), 100):
+                c.log_batch(run_id, params=params[i:i + 100])
+        c.log_text(run_id, OmegaConf.to_yaml(cfg, resolve=True),
+                   "config_resume.yaml" if ckpt_path else "config.yaml")
+
+    def register(module) -> int:
+        return log_and_register(cfg, module, name, run_id, tags)
+
+    reg = RegisterOnFitEnd(register)
+    trainer = build_trainer(cfg, name, ckpt_dir, logger, [reg])
+    t0 = time.perf_counter()
+    trainer.fit(model, datamodule=dm, ckpt_path=ckpt_path)
+    fit_s = time.perf_counter() - t0
+    version = reg.version
+    if rank0:
+        client(cfg).log_metric(run_id, "time/fit_s", fit_s)
+        state_path.write_text(json.dumps({"run_id": run_id, "component": name, "key": key, "version": version}))
+        how = "resumed" if ckpt_path else "trained"
+        print(f"{name}: {how} {trainer.global_step} steps in {fit_s:.1f} s; registered "
+              f"{registered_name(cfg, name)} version {version} @{cfg.registry.alias} (run {run_id})")
+    return {"component": name, "run_id": run_id, "version": version, "resumed": ckpt_path is not None,
+            "skipped": False, "fit_s": fit_s}
+
+
+def pretrain(cfg: DictConfig) -> list[dict]:
+    """Train ``cfg.components`` on ``cfg.dataset`` and register each; return one dict per component."""
+    names = check(cfg)
+    set_threads(cfg)
+    trajs, data_tags = load_dataset(cfg)
+    if not trajs:
+        raise UserError(f"dataset {data_tags['dataset_path']} has no {cfg.dataset} episodes: regenerate it (lit-switch data generate)")
+    ensure_store(cfg)
+    results = [train_one(cfg, name, trajs, data_tags) for name in names]
+    if global_rank(cfg) == 0:
+        print(json.dumps(results))
+    return results
+
+
+__all__ = ["pretrain", "train_one", "check", "dataset_fingerprint", "REGISTERED_TAG"]

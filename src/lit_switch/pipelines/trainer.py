@@ -1,0 +1,77 @@
+"""The lightning.Trainer, MLflow logger and registering callback of one component's fit.
+
+Everything here is configuration (``configs/trainer.yaml``): accelerator, devices, strategy and
+num_nodes scale a fit out (``trainer.strategy=ddp trainer.devices=2``) with no code change.
+Checkpoints go to ``<mlruns>/checkpoints/<key>/`` (``default_root_dir`` too, else Lightning
+writes into the project's top level).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import lightning as L
+import torch
+from lightning.pytorch.callbacks import Callback, ModelCheckpoint
+from lightning.pytorch.loggers import MLFlowLogger
+from omegaconf import DictConfig, OmegaConf
+
+LAST_CKPT = "last.ckpt"
+
+
+class RegisterOnFitEnd(Callback):
+    """Calls ``register(module)`` on global rank 0 once a fit has completed.
+
+    ``on_fit_end`` runs only after a fit that finished (max_steps reached or stopped by a
+    callback); an exception or Ctrl-C skips it, so a failed fit registers nothing. Logging the
+    model with the logger's run id here (not inside ``mlflow.start_run``) keeps the run open
+    until Lightning finalises it (``shared/notes/mlflow-lightning.md``).
+    """
+
+    def __init__(self, register: Callable[[L.LightningModule], int]) -> None:
+        self.register = register
+        self.version: int | None = None
+
+    def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if trainer.is_global_zero and not trainer.interrupted:
+            self.version = self.register(pl_module)
+
+
+def set_threads(cfg: DictConfig) -> None:
+    """``torch.set_num_threads(trainer.num_threads)`` when positive (2 measured best on 2 cores)."""
+    n = int(cfg.trainer.num_threads)
+    if n > 0:
+        torch.set_num_threads(n)
+
+
+def make_logger(cfg: DictConfig, tracking_uri: str, run_id: str | None,
+                run_name: str, tags: dict[str, str]) -> MLFlowLogger:
+    """An MLFlowLogger on ``tracking_uri``; ``run_id`` continues an existing run (resume)."""
+    return MLFlowLogger(experiment_name=str(cfg.registry.experiment), run_name=run_name,
+                        tracking_uri=tracking_uri, tags=tags, run_id=run_id, log_model=False)
+
+
+def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
+                  logger: MLFlowLogger | bool, callbacks: list[Callback] = ()) -> L.Trainer:
+    """The Trainer for ``component``: its ``max_steps`` / ``max_epochs``, checkpoints in ``ckpt_dir``."""
+    t = cfg.trainer
+    section = cfg[component] if component in cfg else OmegaConf.create({})
+    max_steps = int(section.get("max_steps", -1) or -1)
+    max_epochs = section.get("max_epochs", None)
+    if max_epochs is None:
+        max_epochs = -1 if max_steps > 0 else None
+    ckpt = ModelCheckpoint(dirpath=str(ckpt_dir), save_last=True, save_top_k=0,
+                           every_n_train_steps=int(t.checkpoint_every_n_steps))
+    kwargs = {}
+    if t.val_check_interval is not None:
+        kwargs["val_check_interval"] = t.val_check_interval
+        kwargs["check_val_every_n_epoch"] = None
+    if t.limit_val_batches is not None:
+        kwargs["limit_val_batches"] = t.limit_val_batches
+    return L.Trainer(
+        accelerator=t.accelerator, devices=t.devices, strategy=t.strategy, num_nodes=t.num_nodes,
+        precision=t.precision, max_steps=max_steps, max_epochs=max_epochs,
+        log_every_n_steps=int(t.log_every_n_steps), enable_progress_bar=bool(t.progress_bar),
+        enable_model_summary=False, deterministic=bool(t.deterministic),
+        default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ckpt, *callbacks], **kwargs)

@@ -1,0 +1,66 @@
+"""Load a registered component by name and alias, or pull its files.
+
+``load_component("gcbc")`` is ``mlflow.pytorch.load_model("models:/lit-switch-gcbc@pretrained")``
+on this project's store: the pickled LightningModule with its methods (``act``, ``encode``, ...)
+and normalisation buffers, on the CPU, in eval mode, its parameters frozen (style note 7).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig
+
+from lit_switch.errors import UserError
+from lit_switch.registry.store import ensure_store
+
+
+def model_uri(name_or_uri: str, alias: str, cfg: DictConfig) -> str:
+    """``models:/...`` and ``runs:/...`` URIs pass through; a component or registered name gets ``@alias``."""
+    if ":/" in name_or_uri:
+        return name_or_uri
+    prefix = str(cfg.registry.prefix)
+    name = name_or_uri if name_or_uri.startswith(prefix) else f"{prefix}{name_or_uri}"
+    return f"models:/{name}@{alias}"
+
+
+def _config(cfg: DictConfig | None) -> DictConfig:
+    if cfg is not None:
+        return cfg
+    from lit_switch.config import load_config
+
+    return load_config()
+
+
+def load_component(name_or_uri: str, alias: str | None = None, cfg: DictConfig | None = None,
+                   freeze: bool = True) -> torch.nn.Module:
+    """The registered module ``name_or_uri`` (e.g. ``"gcbc"`` or ``"models:/lit-switch-gcbc/3"``)."""
+    import mlflow.pytorch
+    from mlflow.exceptions import MlflowException
+
+    cfg = _config(cfg)
+    ensure_store(cfg)
+    uri = model_uri(name_or_uri, alias or str(cfg.registry.alias), cfg)
+    try:
+        model = mlflow.pytorch.load_model(uri, map_location="cpu")
+    except MlflowException as e:
+        msg = str(e).splitlines()[0]
+        raise UserError(f"cannot load {uri} ({msg}): run `lit-switch pretrain` or see `lit-switch models list`") from None
+    model.eval()
+    if freeze:
+        for p in model.parameters():
+            p.requires_grad_(False)
+    return model
+
+
+def pull(name_or_uri: str, dst: str | Path, alias: str | None = None,
+         cfg: DictConfig | None = None) -> Path:
+    """Download a registered version's files (MLmodel, pickled model, requirements) to ``dst``."""
+    import mlflow.artifacts
+
+    cfg = _config(cfg)
+    ensure_store(cfg)
+    uri = model_uri(name_or_uri, alias or str(cfg.registry.alias), cfg)
+    Path(dst).mkdir(parents=True, exist_ok=True)
+    return Path(mlflow.artifacts.download_artifacts(artifact_uri=uri, dst_path=str(dst)))

@@ -1,0 +1,82 @@
+"""Log a trained component into its run and register it as a new version with an alias.
+
+The artifact is the pickled LightningModule (config, weights and normalisation buffers in one
+object; style note 5): MLflow 3.18's default "pt2" serialisation keeps only ``forward`` and so
+loses ``encode`` / ``act`` / ``score``, hence ``serialization_format="pickle"``. Passing
+``pip_requirements`` skips MLflow's requirement inference (6-11 s per model).
+"""
+
+from __future__ import annotations
+
+import copy
+import subprocess
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig
+
+from lit_switch.config import project_root
+from lit_switch.registry.store import client, ensure_store
+
+MODEL_ARTIFACT = "model"
+REGISTERED_TAG = "lit_switch.registered_version"  # run tag: the version this run became
+
+
+def registered_name(cfg: DictConfig, component: str) -> str:
+    """The registered model of a component, e.g. ``lit-switch-gcbc``."""
+    return f"{cfg.registry.prefix}{component}"
+
+
+def git_commit() -> str | None:
+    """The project's HEAD commit, None outside a git checkout."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=project_root(), capture_output=True,
+                             text=True, timeout=5, check=True)
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def pip_requirements() -> list[str]:
+    """What a fresh Python needs to unpickle the model: lit-switch and its stack, pinned."""
+    reqs = []
+    for pkg in ("lit-switch", "torch", "lightning", "mlflow", "numpy"):
+        try:
+            reqs.append(f"{pkg}=={version(pkg)}")
+        except PackageNotFoundError:
+            reqs.append(pkg)
+    return reqs
+
+
+def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, run_id: str,
+                     tags: dict[str, str]) -> int:
+    """Log ``module`` into run ``run_id``, register it, alias it ``cfg.registry.alias``; return the version.
+
+    ``tags`` (dataset fingerprint/path/split/task, preset, seed, ...) go on the model version and
+    the run. Called only after a completed fit, so a failed run never leaves a version behind.
+    """
+    import mlflow.pytorch
+
+    ensure_store(cfg)
+    model = copy.deepcopy(module).cpu().eval()  # training goes on with the original if asked
+    name = registered_name(cfg, component)
+    info = mlflow.pytorch.log_model(model, name=MODEL_ARTIFACT, run_id=run_id,
+                                    registered_model_name=name, serialization_format="pickle",
+                                    pip_requirements=pip_requirements(), await_registration_for=0)
+    c = client(cfg)
+    ver = int(info.registered_model_version)
+    tags = {**tags, "component": component, "run_id": run_id}
+    commit = git_commit()
+    if commit:
+        tags["git_commit"] = commit
+    for k, v in tags.items():
+        c.set_model_version_tag(name, str(ver), k, str(v))
+    c.set_registered_model_alias(name, cfg.registry.alias, str(ver))
+    c.set_tag(run_id, REGISTERED_TAG, str(ver))
+    return ver
+
+
+def model_dir_size(path: Path) -> int:
+    """Bytes under a downloaded model folder (for reports)."""
+    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file())

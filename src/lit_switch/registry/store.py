@@ -1,0 +1,103 @@
+"""Where the MLflow store lives: tracking and registry in SQLite under ``mlruns/``.
+
+Facts this rests on (measured on MLflow 3.18, ``shared/notes/mlflow-lightning.md``): the file
+store raises in 3.18, so the default is ``sqlite:///<root>/mlruns/mlflow.db`` with artifacts in
+``<root>/mlruns`` beside it; ``MLFLOW_TRACKING_URI`` points everything at a server or another
+database instead. Two processes creating a fresh DB at once crash one of them, so the DB is
+created here once, under a file lock, before any training (or DDP rank) touches it.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from lit_switch.config import project_root
+
+SQLITE_PREFIX = "sqlite:///"
+DB_NAME = "mlflow.db"
+
+os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
+os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
+
+
+def mlruns_dir(cfg: DictConfig) -> Path:
+    """The local store folder: ``paths.mlruns`` (relative to the project root unless absolute)."""
+    return (project_root() / str(cfg.paths.mlruns)).resolve()
+
+
+def tracking_uri(cfg: DictConfig) -> str:
+    """``MLFLOW_TRACKING_URI`` if set, else the SQLite DB in ``mlruns_dir``."""
+    env = os.environ.get("MLFLOW_TRACKING_URI")
+    if env:
+        return env
+    return f"{SQLITE_PREFIX}{mlruns_dir(cfg) / DB_NAME}"
+
+
+def registry_uri(cfg: DictConfig) -> str:
+    """``MLFLOW_REGISTRY_URI`` if set, else the tracking URI (registry in the same DB)."""
+    return os.environ.get("MLFLOW_REGISTRY_URI") or tracking_uri(cfg)
+
+
+def _sqlite_path(uri: str) -> Path | None:
+    return Path(uri[len(SQLITE_PREFIX):]) if uri.startswith(SQLITE_PREFIX) else None
+
+
+def local_dir(cfg: DictConfig) -> Path:
+    """The folder beside a SQLite store (artifacts, checkpoints), else ``mlruns_dir``.
+
+    A test pointing ``MLFLOW_TRACKING_URI`` at ``sqlite:///<tmp>/mlflow.db`` thus keeps its
+    artifacts and checkpoints in ``<tmp>`` too.
+    """
+    db = _sqlite_path(tracking_uri(cfg))
+    return db.parent.resolve() if db is not None else mlruns_dir(cfg)
+
+
+def artifact_location(cfg: DictConfig) -> str | None:
+    """Artifact root for new experiments: beside a SQLite DB; None lets a server decide."""
+    if _sqlite_path(tracking_uri(cfg)) is None:
+        return None
+    return local_dir(cfg).as_uri()
+
+
+def checkpoints_dir(cfg: DictConfig) -> Path:
+    """Lightning checkpoints: ``<store>/checkpoints`` (inside git-ignored mlruns/, never the top level)."""
+    return local_dir(cfg) / "checkpoints"
+
+
+def ensure_store(cfg: DictConfig) -> str:
+    """Create and migrate a missing SQLite DB once, serially; set the MLflow URIs; return the tracking URI."""
+    import mlflow
+
+    uri = tracking_uri(cfg)
+    db = _sqlite_path(uri)
+    if db is not None and not db.exists():
+        db.parent.mkdir(parents=True, exist_ok=True)
+        with open(db.parent / f"{DB_NAME}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # a second creator waits, then finds the DB made
+            if not db.exists():
+                from mlflow.tracking import MlflowClient
+
+                MlflowClient(uri).search_experiments(max_results=1)  # creates and migrates
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_registry_uri(registry_uri(cfg))
+    return uri
+
+
+def client(cfg: DictConfig):
+    """An ``MlflowClient`` on the store (created if missing)."""
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri=ensure_store(cfg), registry_uri=registry_uri(cfg))
+
+
+def experiment_id(cfg: DictConfig, name: str) -> str:
+    """The id of experiment ``name``, created (artifacts beside the DB) if missing or deleted."""
+    c = client(cfg)
+    exp = c.get_experiment_by_name(name)
+    if exp is not None and exp.lifecycle_stage != "deleted":
+        return exp.experiment_id
+    return c.create_experiment(name, artifact_location=artifact_location(cfg))
