@@ -1,0 +1,134 @@
+"""record_episode: run the scripted expert on a chain of subtasks and record everything."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lit_switch.kitchen.env import EPISODE_STEPS, make_env
+from lit_switch.kitchen.expert.controller import OPEN, ToolController
+from lit_switch.kitchen.expert.plans import build_plan
+from lit_switch.kitchen.expert.segments import run_plan
+from lit_switch.kitchen.expert.transit import transit
+from lit_switch.kitchen.tasks import SUBTASKS, completions_from_object_qpos, validate_sequence
+
+NOISE_CORR = 0.5  # AR(1) coefficient of the action noise (0 = white)
+
+
+@dataclass
+class EpisodeRecord:
+    """One expert episode of T = max_steps env steps.
+
+    observations (T+1, 59) float32 env observation incl. the reset one; actions (T, 9) float32
+    (the clipped action sent to env.step); rewards (T,) float32; completions (T, 7) bool
+    (SUBTASKS order, True at the step the env reports the task); object_state (T+1, 21)
+    float32 noise-free qpos[9:30]; reward_steps: task -> step index t in [0, T); success: all
+    reward steps < 280; held: every task within threshold at step min(280, T); length: 1 + the
+    last reward step, or T if not all tasks completed.
+    """
+
+    observations: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    completions: np.ndarray
+    object_state: np.ndarray
+    tasks: tuple[str, ...]
+    seed: int
+    reward_steps: dict[str, int]
+    success: bool
+    held: bool
+    length: int
+    info: dict = field(default_factory=dict)
+
+
+class _EpisodeOver(Exception):
+    """Raised by the runner when the step budget is used up."""
+
+
+class _Recorder:
+    """Steps the env, records each transition, and tells segments when a reward fired."""
+
+    def __init__(self, env, rng: np.random.Generator, noise: float, max_steps: int,
+                 first_obs: np.ndarray) -> None:
+        self.env = env
+        self.rng = rng
+        self.ctrl = ToolController(env, rng, noise, NOISE_CORR)
+        self.max_steps = max_steps
+        self.t = 0
+        self.obs = np.zeros((max_steps + 1, first_obs.shape[0]), dtype=np.float32)
+        self.obj = np.zeros((max_steps + 1, 21), dtype=np.float32)
+        self.act = np.zeros((max_steps, 9), dtype=np.float32)
+        self.rew = np.zeros(max_steps, dtype=np.float32)
+        self.comp = np.zeros((max_steps, len(SUBTASKS)), dtype=bool)
+        self.reward_steps: dict[str, int] = {}
+        self.obs[0] = first_obs
+        self.obj[0] = self.ctrl.data.qpos[9:30]
+
+    def done(self, task: str) -> bool:
+        return task in self.reward_steps
+
+    def step(self, action: np.ndarray) -> None:
+        if self.t >= self.max_steps:
+            raise _EpisodeOver
+        a = np.asarray(action, dtype=np.float32)
+        obs, rew, _, _, info = self.env.step(a)
+        t = self.t
+        self.act[t] = a
+        self.rew[t] = rew
+        self.obs[t + 1] = obs["observation"]
+        self.obj[t + 1] = self.ctrl.data.qpos[9:30]
+        for task in info["step_task_completions"]:
+            self.comp[t, SUBTASKS.index(task)] = True
+            self.reward_steps.setdefault(task, t)
+        self.t += 1
+
+    def hold(self) -> None:
+        """Hold the current pose with the gripper open until the budget ends."""
+        p, r = self.ctrl.tool_pose()
+        while True:
+            self.step(self.ctrl.cartesian_action(p, r, OPEN, 0.03, 0.1, 0.05))
+
+
+def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
+                   noise: float = 0.05) -> EpisodeRecord:
+    """Run the expert on ``tasks`` (in the given order) from the reset with ``seed``.
+
+    The env reset is deterministic (the seed only changes observation noise), so all
+    diversity comes from the expert's generator, seeded from ``seed``.
+    """
+    tasks = validate_sequence(tasks)
+    env = make_env(tasks, max_episode_steps=max_steps, terminate=False)
+    try:
+        obs, _ = env.reset(seed=int(seed))
+        rng = np.random.default_rng([int(seed), 7])
+        rec = _Recorder(env, rng, noise, max_steps, obs["observation"])
+        log: list = []
+        try:
+            prev = None
+            for task in tasks:
+                plan = build_plan(task, rec.ctrl, rng)
+                kind = transit(rec, prev, plan)
+                log.append((task, kind, rec.t))
+                log.append((task, run_plan(plan, rec), rec.t))
+                prev = task
+            rec.hold()
+        except _EpisodeOver:
+            pass
+    finally:
+        env.close()
+    return _finish(rec, tasks, int(seed), log)
+
+
+def _finish(rec: _Recorder, tasks: tuple[str, ...], seed: int, log: list) -> EpisodeRecord:
+    steps = rec.reward_steps
+    all_done = all(t in steps for t in tasks)
+    success = all_done and all(steps[t] < EPISODE_STEPS for t in tasks)
+    at = min(EPISODE_STEPS, rec.max_steps)
+    comp_at = completions_from_object_qpos(rec.obj[at : at + 1])[0]
+    held = bool(all(comp_at[SUBTASKS.index(t)] for t in tasks))
+    length = 1 + max(steps[t] for t in tasks) if all_done else rec.max_steps
+    return EpisodeRecord(rec.obs, rec.act, rec.rew, rec.comp, rec.obj, tasks, seed,
+                         {t: int(steps[t]) for t in tasks if t in steps}, bool(success), held,
+                         int(length), {"log": log})

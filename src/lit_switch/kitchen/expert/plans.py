@@ -1,0 +1,190 @@
+"""One plan builder per subtask, read from the simulator when the subtask starts.
+
+Offsets are world metres from the named MJCF site (shared notes, kitchen-expert-recipe.md,
+section 4). Every random draw here is a diversity knob (section 6): approach jitter, grasp
+height / point, speed factor, door end angle, kettle goal, post-reward extra steps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lit_switch.kitchen.expert.controller import CLOSED, OPEN, R_FWD, rot_y, rot_z
+from lit_switch.kitchen.expert.segments import DoorTrack, Grip, Move, Plan, RollTrack
+
+# Post-reward steps a work segment keeps pushing before release (EXTRA, drawn per subtask).
+EXTRA_RANGE: dict[str, tuple[int, int]] = {
+    "light switch": (1, 2),
+    "slide cabinet": (1, 3),
+    "bottom burner": (1, 2),
+    "top burner": (1, 2),
+    "hinge cabinet": (1, 3),
+    "microwave": (4, 7),  # the door springs back ~0.1 rad after release
+}
+SPEED_RANGE = (0.8, 1.2)
+KETTLE_GOAL = np.array([-0.23, 0.75, 1.62])  # kettle body goal (kitchen_env.py)
+R_MICROWAVE = rot_z(0.3) @ R_FWD  # approach along the microwave door normal
+R_KETTLE = rot_y(-np.pi / 2) @ R_FWD  # fingers vertical; +pi/2 runs joint 7 past its limit
+
+
+def _site(sim, name: str) -> np.ndarray:
+    return sim.data.site_xpos[sim.model.site(name).id].copy()
+
+
+def _u(rng: np.random.Generator, a: float, n: int = 3) -> np.ndarray:
+    return rng.uniform(-a, a, n)
+
+
+def _pre(target: np.ndarray, rot: np.ndarray, grip: float, sp: float, tol: float = 0.02,
+         jitter: float = 0.01) -> Move:
+    """A pre-point: fast, and re-orientation must finish before the approach (rtol 0.2)."""
+    return Move(target, rot, grip, tol, 0.05 * sp, 0.2, rtol=0.2, role="pre", jitter=jitter)
+
+
+def _retreat_y(grip: float, tol: float = 0.05) -> Move:
+    return Move(np.array([0.0, -0.10, 0.0]), None, grip, tol, 0.04, relative="world",
+                role="retreat")
+
+
+def _retreat_ax() -> Move:
+    return Move(np.array([0.0, 0.0, -0.10]), None, OPEN, 0.05, 0.04, relative="tool",
+                role="retreat")
+
+
+def _extra(task: str, rng: np.random.Generator) -> int:
+    lo, hi = EXTRA_RANGE.get(task, (0, 0))
+    return int(rng.integers(lo, hi + 1))
+
+
+def light_switch(sim, rng: np.random.Generator, sp: float) -> Plan:
+    s = _site(sim, "light_site")
+    dz = rng.uniform(-0.01, 0.01)
+    pre = s + np.array([0.06, -0.12, 0.0]) + _u(rng, 0.01)
+    segs = [
+        _pre(pre, R_FWD, CLOSED, sp),
+        Move(s + [0.045, -0.01, dz], R_FWD, CLOSED, 0.012, 0.035 * sp, role="approach"),
+        Move(s + [-0.10, -0.01, dz], R_FWD, CLOSED, 0.01, 0.03 * sp, work=True, role="sweep"),
+        Move(s + [-0.06, -0.12, dz], R_FWD, CLOSED, 0.03, 0.05, role="retreat"),
+    ]
+    return Plan("light switch", segs, _extra("light switch", rng), pre, R_FWD, CLOSED)
+
+
+def slide_cabinet(sim, rng: np.random.Generator, sp: float) -> Plan:
+    s = _site(sim, "slide_site")
+    dz = rng.uniform(-0.08, -0.02)
+    pre = s + np.array([-0.05, -0.12, dz]) + _u(rng, 0.01)
+    segs = [
+        _pre(pre, R_FWD, CLOSED, sp),
+        Move(s + [-0.045, 0.0, dz], R_FWD, CLOSED, 0.012, 0.035 * sp, role="approach"),
+        Move(s + [0.22, 0.0, dz], R_FWD, CLOSED, 0.01, 0.03 * sp, work=True, role="push"),
+        _retreat_y(CLOSED),
+    ]
+    return Plan("slide cabinet", segs, _extra("slide cabinet", rng), pre, R_FWD, CLOSED)
+
+
+def _door(sim, joint: str, grasp: np.ndarray, end: float, lead: float, vmax: float,
+          rot: np.ndarray) -> DoorTrack:
+    j = sim.model.joint(joint).id
+    qadr = int(sim.model.jnt_qposadr[j])
+    return DoorTrack(qadr, sim.data.xanchor[j].copy(), sim.data.xaxis[j].copy(), grasp,
+                     float(sim.data.qpos[qadr]), end, lead, vmax, rot)
+
+
+def microwave(sim, rng: np.random.Generator, sp: float) -> Plan:
+    n = R_MICROWAVE[:, 2]  # door normal (-0.296, 0.955, 0)
+    hp = _site(sim, "microhandle_site") + np.array([0.0, 0.0, rng.uniform(-0.04, 0.04)])
+    gp = hp + 0.01 * n  # 1 cm past the handle centre: short of it slips off
+    pre = hp - 0.15 * n + _u(rng, 0.015)
+    end = -rng.uniform(0.70, 0.85)
+    segs = [
+        _pre(pre, R_MICROWAVE, OPEN, sp, jitter=0.015),
+        Move(gp, R_MICROWAVE, OPEN, 0.01, 0.03 * sp, role="approach"),
+        Grip(CLOSED, 2, R_MICROWAVE),
+        # Gripper yaw fixed: following the door drives joint 6 into its bound.
+        _door(sim, "microwave", gp, end, 0.12, 0.03 * sp, R_MICROWAVE),
+        Grip(OPEN, 2, R_MICROWAVE),
+        _retreat_ax(),
+    ]
+    return Plan("microwave", segs, _extra("microwave", rng), pre, R_MICROWAVE, OPEN)
+
+
+def hinge_cabinet(sim, rng: np.random.Generator, sp: float) -> Plan:
+    hp = _site(sim, "hinge_site2") + np.array([0.0, 0.0, -0.05 + rng.uniform(-0.04, 0.04)])
+    gp = hp + np.array([0.0, 0.01, 0.0])
+    pre = hp + np.array([0.0, -0.12, 0.0]) + _u(rng, 0.015)
+    segs = [
+        _pre(pre, R_FWD, OPEN, sp, jitter=0.015),
+        Move(gp, R_FWD, OPEN, 0.012, 0.035 * sp, role="approach"),
+        Grip(CLOSED, 2, R_FWD),
+        _door(sim, "right_hinge_cabinet", gp, 1.5, 0.20, 0.035 * sp, R_FWD),
+        Grip(OPEN, 2, R_FWD),
+        _retreat_ax(),
+    ]
+    return Plan("hinge cabinet", segs, _extra("hinge cabinet", rng), pre, R_FWD, OPEN)
+
+
+def _burner(task: str, site: str, sim, rng: np.random.Generator, sp: float) -> Plan:
+    s = _site(sim, site)
+    gp = s + np.array([0.0, -0.025, 0.0])  # pinch the 2.8 cm lever box
+    pre = s + np.array([0.0, -0.13, 0.0]) + _u(rng, 0.01)
+    segs = [
+        _pre(pre, R_FWD, OPEN, sp),
+        Move(gp, R_FWD, OPEN, 0.008, 0.03 * sp, role="approach"),
+        Grip(CLOSED, 2, R_FWD),
+        # The knob slips: it passes its threshold at ~1.1 rad of tool roll.
+        RollTrack(gp, R_FWD),
+        Grip(OPEN, 2),
+        _retreat_y(OPEN, tol=0.02),
+    ]
+    return Plan(task, segs, _extra(task, rng), pre, R_FWD, OPEN)
+
+
+def bottom_burner(sim, rng: np.random.Generator, sp: float) -> Plan:
+    return _burner("bottom burner", "knob2_site", sim, rng, sp)
+
+
+def top_burner(sim, rng: np.random.Generator, sp: float) -> Plan:
+    return _burner("top burner", "knob4_site", sim, rng, sp)
+
+
+def kettle(sim, rng: np.random.Generator, sp: float) -> Plan:
+    s = _site(sim, "kettle_site")
+    off = s - sim.data.qpos[23:26]  # handle site relative to the kettle body
+    dx = rng.uniform(-0.02, 0.02)
+    gp = s + np.array([dx, 0.01, 0.0])
+    pre = s + np.array([dx, -0.14, 0.0]) + _u(rng, 0.01) * np.array([1.0, 1.0, 0.3])
+    lift = np.array([0.0, 0.0, rng.uniform(0.06, 0.08)])
+    ty = rng.uniform(0.62, 0.68)  # the goal y 0.75 is at the edge of reach; 0.3 threshold
+    hg = np.array([KETTLE_GOAL[0] + off[0] + dx + rng.uniform(-0.02, 0.02),
+                   ty + off[1], KETTLE_GOAL[2] + off[2] + 0.005])
+    carry = 0.03 * min(sp, 1.0)  # slower only while holding
+    segs = [
+        _pre(pre, R_KETTLE, OPEN, sp, tol=0.015),
+        Move(gp, R_KETTLE, OPEN, 0.008, 0.03 * sp, max_steps=30, role="approach"),
+        Grip(CLOSED, 3, R_KETTLE),
+        Move(gp + lift, R_KETTLE, CLOSED, 0.015, carry, role="lift"),
+        Move(hg + lift, R_KETTLE, CLOSED, 0.02, carry, role="carry"),
+        Move(hg, R_KETTLE, CLOSED, 0.01, 0.02, role="lower"),
+        Grip(OPEN, 2, R_KETTLE),
+        Move(hg + [0.0, -0.12, 0.02], R_KETTLE, OPEN, 0.03, 0.05, role="retreat"),
+    ]
+    return Plan("kettle", segs, 0, pre, R_KETTLE, OPEN)
+
+
+BUILDERS = {
+    "microwave": microwave,
+    "kettle": kettle,
+    "bottom burner": bottom_burner,
+    "top burner": top_burner,
+    "light switch": light_switch,
+    "slide cabinet": slide_cabinet,
+    "hinge cabinet": hinge_cabinet,
+}
+
+
+def build_plan(task: str, sim, rng: np.random.Generator) -> Plan:
+    """The plan of ``task`` from the current scene, with its own speed factor sp ~ U(0.8, 1.2)."""
+    sp = float(rng.uniform(*SPEED_RANGE))
+    plan = BUILDERS[task](sim, rng, sp)
+    plan.info["speed"] = sp
+    return plan
