@@ -1,0 +1,275 @@
+"""Dataset generation: which demos to record, recording them in parallel, and the splits.
+
+The paper's data (Sec. 3, App. B) are ~600 human demos of 4 subtasks each; ours come from the
+scripted expert (``kitchen.expert.record_episode``). Everything here is a function of the seed:
+
+- play sets: the five target sets of the paper plus ``sets - 5`` more of the 35 canonical
+  4-subtask chains, drawn with ``numpy.random.default_rng(seed)``; demos spread evenly.
+- episode seeds: ``episode_seed(seed, stream, group, attempt)`` = seed * 10^7 + stream * 10^6
+  + group * 10^4 + attempt; stream 0 is play, stream 1 the held-out targets, so no seed (and
+  hence no demo) is shared between them.
+- a group keeps the first n successful attempts in attempt order, whatever the worker count
+  and completion order, so the same seed gives the same arrays.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lit_switch.data.crop import play_end, subtask_local
+from lit_switch.data.minari_io import dataset_id, write_minari
+from lit_switch.data.store import FORMAT, MANIFEST, fingerprint, read_manifest, save_cache
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.errors import UserError
+from lit_switch.kitchen.tasks import TARGET_TASKS, canonical_chains, parse_sequence
+
+PLAY_STREAM, TARGET_STREAM = 0, 1
+MAX_ATTEMPTS = 10_000  # attempts per group fit below 10^4 (episode_seed layout)
+
+
+def episode_seed(seed: int, stream: int, group: int, attempt: int) -> int:
+    """The expert's seed of one attempt; disjoint across streams, groups and attempts.
+
+    >>> episode_seed(3, 1, 2, 5)
+    31020005
+    """
+    return seed * 10**7 + stream * 10**6 + group * 10**4 + attempt
+
+
+def plan_sets(seed: int, n_sets: int, chains=()) -> list[tuple[str, ...]]:
+    """The play sets: the 5 targets, the user's ``chains``, then seeded canonical chains.
+
+    Returned in canonical-chain order (explicit non-canonical chains last, as given).
+    """
+    targets = list(TARGET_TASKS.values())
+    extra = [parse_sequence(c) if isinstance(c, str) else parse_sequence(",".join(c)) for c in chains]
+    chosen = list(dict.fromkeys(targets + extra))
+    pool = [c for c in canonical_chains(4) if c not in chosen]
+    if not len(chosen) <= n_sets <= len(chosen) + len(pool):
+        raise UserError(f"data.play.sets={n_sets} is out of range: use {len(chosen)}..{len(chosen) + len(pool)} "
+                        "(the 5 target sets and any data.play.chains are always included)")
+    rng = np.random.default_rng(seed)
+    picks = [pool[i] for i in sorted(rng.choice(len(pool), n_sets - len(chosen), replace=False))]
+    order = {c: i for i, c in enumerate(canonical_chains(4))}
+    chosen += picks
+    return sorted(chosen, key=lambda c: order.get(c, len(order)))
+
+
+def spread(n: int, k: int) -> list[int]:
+    """n demos over k sets as evenly as possible, the first sets taking the remainder.
+
+    >>> spread(10, 4)
+    [3, 3, 2, 2]
+    """
+    return [n // k + (i < n % k) for i in range(k)]
+
+
+@dataclass(frozen=True)
+class Group:
+    """Demos wanted of one subtask sequence from one seed stream."""
+
+    name: str
+    tasks: tuple[str, ...]
+    stream: int
+    index: int
+    count: int
+
+
+def record_to_trajectory(rec, split: str) -> Trajectory:
+    """An expert EpisodeRecord -> a Trajectory cut at ``play_end`` (docs/data.md)."""
+    T = len(rec.actions)
+    tr = Trajectory(
+        observations=np.asarray(rec.observations, dtype=np.float32),
+        actions=np.asarray(rec.actions, dtype=np.float32),
+        rewards=np.asarray(rec.rewards, dtype=np.float32),
+        completions=np.asarray(rec.completions, dtype=bool),
+        object_state=np.asarray(rec.object_state, dtype=np.float32),
+        tasks=tuple(rec.tasks),
+        meta={"seed": int(rec.seed), "split": split, "recorded_steps": T},
+    )
+    return tr.slice(0, play_end(tr))
+
+
+def _default_recorder():
+    from lit_switch.kitchen.expert import record_episode
+
+    return record_episode
+
+
+def _attempt(job):
+    """Worker: record one episode; a Trajectory if every listed subtask completed, else None."""
+    recorder, key, tasks, seed, max_steps, split = job
+    rec = (recorder or _default_recorder())(tasks, seed, max_steps=max_steps)
+    return key, (record_to_trajectory(rec, split) if rec.success else None)
+
+
+def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: int,
+                  recorder: Callable | None = None) -> dict[str, list[Trajectory]]:
+    """Record every group's ``count`` successful demos (first successes in attempt order).
+
+    Attempts run in rounds over a process pool ('forkserver'; ``workers <= 1`` runs inline);
+    each round re-tries the deficit with the next attempt numbers. A group that has not filled
+    after 3 * count + 20 attempts is a UserError (the expert fails that sequence).
+    """
+    from tqdm import tqdm
+
+    results: dict[str, dict[int, Trajectory | None]] = {g.name: {} for g in groups}
+    next_attempt = {g.name: 0 for g in groups}
+
+    def kept(g: Group) -> list[Trajectory]:
+        got = results[g.name]
+        out = []
+        for a in range(next_attempt[g.name]):
+            if got.get(a) is not None:
+                out.append(got[a])
+                if len(out) == g.count:
+                    break
+        return out
+
+    pool = mp.get_context("forkserver").Pool(workers) if workers > 1 else None
+    bar = tqdm(total=sum(g.count for g in groups), desc="recording demos", unit="demo",
+               file=sys.stderr, mininterval=1.0, dynamic_ncols=True)
+    try:
+        while True:
+            jobs = []
+            for g in groups:
+                deficit = g.count - len(kept(g))
+                if deficit <= 0:
+                    continue
+                if next_attempt[g.name] + deficit > min(3 * g.count + 20, MAX_ATTEMPTS):
+                    ok = len(kept(g))
+                    raise UserError(f"the expert completed only {ok} of {g.count} demos of {','.join(g.tasks)} "
+                                    f"in {next_attempt[g.name]} attempts: drop that sequence from "
+                                    "data.play.chains or fix the expert (lit-switch expert eval)")
+                for a in range(next_attempt[g.name], next_attempt[g.name] + deficit):
+                    split = "play" if g.stream == PLAY_STREAM else "targets"
+                    jobs.append((recorder, (g.name, a), g.tasks, episode_seed(seed, g.stream, g.index, a),
+                                 max_steps, split))
+                next_attempt[g.name] += deficit
+            if not jobs:
+                break
+            it = pool.imap_unordered(_attempt, jobs, chunksize=1) if pool else map(_attempt, jobs)
+            for (name, a), tr in it:
+                results[name][a] = tr
+                if tr is not None:
+                    bar.update(1)
+                else:
+                    bar.set_postfix_str(f"{sum(v is None for r in results.values() for v in r.values())} rejected")
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+    return {g.name: kept(g) for g in groups}
+
+
+def plan_groups(seed: int, play_demos: int, n_sets: int, target_demos: int, chains=()) -> list[Group]:
+    """Play groups (one per set, stream 0) and target groups (one per target task, stream 1)."""
+    sets = plan_sets(seed, n_sets, chains)
+    if play_demos < len(sets):
+        raise UserError(f"data.play.demos={play_demos} is fewer than data.play.sets={len(sets)}: "
+                        "give every set at least one demo")
+    if target_demos < 1:
+        raise UserError(f"data.targets.demos={target_demos}: need at least 1 (one-shot uses the first)")
+    groups = [Group(f"play/{i}", s, PLAY_STREAM, i, n)
+              for i, (s, n) in enumerate(zip(sets, spread(play_demos, len(sets)), strict=True))]
+    groups += [Group(f"targets-{name}", tasks, TARGET_STREAM, i + 1, target_demos)
+               for i, (name, tasks) in enumerate(TARGET_TASKS.items())]
+    return groups
+
+
+def ideal_indices(play: list[Trajectory]) -> dict[str, list[int]]:
+    """Per target task, the play demos whose subtask set is NOT the target's (paper Sec. 5)."""
+    return {name: [i for i, tr in enumerate(play) if set(tr.tasks) != set(tasks)]
+            for name, tasks in TARGET_TASKS.items()}
+
+
+# ---- the whole dataset, written atomically ------------------------------------------------
+
+def dataset_spec(*, seed: int, play_demos: int, sets: int, max_steps: int, target_demos: int,
+                 chains=()) -> dict:
+    """Everything that determines the arrays (what the fingerprint hashes)."""
+    return {"format": FORMAT, "seed": seed, "play": {"demos": play_demos, "sets": sets,
+            "max_steps": max_steps, "chains": [",".join(parse_sequence(c) if isinstance(c, str) else c)
+                                               for c in chains]},
+            "targets": {"demos": target_demos}}
+
+
+def check_out(out: Path, fp: str) -> bool:
+    """True when ``out`` already holds this dataset; UserError when it holds something else."""
+    if not out.exists():
+        return False
+    if not out.is_dir():
+        raise UserError(f"out={out} is a file, not a dataset folder: choose another out=... or delete it")
+    man = read_manifest(out)
+    if man is None:
+        if any(out.iterdir()):
+            raise UserError(f"out={out} exists but holds no {MANIFEST} (not a complete dataset): "
+                            "delete the folder or choose another out=...")
+        return False
+    if man.get("fingerprint") != fp:
+        raise UserError(f"out={out} holds a different dataset (fingerprint {man.get('fingerprint')}, "
+                        f"preset {man.get('preset')}, seed {man.get('seed')}; this config gives {fp}): "
+                        "choose another out=... or delete the folder")
+    return True
+
+
+def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None = None,
+                     recorder: Callable | None = None) -> tuple[Path, bool]:
+    """Record and write every split to ``out``; (out, False) if it was already there.
+
+    Built in a hidden temp folder next to ``out`` and moved into place with one os.replace,
+    the manifest written last inside it: an interrupted run leaves only ``.<name>.partial-*``.
+    """
+    out = Path(out).resolve()
+    fp = fingerprint(spec)
+    if check_out(out, fp):
+        return out, False
+    t0 = time.time()
+    seed = spec["seed"]
+    if not isinstance(seed, int) or seed < 0 or seed >= 10**9:
+        raise UserError(f"seed={seed!r}: use an integer in 0..999999999")
+    groups = plan_groups(seed, spec["play"]["demos"], spec["play"]["sets"], spec["targets"]["demos"],
+                         spec["play"]["chains"])
+    got = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
+                        recorder=recorder)
+    play = [tr for g in groups if g.stream == PLAY_STREAM for tr in got[g.name]]
+    splits: dict[str, list[Trajectory]] = {"play": play, "subtask_local": subtask_local(play, "play")}
+    for g in groups:
+        if g.stream == TARGET_STREAM:
+            splits[g.name] = got[g.name]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    try:
+        (tmp / "cache").mkdir()
+        manifest_splits: dict[str, dict] = {}
+        for name, trajs in splits.items():
+            write_minari(trajs, tmp, name, f"lit-switch {name} split (preset {preset}, seed {seed})")
+            save_cache(trajs, tmp / "cache" / f"{name}.npz")
+            manifest_splits[name] = {"minari_id": dataset_id(name), "cache": f"cache/{name}.npz",
+                                     "episodes": len(trajs), "steps": int(sum(len(t) for t in trajs))}
+        for task, idx in ideal_indices(play).items():
+            manifest_splits[f"ideal-{task}"] = {"of": "play", "indices": idx, "episodes": len(idx),
+                                                "steps": int(sum(len(play[i]) for i in idx))}
+        manifest = {"fingerprint": fp, "preset": preset, "seed": seed, "spec": spec,
+                    "sets": [",".join(g.tasks) for g in groups if g.stream == PLAY_STREAM],
+                    "splits": manifest_splits, "seconds": round(time.time() - t0, 1)}
+        (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1))
+        if out.exists():
+            out.rmdir()  # empty (check_out refused anything else)
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out, True

@@ -1,0 +1,40 @@
+"""``lit-switch data generate``: the config -> ``data.generation.generate_dataset``."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from lit_switch.config import project_root
+from lit_switch.data.generation import dataset_spec, generate_dataset
+
+
+def output_dir(cfg: DictConfig) -> Path:
+    """``out`` (relative paths from the cwd), else <project root>/${paths.data}/<preset>."""
+    if cfg.out is not None:
+        return Path(str(cfg.out)).expanduser().resolve()
+    return (project_root() / str(cfg.paths.data) / str(cfg.preset)).resolve()
+
+
+def workers(cfg: DictConfig) -> int:
+    """``workers`` (0 = all cores)."""
+    n = int(cfg.workers)
+    return n if n > 0 else (os.cpu_count() or 1)
+
+
+def generate(cfg: DictConfig, recorder=None) -> Path:
+    """Generate the dataset of ``cfg`` (play, subtask_local, ideal-*, targets-*); return its folder."""
+    d = cfg.data
+    spec = dataset_spec(seed=int(cfg.seed), play_demos=int(d.play.demos), sets=int(d.play.sets),
+                        max_steps=int(d.play.max_steps), target_demos=int(d.targets.demos),
+                        chains=list(OmegaConf.to_container(d.play.chains)))
+    out, made = generate_dataset(output_dir(cfg), spec, workers=workers(cfg), preset=str(cfg.preset),
+                                 recorder=recorder)
+    if made:
+        print(f"wrote {out} (MINARI_DATASETS_PATH={out}; `lit-switch data stats {out}`)")
+    else:
+        print(f"{out} already holds this dataset: nothing to do", file=sys.stderr)
+    return out
