@@ -31,7 +31,7 @@ from lit_switch.pipelines.trainer import (
     make_logger,
     set_threads,
 )
-from lit_switch.registry.log import REGISTERED_TAG, log_and_register, registered_name
+from lit_switch.registry.log import log_and_register, registered_name
 from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
 
 DATASETS = ("subtask_local", "ideal")
@@ -67,20 +67,9 @@ def check(cfg: DictConfig) -> list[str]:
     return names
 
 
-def dataset_fingerprint(folder: Path) -> str:
-    """sha256 (16 hex) of the dataset folder's files, names and bytes, in sorted order."""
-    h = hashlib.sha256()
-    for p in sorted(q for q in folder.rglob("*") if q.is_file() and not q.name.startswith(".")):
-        h.update(str(p.relative_to(folder)).encode())
-        with open(p, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
-    return h.hexdigest()[:16]
-
-
 def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
     """Generate the dataset if missing, read the split; return (trajectories, dataset tags)."""
-    from lit_switch.data.store import load_split
+    from lit_switch.data.store import dataset_fingerprint, load_split
     from lit_switch.pipelines.generate import generate
 
     folder = Path(generate(cfg))
@@ -202,4 +191,3 @@ def pretrain(cfg: DictConfig) -> list[dict]:
     return results
 
 
-__all__ = ["pretrain", "train_one", "check", "dataset_fingerprint", "REGISTERED_TAG"]

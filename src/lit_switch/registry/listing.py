@@ -17,12 +17,15 @@ def list_versions(cfg: DictConfig, components: tuple[str, ...] = ()) -> list[dic
     prefix = str(cfg.registry.prefix)
     out = []
     for rm in c.search_registered_models(filter_string=f"name LIKE '{prefix}%'"):
+        aliases: dict[str, list[str]] = {}
+        for alias, ver in (c.get_registered_model(rm.name).aliases or {}).items():
+            aliases.setdefault(str(ver), []).append(alias)
         for mv in c.search_model_versions(f"name='{rm.name}'"):
             out.append({
                 "component": mv.tags.get("component", rm.name[len(prefix):]),
                 "name": rm.name,
                 "version": int(mv.version),
-                "aliases": sorted(mv.aliases or []),
+                "aliases": sorted(aliases.get(str(mv.version), [])),
                 "uri": f"models:/{rm.name}/{mv.version}",
                 "run_id": mv.run_id,
                 "tags": dict(mv.tags),

@@ -9,6 +9,7 @@ loses ``encode`` / ``act`` / ``score``, hence ``serialization_format="pickle"``.
 from __future__ import annotations
 
 import copy
+import logging
 import subprocess
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -58,6 +59,7 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
     """
     import mlflow.pytorch
 
+    logging.getLogger("mlflow.pytorch").setLevel(logging.ERROR)  # its pickle caution, on every log
     ensure_store(cfg)
     model = copy.deepcopy(module).cpu().eval()  # training goes on with the original if asked
     name = registered_name(cfg, component)

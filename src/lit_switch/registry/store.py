@@ -56,11 +56,11 @@ def local_dir(cfg: DictConfig) -> Path:
     return db.parent.resolve() if db is not None else mlruns_dir(cfg)
 
 
-def artifact_location(cfg: DictConfig) -> str | None:
-    """Artifact root for new experiments: beside a SQLite DB; None lets a server decide."""
+def artifact_location(cfg: DictConfig, experiment: str) -> str | None:
+    """Artifact root of a new experiment: ``<store>/<experiment>`` beside a SQLite DB; None lets a server decide."""
     if _sqlite_path(tracking_uri(cfg)) is None:
         return None
-    return local_dir(cfg).as_uri()
+    return (local_dir(cfg) / experiment).as_uri()
 
 
 def checkpoints_dir(cfg: DictConfig) -> Path:
@@ -100,4 +100,4 @@ def experiment_id(cfg: DictConfig, name: str) -> str:
     exp = c.get_experiment_by_name(name)
     if exp is not None and exp.lifecycle_stage != "deleted":
         return exp.experiment_id
-    return c.create_experiment(name, artifact_location=artifact_location(cfg))
+    return c.create_experiment(name, artifact_location=artifact_location(cfg, name))
