@@ -63,7 +63,9 @@ def test_spread_is_even():
 
 def test_record_groups_keeps_first_successes_in_attempt_order():
     g = gen.Group("x", TARGET_TASKS["task1"], gen.TARGET_STREAM, 1, 6)
-    got = gen.record_groups([g], 0, max_steps=320, workers=1, recorder=fake_record)["x"]
+    got, used = gen.record_groups([g], 0, max_steps=320, workers=1, recorder=fake_record)
+    got = got["x"]
+    assert used == {"x": 7}
     seeds = [t.meta["seed"] for t in got]
     # attempts 0..6 of group 1 in stream 1: seed 1010000 + a; a=4 fails (seed % 5 == 4) -> skip
     want = [s for s in (gen.episode_seed(0, 1, 1, a) for a in range(10)) if s % 5 != 4][:6]

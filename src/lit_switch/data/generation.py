@@ -21,6 +21,7 @@ import shutil
 import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,13 +111,21 @@ def _default_recorder():
 def _attempt(job):
     """Worker: record one episode; a Trajectory if every listed subtask completed, else None."""
     recorder, key, tasks, seed, max_steps, split = job
+    warnings.filterwarnings("ignore")  # gymnasium's passive checker warns on every env, per worker
     rec = (recorder or _default_recorder())(tasks, seed, max_steps=max_steps)
-    return key, (record_to_trajectory(rec, split) if rec.success else None)
+    if not rec.success:
+        return key, None
+    tr = record_to_trajectory(rec, split)
+    tr.meta["attempt"] = key[1]
+    return key, tr
 
 
 def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: int,
-                  recorder: Callable | None = None) -> dict[str, list[Trajectory]]:
+                  recorder: Callable | None = None) -> tuple[dict[str, list[Trajectory]], dict[str, int]]:
     """Record every group's ``count`` successful demos (first successes in attempt order).
+
+    Returns the kept demos and the attempts used per group (attempts beyond the last kept
+    success, recorded in the same round, are not counted).
 
     Attempts run in rounds over a process pool ('forkserver'; ``workers <= 1`` runs inline);
     each round re-tries the deficit with the next attempt numbers. A group that has not filled
@@ -171,7 +180,10 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
         if pool is not None:
             pool.terminate()
             pool.join()
-    return {g.name: kept(g) for g in groups}
+    out = {g.name: kept(g) for g in groups}
+    used = {g.name: 1 + max((t.meta["attempt"] for t in out[g.name]), default=next_attempt[g.name] - 1)
+            for g in groups}
+    return out, used
 
 
 def plan_groups(seed: int, play_demos: int, n_sets: int, target_demos: int, chains=()) -> list[Group]:
@@ -197,13 +209,28 @@ def ideal_indices(play: list[Trajectory]) -> dict[str, list[int]]:
 
 # ---- the whole dataset, written atomically ------------------------------------------------
 
+def expert_version() -> str:
+    """sha256 (16 hex) of the expert's sources: a changed expert makes a different dataset."""
+    import hashlib
+
+    import lit_switch.kitchen.expert as expert
+
+    h = hashlib.sha256()
+    for f in sorted(Path(expert.__file__).parent.glob("*.py")):
+        h.update(f.name.encode() + f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def dataset_spec(*, seed: int, play_demos: int, sets: int, max_steps: int, target_demos: int,
-                 chains=()) -> dict:
-    """Everything that determines the arrays (what the fingerprint hashes)."""
+                 chains=(), expert: str = "fake") -> dict:
+    """Everything that determines the arrays (what the fingerprint hashes).
+
+    ``expert`` names the recorder's version (``expert_version()`` for the real one).
+    """
     return {"format": FORMAT, "seed": seed, "play": {"demos": play_demos, "sets": sets,
             "max_steps": max_steps, "chains": [",".join(parse_sequence(c) if isinstance(c, str) else c)
                                                for c in chains]},
-            "targets": {"demos": target_demos}}
+            "targets": {"demos": target_demos}, "expert": expert}
 
 
 def check_out(out: Path, fp: str) -> bool:
@@ -242,7 +269,7 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
         raise UserError(f"seed={seed!r}: use an integer in 0..999999999")
     groups = plan_groups(seed, spec["play"]["demos"], spec["play"]["sets"], spec["targets"]["demos"],
                          spec["play"]["chains"])
-    got = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
+    got, used = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
                         recorder=recorder)
     play = [tr for g in groups if g.stream == PLAY_STREAM for tr in got[g.name]]
     splits: dict[str, list[Trajectory]] = {"play": play, "subtask_local": subtask_local(play, "play")}
@@ -264,7 +291,9 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
                                                 "steps": int(sum(len(play[i]) for i in idx))}
         manifest = {"fingerprint": fp, "preset": preset, "seed": seed, "spec": spec,
                     "sets": [",".join(g.tasks) for g in groups if g.stream == PLAY_STREAM],
-                    "splits": manifest_splits, "seconds": round(time.time() - t0, 1)}
+                    "splits": manifest_splits,
+                    "attempts": {"play": sum(v for k, v in used.items() if k.startswith("play/")),
+                                 "targets": sum(v for k, v in used.items() if k.startswith("targets-"))}, "seconds": round(time.time() - t0, 1)}
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1))
         if out.exists():
             out.rmdir()  # empty (check_out refused anything else)

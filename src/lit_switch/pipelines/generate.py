@@ -9,7 +9,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.config import project_root
-from lit_switch.data.generation import dataset_spec, generate_dataset
+from lit_switch.data.generation import dataset_spec, expert_version, generate_dataset
 
 
 def output_dir(cfg: DictConfig) -> Path:
@@ -30,7 +30,8 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
     d = cfg.data
     spec = dataset_spec(seed=int(cfg.seed), play_demos=int(d.play.demos), sets=int(d.play.sets),
                         max_steps=int(d.play.max_steps), target_demos=int(d.targets.demos),
-                        chains=list(OmegaConf.to_container(d.play.chains)))
+                        chains=list(OmegaConf.to_container(d.play.chains)),
+                        expert=expert_version() if recorder is None else getattr(recorder, "__name__", "custom"))
     out, made = generate_dataset(output_dir(cfg), spec, workers=workers(cfg), preset=str(cfg.preset),
                                  recorder=recorder)
     if made:
