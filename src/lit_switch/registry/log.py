@@ -57,12 +57,16 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
     ``tags`` (dataset fingerprint/path/split/task, preset, seed, ...) go on the model version and
     the run. Called only after a completed fit, so a failed run never leaves a version behind.
     """
+    import mlflow
     import mlflow.pytorch
 
     logging.getLogger("mlflow.pytorch").setLevel(logging.ERROR)  # its pickle caution, on every log
     ensure_store(cfg)
-    model = copy.deepcopy(module).cpu().eval()  # training goes on with the original if asked
+    # a detached CPU copy: components offer export(); any other module is deep-copied
+    model = module.export() if hasattr(module, "export") else copy.deepcopy(module).cpu().eval()
     name = registered_name(cfg, component)
+    # the logged model lands in the *active* experiment: make it the run's, not "Default"
+    mlflow.set_experiment(experiment_id=client(cfg).get_run(run_id).info.experiment_id)
     info = mlflow.pytorch.log_model(model, name=MODEL_ARTIFACT, run_id=run_id,
                                     registered_model_name=name, serialization_format="pickle",
                                     pip_requirements=pip_requirements(), await_registration_for=0)
