@@ -15,6 +15,7 @@ from lit_switch.kitchen.expert.transit import transit
 from lit_switch.kitchen.tasks import SUBTASKS, completions_from_object_qpos, validate_sequence
 
 NOISE_CORR = 0.5  # AR(1) coefficient of the action noise (0 = white)
+START_PAUSE = (3, 6)  # steps the expert waits at reset before moving (a human's reaction time)
 
 
 @dataclass
@@ -84,11 +85,31 @@ class _Recorder:
             self.reward_steps.setdefault(task, t)
         self.t += 1
 
-    def hold(self) -> None:
-        """Hold the current pose with the gripper open until the budget ends."""
+    def hold(self, n: int | None = None) -> None:
+        """Hold the current pose with the gripper open for n steps (None: until the end)."""
         p, r = self.ctrl.tool_pose()
-        while True:
+        k = 0
+        while n is None or k < n:
             self.step(self.ctrl.cartesian_action(p, r, OPEN, 0.03, 0.1, 0.05))
+            k += 1
+
+
+_ENV_CACHE: dict[tuple, object] = {}
+
+
+def _env_for(tasks: tuple[str, ...], max_steps: int):
+    """The env for (tasks, max_steps), reused across calls in this process (one at a time).
+
+    Building FrankaKitchen-v1 costs about as much as 100 env steps; reset() restores the full
+    MuJoCo state (mj_resetData + init_qpos), so reuse does not change any recorded array.
+    """
+    key = (tasks, max_steps)
+    if key not in _ENV_CACHE:
+        for old in _ENV_CACHE.values():
+            old.close()
+        _ENV_CACHE.clear()
+        _ENV_CACHE[key] = make_env(tasks, max_episode_steps=max_steps, terminate=False)
+    return _ENV_CACHE[key]
 
 
 def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
@@ -99,13 +120,14 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
     diversity comes from the expert's generator, seeded from ``seed``.
     """
     tasks = validate_sequence(tasks)
-    env = make_env(tasks, max_episode_steps=max_steps, terminate=False)
+    env = _env_for(tasks, max_steps)
     try:
         obs, _ = env.reset(seed=int(seed))
         rng = np.random.default_rng([int(seed), 7])
         rec = _Recorder(env, rng, noise, max_steps, obs["observation"])
         log: list = []
         try:
+            rec.hold(int(rng.integers(START_PAUSE[0], START_PAUSE[1] + 1)))
             prev = None
             for task in tasks:
                 plan = build_plan(task, rec.ctrl, rng)
@@ -116,8 +138,10 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
             rec.hold()
         except _EpisodeOver:
             pass
-    finally:
+    except BaseException:
+        _ENV_CACHE.clear()  # never reuse an env left mid-episode by an error
         env.close()
+        raise
     return _finish(rec, tasks, int(seed), log)
 
 
