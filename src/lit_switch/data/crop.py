@@ -19,7 +19,7 @@ def crop_bounds(t_r: int, subtask: str, length: int) -> tuple[int, int]:
 
     >>> crop_bounds(30, "microwave", 100)   # window (-25, 14): steps 5..44
     (5, 45)
-    >>> crop_bounds(10, "microwave", 30)    # clipped to the demo
+    >>> crop_bounds(20, "microwave", 30)    # clipped to the demo
     (0, 30)
     """
     pre, post = CROP_WINDOWS[subtask]

@@ -45,7 +45,7 @@ def demo_bounds(ends: np.ndarray) -> list[tuple[int, int]]:
     >>> demo_bounds(np.array([0, 0, 1, 0, 1, 0]))   # a trailing unmarked segment is a demo too
     [(0, 3), (3, 5), (5, 6)]
     """
-    stops = list(np.flatnonzero(ends) + 1)
+    stops = [int(i) + 1 for i in np.flatnonzero(ends)]
     if not stops or stops[-1] != len(ends):
         stops.append(len(ends))
     starts = [0] + stops[:-1]
