@@ -170,3 +170,19 @@ def test_manifest_counts_match(generated):
     man = json.loads((out / "manifest.json").read_text())
     assert man["splits"]["play"]["episodes"] == 14
     assert man["splits"]["play"]["steps"] == sum(len(t) for t in load_split(out, "play"))
+
+
+def test_failure_while_writing_leaves_no_folder(tmp_path, monkeypatch):
+    real = gen.write_minari
+    calls = {"n": 0}
+
+    def failing(*a, **kw):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise OSError("disk full")
+        return real(*a, **kw)
+
+    monkeypatch.setattr(gen, "write_minari", failing)
+    with pytest.raises(OSError, match="disk full"):
+        gen.generate_dataset(tmp_path / "out", SPEC, workers=1, recorder=fake_record)
+    assert list(tmp_path.iterdir()) == []

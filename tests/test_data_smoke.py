@@ -1,0 +1,30 @@
+"""The real expert end to end: `lit-switch data generate preset=smoke`, then stats (about 40 s)."""
+
+from __future__ import annotations
+
+import json
+
+from lit_switch.cli import main
+from lit_switch.data.store import load_split
+from lit_switch.kitchen.tasks import TARGET_TASKS
+
+
+def test_smoke_preset_end_to_end(tmp_path, capsys):
+    out = tmp_path / "smoke"
+    assert main(["data", "generate", "preset=smoke", f"out={out}", "workers=2"]) == 0
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["splits"]["play"]["episodes"] == 12 and man["splits"]["targets-task1"]["episodes"] == 2
+    play = load_split(out, "play")
+    for tr in play:   # every listed subtask rewarded, before step 280, and the tail cut
+        steps = tr.reward_steps()
+        assert set(tr.tasks) <= set(steps) and max(steps[t] for t in tr.tasks) < 280
+        assert len(tr) < tr.meta["recorded_steps"] == 320
+    assert set(TARGET_TASKS.values()) <= {tr.tasks for tr in play}
+    capsys.readouterr()
+    assert main(["data", "stats", str(out), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    sl = result["splits"]["subtask_local"]
+    assert sl["crops"] == 48 and 0 < sl["removed_share"] < 1
+    # a second run finds it complete and does nothing
+    assert main(["data", "generate", "preset=smoke", f"out={out}"]) == 0
+    assert "nothing to do" in capsys.readouterr().err
