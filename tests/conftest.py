@@ -6,6 +6,7 @@
   artifacts relative to the cwd); returns the ``<tmp>/mlruns`` folder. Artifacts and
   checkpoints land beside the DB (``lit_switch.registry.store.local_dir``).
 - ``smoke_cfg(*overrides)``: the resolved ``preset=smoke`` config with the progress bar off.
+- ``fake_dataset`` (session): a small generated-format dataset made with ``fake_recorder``.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import os
 import shutil
 from collections.abc import Callable
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from omegaconf import DictConfig
@@ -69,3 +71,37 @@ def smoke_cfg() -> Callable[..., DictConfig]:
         return load_config(["preset=smoke", "trainer.progress_bar=false", *overrides])
 
     return make
+
+
+def fake_recorder(tasks, seed, *, max_steps=320):
+    """A stand-in for ``kitchen.expert.record_episode`` (no MuJoCo): subtask k rewarded at step
+    25 + 40 k + seed % 5; smooth random-walk states and actions, every episode a success."""
+    import numpy as np
+
+    from lit_switch.kitchen.tasks import SUBTASKS
+
+    rng = np.random.default_rng(seed)
+    T = max_steps
+    comp = np.zeros((T, len(SUBTASKS)), dtype=bool)
+    steps = {}
+    for k, t in enumerate(tasks):
+        steps[t] = 25 + 40 * k + seed % 5
+        comp[steps[t], SUBTASKS.index(t)] = True
+    obs = np.cumsum(rng.normal(scale=0.02, size=(T + 1, 59)), axis=0).astype(np.float32)
+    return SimpleNamespace(
+        observations=obs, actions=np.tanh(rng.normal(size=(T, 9))).astype(np.float32),
+        rewards=comp.sum(1).astype(np.float32), completions=comp, object_state=obs[:, 18:39].copy(),
+        tasks=tuple(tasks), seed=seed, reward_steps=steps, success=True, held=False, length=T)
+
+
+@pytest.fixture(scope="session")
+def fake_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A generated-format dataset folder (manifest, Minari splits, npz cache) from ``fake_recorder``:
+    12 play demos over 6 sets, 2 target demos per task, 200 steps; about a second to make.
+    Pass it as ``out=<folder>`` to ``pretrain`` (an existing dataset is used as it is)."""
+    from lit_switch.data.generation import dataset_spec, generate_dataset
+
+    spec = dataset_spec(seed=0, play_demos=12, sets=6, max_steps=200, target_demos=2)
+    out, _ = generate_dataset(tmp_path_factory.mktemp("data") / "fake", spec, workers=1,
+                              preset="fake", recorder=fake_recorder)
+    return out

@@ -21,7 +21,7 @@ from pathlib import Path
 import lightning as L
 from omegaconf import DictConfig, OmegaConf
 
-from lit_switch.config import to_container
+from lit_switch.config import project_root, to_container
 from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS
 from lit_switch.pipelines.trainer import (
@@ -67,12 +67,29 @@ def check(cfg: DictConfig) -> list[str]:
     return names
 
 
-def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
-    """Generate the dataset if missing, read the split; return (trajectories, dataset tags)."""
-    from lit_switch.data.store import dataset_fingerprint, load_split
-    from lit_switch.pipelines.generate import generate
+def dataset_dir(cfg: DictConfig) -> Path:
+    """``out=`` if given, else ``<root>/<paths.data>/<preset>`` (where ``data generate`` writes)."""
+    if cfg.out:
+        return Path(str(cfg.out)).expanduser().resolve()
+    return (project_root() / str(cfg.paths.data) / str(cfg.preset)).resolve()
 
-    folder = Path(generate(cfg))
+
+def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
+    """Generate the dataset if missing, read the split; return (trajectories, dataset tags).
+
+    An existing folder with a manifest (or an ``out=`` D4RL / Minari file) is used as it is;
+    its fingerprint goes into the tags, so a version names the exact data it was trained on.
+    """
+    from lit_switch.data.store import MANIFEST, dataset_fingerprint, load_split
+
+    folder = dataset_dir(cfg)
+    if not (folder / MANIFEST).is_file() and not folder.is_file():
+        if global_rank(cfg) != 0:
+            raise UserError(f"rank {global_rank(cfg)} finds no dataset at {folder}: generate it before a multi-node run")
+        from lit_switch.pipelines.generate import generate
+
+        print(f"no dataset at {folder}: generating it (preset {cfg.preset})")
+        folder = Path(generate(cfg))
     task = cfg.task if cfg.dataset == "ideal" else None
     trajs = load_split(folder, str(cfg.dataset), task=task)
     tags = {"dataset_path": str(folder), "dataset_split": str(cfg.dataset), "task": str(task),
@@ -91,9 +108,9 @@ def run_key(cfg: DictConfig, name: str, data_tags: dict[str, str]) -> str:
 
 
 def _flat_params(cfg: DictConfig, name: str) -> dict[str, str]:
-    keep = {k: cfg[k] for k in ("seed", "preset", "dataset", "task", "data", "trainer")}
-    if name in cfg:
-        keep[name] = cfg[name]
+    keys = ("seed", "preset", "dataset", "task", "data", "trainer") + ((name,) if name in cfg else ())
+    keep = {k: OmegaConf.to_container(cfg[k], resolve=True) if OmegaConf.is_config(cfg[k]) else cfg[k]
+            for k in keys}
     out: dict[str, str] = {}
 
     def walk(prefix: str, node) -> None:
@@ -103,7 +120,7 @@ def _flat_params(cfg: DictConfig, name: str) -> dict[str, str]:
         else:
             out[f"cfg.{prefix}"] = str(node)[:500]
 
-    walk("", to_container(OmegaConf.create(keep)))
+    walk("", keep)
     return out
 
 
