@@ -1,5 +1,7 @@
 """KitchenDataModule: batch shapes per component, split, normaliser, demo mixing, determinism."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
@@ -51,7 +53,11 @@ def test_batch_shapes_and_loaders(component):
     for a, b in zip(val, list(dm.val_dataloader()), strict=True):  # the same val batches every pass
         assert all(torch.equal(a[k], b[k]) for k in a)
     key = next(iter(batches[0]))
-    assert not torch.equal(batches[0][key], list(loader)[0][key])  # the next epoch: fresh batches
+    second = list(loader)
+    assert not torch.equal(batches[0][key], second[0][key])  # the next epoch: fresh batches
+    resumed = dm_for(component)
+    resumed.trainer = SimpleNamespace(current_epoch=1)       # a run resumed at epoch 1
+    assert torch.equal(next(iter(resumed.train_dataloader()))[key], second[0][key])
 
 
 def test_windows_geometry_in_batches():

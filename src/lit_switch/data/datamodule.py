@@ -50,14 +50,20 @@ class FlatBuffer:
 
 
 class _BatchStream(IterableDataset):
-    """n_batches batches from make_batch(rng, source); seeded per (seed, rank, worker)."""
+    """n_batches batches from make_batch(rng) per pass; pass e seeded by (seed, rank, worker, e).
 
-    def __init__(self, make_batch: Callable[[np.random.Generator], dict], n_batches: int, seed: int, replay: bool):
+    Training streams number their passes from ``first_pass`` (the trainer's epoch when the
+    loader is built, so a resumed run draws the batches of the epoch it resumes at); every DDP
+    rank and loader worker gets its own stream. Validation streams (``replay``) draw the same
+    batches every pass.
+    """
+
+    def __init__(self, make_batch: Callable[[np.random.Generator], dict], n_batches: int, seed: int, replay: bool, first_pass: int = 0):
         self.make_batch = make_batch
         self.n_batches = n_batches
         self.seed = seed
-        self.replay = replay  # True: the same batches every pass (validation)
-        self._rng: np.random.Generator | None = None
+        self.replay = replay
+        self.next_pass = first_pass
 
     def __len__(self) -> int:
         return self.n_batches
@@ -67,12 +73,11 @@ class _BatchStream(IterableDataset):
         worker = 0 if info is None else info.id
         n = self.n_batches if info is None else len(range(worker, self.n_batches, info.num_workers))
         rank = torch.distributed.get_rank() if torch.distributed.is_available() and torch.distributed.is_initialized() else 0
-        if self.replay or self._rng is None:
-            # the stream continues across epochs (the rng lives on); each DDP rank and loader
-            # worker gets its own stream so they never train on the same batches
-            self._rng = np.random.default_rng([self.seed, rank, worker])
+        epoch = 0 if self.replay else self.next_pass
+        self.next_pass += 1  # in the worker process with persistent workers, else in this one
+        rng = np.random.default_rng([self.seed, rank, worker, epoch])
         for _ in range(n):
-            yield self.make_batch(self._rng)
+            yield self.make_batch(rng)
 
 
 class KitchenDataModule(L.LightningDataModule):
@@ -223,7 +228,9 @@ class KitchenDataModule(L.LightningDataModule):
         return DataLoader(stream, batch_size=None, num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
 
     def train_dataloader(self) -> DataLoader:
-        return self._loader(_BatchStream(self.train_batch, self.batches_per_epoch, self.seed, replay=False))
+        trainer = getattr(self, "trainer", None)
+        first = trainer.current_epoch if trainer is not None else 0
+        return self._loader(_BatchStream(self.train_batch, self.batches_per_epoch, self.seed, replay=False, first_pass=first))
 
     def val_dataloader(self) -> DataLoader | list:
         if self.val is None or self.val_batches == 0:
