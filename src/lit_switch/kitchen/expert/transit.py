@@ -4,6 +4,8 @@ Joint homing (shared notes, kitchen-expert-recipe.md, section 5) brings the arm 
 redundancy branch each plan was tuned in (after the kettle carry it sits in another one). Three
 transits use a Cartesian via instead: after the microwave (homing sweeps the forearm through the
 open door and pushes it back), and knob -> hinge (the joint path brushes the light-switch lever).
+After the hinge cabinet (last in the canonical order, so only in other orders) the same
+door push-back was seen, so it also leaves by a via.
 """
 
 from __future__ import annotations
@@ -33,7 +35,9 @@ def uses_via(prev: str | None, nxt: str) -> bool:
     """True for the transits that must stay in Cartesian space."""
     if prev is None:
         return False
-    return prev == "microwave" or (prev in KNOBS and nxt == "hinge cabinet")
+    if prev in ("microwave", "hinge cabinet"):  # open doors: homing would push them shut
+        return True
+    return prev in KNOBS and nxt == "hinge cabinet"
 
 
 def home(runner: Runner, nxt: Plan) -> int:
