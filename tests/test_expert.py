@@ -50,6 +50,7 @@ def test_via_rule() -> None:
     assert uses_via("microwave", "kettle")
     assert uses_via("bottom burner", "hinge cabinet")
     assert uses_via("top burner", "hinge cabinet")
+    assert uses_via("hinge cabinet", "light switch")  # only in non-canonical orders
     assert not uses_via("kettle", "bottom burner")
     assert not uses_via(None, "microwave")
 
