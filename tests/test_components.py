@@ -105,6 +105,8 @@ def test_agent_api_shapes_and_pickle_round_trip():
     assert d.distance(s, g).shape == (B,) and torch.allclose(d.distance(s, s), torch.zeros(B))
     assert mods["gcbc"].act(s, g).shape == (B, 9) and mods["gcbc"].act(s, g).abs().max() <= 1
     assert mods["bc"].act(s).shape == (B, 9)
+    assert torch.allclose(mods["bc"].act(s.double()), mods["bc"].act(s))  # float64 obs accepted
+    assert torch.allclose(vae.reconstruction_error(states.double(), actions.double()), err)
     p = mods["classifier"].score(s, g)
     assert p.shape == (B,) and ((p > 0) & (p < 1)).all()
 

@@ -50,8 +50,8 @@ class Component(L.LightningModule):
         return Normalizer(self.state_mean.cpu().numpy(), self.state_std.cpu().numpy())
 
     def normalize(self, states: Tensor) -> Tensor:
-        """(..., d) raw -> (..., d) normalised with the training statistics."""
-        return (states - self.state_mean) / self.state_std
+        """(..., d) raw -> (..., d) normalised with the training statistics (float32, like the buffers)."""
+        return (states.to(self.state_mean.dtype) - self.state_mean) / self.state_std
 
     def _shared_step(self, batch: dict[str, Tensor], stage: str) -> tuple[Tensor, dict[str, Tensor]]:
         raise NotImplementedError

@@ -98,7 +98,7 @@ class SkillVAE(Component):
     def encode(self, states: Tensor, actions: Tensor) -> tuple[Tensor, Tensor]:
         """q_phi(z | tau): states (B, H, d) or (B, H+1, d), actions (B, H, a) -> mean, log_std (B, z)."""
         H = actions.shape[1]
-        return self.encoder(self.normalize(states[:, :H]), actions)
+        return self.encoder(self.normalize(states[:, :H]), actions.to(self.state_mean.dtype))
 
     def decode(self, state: Tensor, z: Tensor) -> Tensor:
         """pi(a | s, z): state (B, d), z (B, z) -> action (B, a) (the mean)."""
@@ -116,6 +116,7 @@ class SkillVAE(Component):
         (default: hparam recon_z). Squared error summed over action dims, mean over the H steps.
         """
         H = actions.shape[1]
+        actions = actions.to(self.state_mean.dtype)
         s = self.normalize(states[:, :H])
         mu, log_std = self.encoder(s, actions)
         use_sample = self.hparams.recon_z == "sample" if sample is None else sample
