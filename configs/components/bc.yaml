@@ -1,6 +1,6 @@
 # BC baseline: GCBC's net without the goal (paper Sec. 4; sizes and optimiser as GCBC).
 bc:
-  max_steps: 8000         # optimiser steps (default preset); paper: as GCBC, 2M (presets/paper.yaml)
+  max_steps: 10000        # optimiser steps (default preset, ~9 ms each on one CPU thread); paper: as GCBC, 2M (presets/paper.yaml)
   batch_size: 256         # (s_t, a_t) pairs per batch
   lr: 5.0e-4              # Adam learning rate
   hidden: 400             # units per hidden layer

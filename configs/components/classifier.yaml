@@ -1,6 +1,6 @@
 # Skill-effectiveness classifier f(s, g) (paper Sec. 2.4.1, Algorithm 5; Table 7).
 classifier:
-  max_steps: 6000         # optimiser steps (default preset); paper: 200k (presets/paper.yaml)
+  max_steps: 15000        # optimiser steps (default preset, ~9 ms each on one CPU thread); paper: 200k (presets/paper.yaml)
   batch_size: 256         # (s, g, y) per batch: 1/3 positive, 1/3 buffer negative, 1/3 fake (Table 7)
   lr: 5.0e-4              # Adam learning rate (Table 7)
   hidden: 400             # units per hidden layer (Table 7)

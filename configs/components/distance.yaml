@@ -1,6 +1,6 @@
 # Contrastive distance for subgoal look-up (paper App. A.2, eq. 3; Table 7; FIST critic).
 distance:
-  max_steps: 2000         # optimiser steps (default preset); paper: 500 epochs (presets/paper.yaml)
+  max_steps: 4000         # optimiser steps (default preset, ~23 ms each on one CPU thread); paper: 500 epochs (presets/paper.yaml)
   batch_size: 1024        # anchor/positive pairs per batch; in-batch negatives (Table 7)
   lr: 1.0e-3              # Adam learning rate (FIST)
   embed_dim: 32           # dim of h(s) (Table 7)

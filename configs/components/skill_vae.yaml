@@ -1,6 +1,6 @@
 # Skill VAE + inverse skill dynamics (paper Sec. 2.2, eq. 1-2; Table 7; FIST code for the rest).
 skill_vae:
-  max_steps: 6000         # optimiser steps (default preset); paper: 200 epochs (presets/paper.yaml)
+  max_steps: 8000         # optimiser steps (default preset, ~48 ms each on one CPU thread); paper: 200 epochs (presets/paper.yaml)
   batch_size: 128         # windows per batch (Table 7)
   lr: 1.0e-3              # RAdam learning rate (FIST)
   z_dim: 10               # skill dimension (Table 7)
