@@ -16,6 +16,7 @@ from lit_switch.kitchen.tasks import SUBTASKS, completions_from_object_qpos, val
 
 NOISE_CORR = 0.5  # AR(1) coefficient of the action noise (0 = white)
 START_PAUSE = (3, 6)  # steps the expert waits at reset before moving (a human's reaction time)
+PLAN_RETRIES = 1  # a plan that ends without its reward is rebuilt from the scene and run again
 
 
 @dataclass
@@ -134,6 +135,14 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
                 kind = transit(rec, prev, plan)
                 log.append((task, kind, rec.t))
                 log.append((task, run_plan(plan, rec), rec.t))
+                for _ in range(PLAN_RETRIES):
+                    # e.g. a finger hit the bottom knob on the approach and the grasp missed;
+                    # fresh jitter, no transit (the plan's retreat left the arm in front).
+                    if rec.done(task):
+                        break
+                    plan = build_plan(task, rec.ctrl, rng)
+                    log.append((task, "retry", rec.t))
+                    log.append((task, run_plan(plan, rec), rec.t))
                 prev = task
             rec.hold()
         except _EpisodeOver:
