@@ -99,6 +99,14 @@ def test_short_chain_succeeds_and_holds() -> None:
     assert np.all(r.actions[sc + 15:, 7:] == 1.0)
 
 
+def test_blocked_knob_approach_is_retried() -> None:
+    # seed 1001: a finger hits the bottom knob on both approaches; the plan is rebuilt once
+    r = record_episode(("bottom burner",), 1001, max_steps=90)
+    kinds = [entry[1] for entry in r.info["log"]]
+    assert "retry" in kinds and ("approach", "abort") in r.info["log"][1][1]
+    assert r.success and 60 < r.reward_steps["bottom burner"] < 90
+
+
 def test_noncanonical_order_runs() -> None:
     r = record_episode(("slide cabinet", "light switch"), 0, max_steps=40)
     assert r.actions.shape == (40, 9)
