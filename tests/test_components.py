@@ -139,6 +139,15 @@ def test_trained_module_pickles_and_checkpoint_restores_normaliser(tmp_path):
     assert torch.allclose(m3.eval().act(s, s), m.eval().act(s, s))
 
 
+def test_goal_offset_picks_the_goal_column():
+    _, dm, m = small("skill_vae", "skill_vae.goal_offset=9")   # eq. 2 as printed: s_{t+H-1}
+    batch = dm.train_batch(np.random.default_rng(0))
+    seen = {}
+    m.prior.forward = lambda s, g: (seen.setdefault("g", g), (torch.zeros(len(g), 10),) * 2)[1]
+    m._shared_step(batch, "train")
+    assert torch.allclose(seen["g"], m.normalize(batch["states"][:, 9]))
+
+
 def test_bad_component_config_is_a_user_error():
     with pytest.raises(UserError, match="goal_offset"):
         small("skill_vae", "skill_vae.goal_offset=3")
