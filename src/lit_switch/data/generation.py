@@ -278,6 +278,9 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
             splits[g.name] = got[g.name]
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; the dataset should read like any folder
     try:
         (tmp / "cache").mkdir()
         manifest_splits: dict[str, dict] = {}
