@@ -76,10 +76,14 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
     commit = git_commit()
     if commit:
         tags["git_commit"] = commit
-    for k, v in tags.items():
-        c.set_model_version_tag(name, str(ver), k, str(v))
-    c.set_registered_model_alias(name, cfg.registry.alias, str(ver))
-    c.set_tag(run_id, REGISTERED_TAG, str(ver))
+    try:
+        for k, v in tags.items():
+            c.set_model_version_tag(name, str(ver), k, str(v))
+        c.set_registered_model_alias(name, cfg.registry.alias, str(ver))
+        c.set_tag(run_id, REGISTERED_TAG, str(ver))
+    except BaseException:
+        c.delete_model_version(name, str(ver))  # no untagged, unaliased version left behind
+        raise
     return ver
 
 
