@@ -186,3 +186,20 @@ def test_failure_while_writing_leaves_no_folder(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         gen.generate_dataset(tmp_path / "out", SPEC, workers=1, recorder=fake_record)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_minari_files_alone_give_the_cached_arrays(generated, tmp_path):
+    import shutil
+
+    out, _ = generated
+    copy = tmp_path / "nocache"
+    shutil.copytree(out, copy)
+    shutil.rmtree(copy / "cache")
+    for split in ("play", "subtask_local", "ideal-task2", "targets-task4"):
+        a, b = load_split(out, split), load_split(copy, split)
+        assert len(a) == len(b) > 0
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x.observations, y.observations)
+            np.testing.assert_array_equal(x.completions, y.completions)
+            assert x.tasks == y.tasks and x.meta["seed"] == y.meta["seed"]
+    assert load_split(copy, "subtask_local")[5].meta["offset"] == load_split(out, "subtask_local")[5].meta["offset"]

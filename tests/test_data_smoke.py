@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 from lit_switch.cli import main
 from lit_switch.data.store import load_split
 from lit_switch.kitchen.tasks import TARGET_TASKS
@@ -28,3 +30,14 @@ def test_smoke_preset_end_to_end(tmp_path, capsys):
     # a second run finds it complete and does nothing
     assert main(["data", "generate", "preset=smoke", f"out={out}"]) == 0
     assert "nothing to do" in capsys.readouterr().err
+
+
+def test_real_expert_attempt_is_deterministic():
+    from lit_switch.data.generation import _attempt
+
+    job = (None, ("g", 0), TARGET_TASKS["task2"], 12345, 320, "play")
+    (_, a), (_, b) = _attempt(job), _attempt(job)
+    assert (a is None) == (b is None)
+    if a is not None:
+        np.testing.assert_array_equal(a.observations, b.observations)
+        np.testing.assert_array_equal(a.actions, b.actions)
