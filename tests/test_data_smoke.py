@@ -7,8 +7,9 @@ import json
 import numpy as np
 
 from lit_switch.cli import main
+from lit_switch.data.minari_io import first_completions
 from lit_switch.data.store import load_split
-from lit_switch.kitchen.tasks import TARGET_TASKS
+from lit_switch.kitchen.tasks import SUBTASKS, TARGET_TASKS, completions_from_object_qpos
 
 
 def test_smoke_preset_end_to_end(tmp_path, capsys):
@@ -22,6 +23,10 @@ def test_smoke_preset_end_to_end(tmp_path, capsys):
         assert set(tr.tasks) <= set(steps) and max(steps[t] for t in tr.tasks) < 280
         assert len(tr) < tr.meta["recorded_steps"] == 320
     assert set(TARGET_TASKS.values()) <= {tr.tasks for tr in play}
+    for tr in play:   # the readers' recovery of reward steps from object qpos agrees with the env
+        rec = first_completions(completions_from_object_qpos(tr.observations[:, 18:39]))
+        got = {s: int(np.flatnonzero(rec[:, j])[0]) for j, s in enumerate(SUBTASKS) if rec[:, j].any()}
+        assert {s: got.get(s) for s in tr.tasks} == {s: tr.reward_steps()[s] for s in tr.tasks}
     capsys.readouterr()
     assert main(["data", "stats", str(out), "--json"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
