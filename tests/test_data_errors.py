@@ -32,7 +32,7 @@ def test_bad_chain_is_refused_before_any_work(tmp_path, capsys, chain, words):
 def test_out_holding_another_dataset(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
-    (out / "manifest.json").write_text(json.dumps({"fingerprint": "0123", "preset": "x", "seed": 9}))
+    (out / "manifest.json").write_text(json.dumps({"fingerprint": "0123", "config_fingerprint": "0123", "preset": "x", "seed": 9}))
     msg = run(capsys, "data", "generate", "preset=smoke", f"out={out}")
     assert "holds a different dataset" in msg and "out=" in msg and "delete" in msg
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]

@@ -139,6 +139,9 @@ def test_rerun_is_a_no_op_and_other_dataset_refused(generated):
     other = {**SPEC, "seed": 4}
     with pytest.raises(UserError, match="holds a different dataset"):
         gen.generate_dataset(out, other, workers=1, recorder=fake_record)
+    # same config, another expert version: kept, with a note
+    assert gen.generate_dataset(out, {**SPEC, "expert": "v2"}, workers=1) == (out, False)
+    assert (out / "manifest.json").stat().st_mtime_ns == before
 
 
 def test_interrupted_run_leaves_nothing_complete(tmp_path):

@@ -233,8 +233,17 @@ def dataset_spec(*, seed: int, play_demos: int, sets: int, max_steps: int, targe
             "targets": {"demos": target_demos}, "expert": expert}
 
 
-def check_out(out: Path, fp: str) -> bool:
-    """True when ``out`` already holds this dataset; UserError when it holds something else."""
+def config_fingerprint(spec: dict) -> str:
+    """The fingerprint of the config alone (the spec without the expert's version)."""
+    return fingerprint({k: v for k, v in spec.items() if k != "expert"})
+
+
+def check_out(out: Path, spec: dict) -> bool:
+    """True when ``out`` already holds this config's dataset; UserError when it holds another.
+
+    A folder made from the same config by another expert version is kept (a note on stderr
+    says so and how to regenerate): the config matches, only the code moved on.
+    """
     if not out.exists():
         return False
     if not out.is_dir():
@@ -245,10 +254,14 @@ def check_out(out: Path, fp: str) -> bool:
             raise UserError(f"out={out} exists but holds no {MANIFEST} (not a complete dataset): "
                             "delete the folder or choose another out=...")
         return False
-    if man.get("fingerprint") != fp:
-        raise UserError(f"out={out} holds a different dataset (fingerprint {man.get('fingerprint')}, "
-                        f"preset {man.get('preset')}, seed {man.get('seed')}; this config gives {fp}): "
+    cfp = config_fingerprint(spec)
+    if man.get("config_fingerprint") != cfp:
+        raise UserError(f"out={out} holds a different dataset (config fingerprint {man.get('config_fingerprint')}, "
+                        f"preset {man.get('preset')}, seed {man.get('seed')}; this config gives {cfp}): "
                         "choose another out=... or delete the folder")
+    if man.get("fingerprint") != fingerprint(spec):
+        print(f"note: {out} was made by expert version {man.get('spec', {}).get('expert')} (now "
+              f"{spec.get('expert')}); delete the folder to regenerate it with this expert", file=sys.stderr)
     return True
 
 
@@ -261,7 +274,7 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
     """
     out = Path(out).resolve()
     fp = fingerprint(spec)
-    if check_out(out, fp):
+    if check_out(out, spec):
         return out, False
     t0 = time.time()
     seed = spec["seed"]
@@ -292,7 +305,7 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
         for task, idx in ideal_indices(play).items():
             manifest_splits[f"ideal-{task}"] = {"of": "play", "indices": idx, "episodes": len(idx),
                                                 "steps": int(sum(len(play[i]) for i in idx))}
-        manifest = {"fingerprint": fp, "preset": preset, "seed": seed, "spec": spec,
+        manifest = {"fingerprint": fp, "config_fingerprint": config_fingerprint(spec), "preset": preset, "seed": seed, "spec": spec,
                     "sets": [",".join(g.tasks) for g in groups if g.stream == PLAY_STREAM],
                     "splits": manifest_splits,
                     "attempts": {"play": sum(v for k, v in used.items() if k.startswith("play/")),

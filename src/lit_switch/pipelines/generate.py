@@ -37,5 +37,5 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
     if made:
         print(f"wrote {out} (MINARI_DATASETS_PATH={out}; `lit-switch data stats {out}`)")
     else:
-        print(f"{out} already holds this dataset: nothing to do", file=sys.stderr)
+        print(f"{out} already holds the dataset of this config: nothing to do", file=sys.stderr)
     return out
