@@ -6,17 +6,17 @@ data:
   targets:
     demos: 10
 # Training at Table 7's scale. Epoch counts become steps with 1 epoch = N / batch_size steps,
-# N = 137k transitions (the size of the FIST kitchen data, which our 600-demo play data
-# matches to within ~10%: see docs/training.md): skill VAE 200 epochs x 137k / 128 = 214k steps;
-# distance 500 epochs x 137k / 1024 = 67k steps. GCBC 2M and classifier 200k are steps already;
-# BC is trained like GCBC. Days of CPU time: a GPU run (trainer.accelerator=gpu) is the intent.
+# N = 99,250 transitions (the default subtask_local split: 2400 crops of the 600 play demos;
+# see docs/training.md): skill VAE 200 epochs x 99,250 / 128 = 155k steps; distance 500 epochs
+# x 99,250 / 1024 = 48.5k steps. GCBC 2M and classifier 200k are steps already; BC is trained
+# like GCBC. Days of CPU time: a GPU run (trainer.accelerator=gpu) is the intent.
 trainer:
   log_every_n_steps: 200       # curve resolution (steps)
   checkpoint_every_n_steps: 5000  # resumable every 5k steps
 skill_vae:
-  max_steps: 214000            # 200 epochs (Table 7)
+  max_steps: 155000            # 200 epochs (Table 7)
 distance:
-  max_steps: 67000             # 500 epochs (Table 7)
+  max_steps: 48500             # 500 epochs (Table 7)
 gcbc:
   max_steps: 2000000           # 2M steps (Table 7)
 bc:
