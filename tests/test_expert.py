@@ -100,11 +100,12 @@ def test_short_chain_succeeds_and_holds() -> None:
 
 
 def test_blocked_knob_approach_is_retried() -> None:
-    # seed 1001: a finger hits the bottom knob on both approaches; the plan is rebuilt once
-    r = record_episode(("bottom burner",), 1001, max_steps=90)
+    # seed 1001: a finger hits the bottom knob on both approaches, the roll misses, and the
+    # plan is rebuilt once from the scene
+    r = record_episode(("bottom burner",), 1001, max_steps=120)
     kinds = [entry[1] for entry in r.info["log"]]
-    assert "retry" in kinds and ("approach", "abort") in r.info["log"][1][1]
-    assert r.success and 60 < r.reward_steps["bottom burner"] < 90
+    assert "retry" in kinds
+    assert r.success and 80 < r.reward_steps["bottom burner"] < 120
 
 
 def test_noncanonical_order_runs() -> None:

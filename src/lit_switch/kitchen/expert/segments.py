@@ -14,7 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
-from lit_switch.kitchen.expert.controller import OPEN, ToolController
+from lit_switch.kitchen.expert.controller import ToolController
 
 STALL_GAIN = 0.0015  # the last errors must beat the earlier best by 1.5 mm, or the move stalls
 ROT_ERR_WEIGHT = 0.05  # metres per unit of Frobenius rotation error in the stall signal
@@ -233,12 +233,9 @@ def run_plan(plan: Plan, runner: Runner) -> list[tuple[str, str]]:
             status, err = run_move(seg, runner, plan.task, plan.extra)
             log.append((seg.role or "move", status))
             blocked = seg.role == "approach" and status == "stall" and err > BLOCKED
-            if blocked and retried and plan.grip == OPEN:
-                # Still blocked after the retry: a grasp from here would miss. Give up so that
-                # the episode rebuilds the plan (record_episode's plan retry).
-                log.append(("approach", "abort"))
-                return log
-            if (blocked and not retried and i > 0 and isinstance(segs[i - 1], Move)):
+            # (Aborting a grasp that is still blocked after this retry was tried and made
+            # chains worse: the grasp usually catches the knob anyway; see docs/expert.md.)
+            if blocked and not retried and i > 0 and isinstance(segs[i - 1], Move):
                 retried = True
                 pre = segs[i - 1]
                 jit = runner.rng.uniform(-pre.jitter, pre.jitter, 3) if pre.jitter else 0.0
