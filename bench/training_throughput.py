@@ -9,13 +9,15 @@ For each of the five components, on the same data, net, optimiser and batch size
 - bare: a plain loop ``loss = module._shared_step(batch); zero_grad; backward; step`` over
   batches drawn beforehand and held in memory (no sampling, logging or callbacks).
 
-Both are timed over the same number of optimiser steps after ``--warmup`` steps, by process
-CPU time (``time.process_time``; a busy machine slows both sides alike) and by wall time, and
-alternated ``--repeats`` times (best of each kept). Also timed: the sampler alone
+Both are timed over the same number of optimiser steps after ``--warmup`` steps, in
+alternating blocks of ``--block`` steps (the bare loop runs between two Lightning blocks, from
+a callback) so that both see the same machine load, by process CPU time
+(``time.process_time``) and by wall time. Also timed: the sampler alone
 (``dm.train_batch`` batches/s) against the rate Lightning consumes batches (target >= 10x),
 and the peak resident memory (``resource.getrusage``). Prints a table and, as the LAST line, one
 JSON object: name, value (Lightning samples/s, all components together), baseline (bare
-samples/s), ratio, target (0.9), per-component ratios, sampler ratios, peak_rss_mib.
+samples/s), ratio, target (0.9), per-component ratios, sampler ratios, peak_rss_mib, and the
+default preset's training time extrapolated from the measured Lightning rates.
 
     .venv/bin/python bench/training_throughput.py [--steps 300] [--data data/default] [--threads 2]
 
@@ -73,20 +75,45 @@ def load_data(path: str | None) -> tuple[list[Trajectory], str]:
     return synthetic(), "synthetic (2400 x 60 steps)"
 
 
-class StepTimer(L.Callback):
-    """CPU and wall time of training steps warmup..end (batch fetch included: the pipeline)."""
+class PairedTimer(L.Callback):
+    """Times the Lightning fit in blocks of ``block`` steps and runs, between blocks, ``block``
+    steps of the bare loop on its own copy of the net, timed apart: both sides see the same
+    machine load (other processes on a shared 2-core machine swing timings by 10x)."""
 
-    def __init__(self, warmup: int) -> None:
-        self.warmup = warmup
-        self.t0: tuple[float, float] | None = None
-        self.t1: tuple[float, float] | None = None
+    def __init__(self, bare_step, warmup: int, block: int) -> None:
+        self.bare_step = bare_step
+        self.warmup, self.block = warmup, block
+        self.mark: tuple[float, float] | None = None
+        self.lightning = [0.0, 0.0]  # cpu, wall
+        self.bare = [0.0, 0.0]
+        self.steps = 0
+
+    def _now(self) -> tuple[float, float]:
+        return time.process_time(), time.perf_counter()
+
+    def _close_block(self) -> None:
+        now = self._now()
+        self.lightning[0] += now[0] - self.mark[0]
+        self.lightning[1] += now[1] - self.mark[1]
+        self.steps += self.block
 
     def on_train_batch_start(self, trainer, *args) -> None:
-        if trainer.global_step == self.warmup and self.t0 is None:
-            self.t0 = (time.process_time(), time.perf_counter())
+        step = trainer.global_step
+        if step < self.warmup or (step - self.warmup) % self.block:
+            return
+        if self.mark is not None:
+            self._close_block()
+        t0 = self._now()
+        for _ in range(self.block):
+            self.bare_step()
+        t1 = self._now()
+        self.bare[0] += t1[0] - t0[0]
+        self.bare[1] += t1[1] - t0[1]
+        self.mark = self._now()
 
     def on_train_end(self, trainer, *args) -> None:
-        self.t1 = (time.process_time(), time.perf_counter())
+        if self.mark is not None and (trainer.global_step - self.warmup) % self.block == 0:
+            self._close_block()
 
 
 def _optimizer(module: L.LightningModule) -> torch.optim.Optimizer:
@@ -98,38 +125,40 @@ def _optimizer(module: L.LightningModule) -> torch.optim.Optimizer:
     return opt
 
 
-def run_lightning(name: str, cfg, dm, steps: int, warmup: int, store: Path) -> dict:
-    L.seed_everything(0, verbose=False)
-    model = build_component(name, cfg, dm)
-    cfg[name].max_steps = warmup + steps
-    timer = StepTimer(warmup)
-    logger = make_logger(cfg, f"sqlite:///{store / 'mlflow.db'}", None, run_name=f"bench-{name}", tags={})
-    trainer = build_trainer(cfg, name, store / "ckpt" / name, logger, [timer])
-    trainer.fit(model, datamodule=dm)
-    cpu, wall = timer.t1[0] - timer.t0[0], timer.t1[1] - timer.t0[1]
-    bs = dm.batch_size
-    return {"cpu_s": cpu, "wall_s": wall, "sps": bs * steps / cpu, "sps_wall": bs * steps / wall,
-            "steps_per_s": steps / cpu, "batch_size": bs}
-
-
-def run_bare(name: str, cfg, dm, steps: int, warmup: int) -> dict:
+def bare_loop(name: str, cfg, dm, n_batches: int = 50):
+    """One step of the bare PyTorch loop: same net class, init seed, optimiser and batch size;
+    batches drawn beforehand and held in memory."""
     L.seed_everything(0, verbose=False)
     model = build_component(name, cfg, dm)
     model.train()
     opt = _optimizer(model)
     rng = np.random.default_rng(0)
-    batches = [dm.train_batch(rng) for _ in range(min(50, steps))]  # in memory before timing
-    t0 = None
-    for i in range(warmup + steps):
-        if i == warmup:
-            t0 = (time.process_time(), time.perf_counter())
-        loss, _ = model._shared_step(batches[i % len(batches)], "train")
+    batches = [dm.train_batch(rng) for _ in range(n_batches)]
+    i = [0]
+
+    def step() -> None:
+        loss, _ = model._shared_step(batches[i[0] % n_batches], "train")
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
-    cpu, wall = time.process_time() - t0[0], time.perf_counter() - t0[1]
-    bs = dm.batch_size
-    return {"cpu_s": cpu, "wall_s": wall, "sps": bs * steps / cpu, "sps_wall": bs * steps / wall}
+        i[0] += 1
+
+    return step
+
+
+def run_pair(name: str, cfg, dm, steps: int, warmup: int, block: int, store: Path) -> dict:
+    """The Lightning fit of ``name`` with the bare loop interleaved in blocks (PairedTimer)."""
+    timer = PairedTimer(bare_loop(name, cfg, dm), warmup, block)
+    L.seed_everything(0, verbose=False)
+    model = build_component(name, cfg, dm)
+    cfg[name].max_steps = warmup + steps
+    logger = make_logger(cfg, f"sqlite:///{store / 'mlflow.db'}", None, run_name=f"bench-{name}", tags={})
+    trainer = build_trainer(cfg, name, store / "ckpt" / name, logger, [timer])
+    trainer.fit(model, datamodule=dm)
+    bs, n = dm.batch_size, timer.steps
+    (lc, lw), (bc, bw) = timer.lightning, timer.bare
+    return {"steps": n, "batch_size": bs, "lightning_sps": bs * n / lc, "bare_sps": bs * n / bc,
+            "lightning_sps_wall": bs * n / lw, "bare_sps_wall": bs * n / bw, "steps_per_s": n / lc}
 
 
 def run_sampler(dm, n: int) -> float:
@@ -146,7 +175,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=200, help="timed optimiser steps per side")
     ap.add_argument("--warmup", type=int, default=20, help="untimed steps first")
-    ap.add_argument("--repeats", type=int, default=2, help="alternations of bare and Lightning (best kept)")
+    ap.add_argument("--block", type=int, default=20, help="steps per timed block (the sides alternate)")
     ap.add_argument("--data", default=None, help="dataset (default: data/default, else synthetic)")
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: trainer.num_threads)")
     ap.add_argument("--components", default=",".join(COMPONENTS))
@@ -162,29 +191,26 @@ def main() -> None:
         torch.set_num_threads(threads)
     trajs, source = load_data(args.data)
     names = args.components.split(",")
+    default_steps = {n: cfg[n].max_steps for n in names}
     rows, total = {}, {"l": 0.0, "b": 0.0, "n": 0.0}
     with tempfile.TemporaryDirectory() as tmp:
         store = Path(tmp)
         for name in names:
             dm = datamodule_for(name, cfg, trajs)  # built once: its sampler state is per-iterator
-            best_l, best_b = None, None
-            for _ in range(args.repeats):
-                b = run_bare(name, cfg, dm, args.steps, args.warmup)
-                lt = run_lightning(name, cfg, dm, args.steps, args.warmup, store)
-                best_b = b if best_b is None or b["sps"] > best_b["sps"] else best_b
-                best_l = lt if best_l is None or lt["sps"] > best_l["sps"] else best_l
+            r = run_pair(name, cfg, dm, args.steps, args.warmup, args.block, store)
             sampler = run_sampler(dm, 200)
-            rows[name] = {"lightning_sps": round(best_l["sps"], 1), "bare_sps": round(best_b["sps"], 1),
-                          "ratio": round(best_l["sps"] / best_b["sps"], 3),
-                          "ratio_wall": round(best_l["sps_wall"] / best_b["sps_wall"], 3),
-                          "batch_size": best_l["batch_size"],
+            rows[name] = {"lightning_sps": round(r["lightning_sps"], 1), "bare_sps": round(r["bare_sps"], 1),
+                          "ratio": round(r["lightning_sps"] / r["bare_sps"], 3),
+                          "ratio_wall": round(r["lightning_sps_wall"] / r["bare_sps_wall"], 3),
+                          "batch_size": r["batch_size"], "steps": r["steps"],
                           "sampler_batches_s": round(sampler, 1),
-                          "consumed_batches_s": round(best_l["steps_per_s"], 1),
-                          "sampler_ratio": round(sampler / best_l["steps_per_s"], 1)}
-            n = best_l["batch_size"] * args.steps
+                          "consumed_batches_s": round(r["steps_per_s"], 1),
+                          "sampler_ratio": round(sampler / r["steps_per_s"], 1),
+                          "default_preset_min": round(int(default_steps[name]) / r["steps_per_s"] / 60, 1)}
+            n = r["batch_size"] * r["steps"]
             total["n"] += n
-            total["l"] += n / best_l["sps"]
-            total["b"] += n / best_b["sps"]
+            total["l"] += n / r["lightning_sps"]
+            total["b"] += n / r["bare_sps"]
             print(f"{name:10s} lightning {rows[name]['lightning_sps']:9.1f} samples/s  bare {rows[name]['bare_sps']:9.1f}"
                   f"  ratio {rows[name]['ratio']:.3f} (wall {rows[name]['ratio_wall']:.3f})"
                   f"  sampler {sampler:8.1f} batches/s = {rows[name]['sampler_ratio']:.1f}x consumption", flush=True)
@@ -195,7 +221,9 @@ def main() -> None:
            "min_ratio": min(r["ratio"] for r in rows.values()),
            "ratios": {k: r["ratio"] for k, r in rows.items()},
            "sampler_ratios": {k: r["sampler_ratio"] for k, r in rows.items()}, "sampler_target": SAMPLER_TARGET,
-           "components": rows, "peak_rss_mib": round(peak, 1), "threads": threads, "steps": args.steps,
+           "components": rows,
+           "default_preset_train_min": round(sum(r["default_preset_min"] for r in rows.values()), 1),
+           "peak_rss_mib": round(peak, 1), "threads": threads, "steps": args.steps,
            "data": source, "episodes": len(trajs)}
     print(json.dumps(out))
 

@@ -6,7 +6,7 @@ trainer:
   strategy: auto              # auto | ddp | ddp_spawn | ... (trainer.strategy=ddp trainer.devices=2)
   num_nodes: 1                # machines; multi-node is the same command on each with MASTER_ADDR etc.
   precision: 32-true          # Lightning precision (32-true | bf16-mixed | 16-mixed on GPU)
-  num_threads: 2              # torch.set_num_threads for one process; 0 = torch's default (DDP divides the cores itself)
+X
   log_every_n_steps: 50       # how often train/* metrics reach MLflow
   progress_bar: true          # Lightning's progress bar on the terminal
   checkpoint_every_n_steps: 500  # a resumable last.ckpt this often (under <mlruns>/checkpoints/)

@@ -39,7 +39,12 @@ class RegisterOnFitEnd(Callback):
 
 
 def set_threads(cfg: DictConfig) -> None:
-    """``torch.set_num_threads(trainer.num_threads)`` when positive (2 measured best on 2 cores)."""
+    """``torch.set_num_threads(trainer.num_threads)`` when positive.
+
+    1 is the default: the nets are small (batch 128-1024, 400-unit MLPs), and with 2 intra-op
+    threads on a 2-core machine shared with anything else every op waits at OpenMP's barrier
+    for a descheduled thread (bench/training_throughput.py: 10x slower; docs/training.md).
+    """
     n = int(cfg.trainer.num_threads)
     if n > 0:
         torch.set_num_threads(n)
