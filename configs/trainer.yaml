@@ -6,7 +6,8 @@ trainer:
   strategy: auto              # auto | ddp | ddp_spawn | ... (trainer.strategy=ddp trainer.devices=2)
   num_nodes: 1                # machines; multi-node is the same command on each with MASTER_ADDR etc.
   precision: 32-true          # Lightning precision (32-true | bf16-mixed | 16-mixed on GPU)
-X
+  num_threads: 1              # torch.set_num_threads per process; 1 measured 10x faster than 2 on a busy 2-core machine
+                              # (docs/training.md); 0 = torch's default (DDP divides the cores itself)
   log_every_n_steps: 50       # how often train/* metrics reach MLflow
   progress_bar: true          # Lightning's progress bar on the terminal
   checkpoint_every_n_steps: 500  # a resumable last.ckpt this often (under <mlruns>/checkpoints/)
