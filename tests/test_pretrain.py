@@ -98,6 +98,14 @@ def test_smoke_pretrain_registers_all_five_loadable_in_a_fresh_python(mlflow_sto
     assert [(r["version"], r["aliases"]) for r in gcbc] == [(1, []), (2, ["pretrained"])]
 
 
+def test_ideal_dataset_of_a_task(mlflow_store, smoke_cfg, fake_dataset):
+    res = P.pretrain(_cfg(smoke_cfg, fake_dataset, "dataset=ideal", "task=task1", "components=[bc]"))
+    man = json.loads((fake_dataset / "manifest.json").read_text())
+    tags = client(smoke_cfg()).get_run(res[0]["run_id"]).data.tags
+    assert (tags["dataset_split"], tags["task"]) == ("ideal", "task1")
+    assert int(tags["episodes"]) == man["splits"]["ideal-task1"]["episodes"] < man["splits"]["play"]["episodes"]
+
+
 class _FailAt(L.Callback):
     """Raises after optimiser step ``step`` (an interruption; its last.ckpt is at step 10)."""
 
