@@ -56,7 +56,7 @@ def test_every_config_section_instantiates(name):
 @pytest.mark.parametrize("name", NAMES)
 def test_few_step_fit_logs_metrics(name):
     _, dm, m = small(name)
-    trainer = L.Trainer(max_steps=5, accelerator="cpu", logger=False, enable_checkpointing=False,
+    trainer = L.Trainer(max_steps=5, accelerator="cpu", logger=False, enable_checkpointing=False, log_every_n_steps=1,
                         enable_progress_bar=False, enable_model_summary=False)
     trainer.fit(m, dm)
     assert trainer.global_step == 5

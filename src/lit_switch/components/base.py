@@ -67,7 +67,10 @@ class Component(L.LightningModule):
 
     def training_step(self, batch: dict[str, Tensor], batch_idx: int) -> Tensor:
         loss, metrics = self._shared_step(batch, "train")
-        self._log_metrics({"loss": loss, **metrics}, "train", len(next(iter(batch.values()))))
+        # train/* metrics reach the logger only every trainer.log_every_n_steps; logging them
+        # on the other steps is pure per-step overhead (about 1 ms of Lightning bookkeeping).
+        if self._trainer is None or self.trainer._logger_connector.should_update_logs:
+            self._log_metrics({"loss": loss, **metrics}, "train", len(next(iter(batch.values()))))
         return loss
 
     def validation_step(self, batch: dict[str, Tensor], batch_idx: int) -> Tensor:
