@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import ctypes.util
 import os
 import warnings
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
+# Nothing here renders. MUJOCO_GL=osmesa makes `import mujoco` fail outright where libOSMesa is
+# missing (a fresh machine), so only pick it, for later rendering, where the library exists.
+if "MUJOCO_GL" not in os.environ and ctypes.util.find_library("OSMesa"):
+    os.environ["MUJOCO_GL"] = "osmesa"
 
 # Layout of the 59-d FrankaKitchen-v1 observation (see shared notes, kitchen-env.md).
 ROBOT_QPOS = slice(0, 9)
