@@ -20,7 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from lit_switch.data.minari_io import first_completions
+from lit_switch.data.minari_io import first_completions, open_hdf5
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.kitchen.env import OBJECT_QPOS, OBS_DIM, ROBOT_QPOS
@@ -77,11 +77,7 @@ def to_trajectory(rows: np.ndarray, actions: np.ndarray, source: str, index: int
 def read_d4rl(path: str | Path) -> list[Trajectory]:
     """Every demo of a D4RL kitchen hdf5 (demos of fewer than 2 rows are skipped)."""
     path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise UserError(f"cannot open {path} ({str(e).splitlines()[0]}): the file is truncated or not "
-                        "HDF5; re-download it") from None
+    f = open_hdf5(path, "re-download it")
     with f:
         missing = [k for k in REQUIRED if k not in f]
         if missing:

@@ -128,14 +128,19 @@ def first_completions(within: np.ndarray) -> np.ndarray:
     return out
 
 
+def open_hdf5(path: Path, fix: str) -> h5py.File:
+    """Open an hdf5 file for reading; a truncated or non-HDF5 file is a one-line UserError."""
+    try:
+        return h5py.File(path, "r")
+    except OSError as e:
+        raise UserError(f"cannot open {path} ({str(e).splitlines()[0]}): the file is truncated or not "
+                        f"HDF5; {fix}") from None
+
+
 def read_minari(ref: str | Path) -> list[Trajectory]:
     """Read every episode of a Minari dataset (ours or ``D4RL/kitchen/*-v2``)."""
     path = resolve_minari(ref)
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise UserError(f"cannot open {path} ({str(e).splitlines()[0]}): the file is truncated or not "
-                        "HDF5; regenerate or re-download it") from None
+    f = open_hdf5(path, "regenerate or re-download it")
     out = []
     with f:
         names = sorted((k for k in f.keys() if k.startswith("episode_")), key=lambda k: int(k[8:]))
