@@ -153,3 +153,18 @@ def test_bad_component_config_is_a_user_error():
         small("skill_vae", "skill_vae.goal_offset=3")
     with pytest.raises(UserError, match="unknown component"):
         build_component("vae", load_config([]), None)
+
+
+def _fit_params(name: str, seed: int) -> dict[str, torch.Tensor]:
+    L.seed_everything(seed, verbose=False)  # what pipelines.pretrain does before building
+    cfg, dm, m = small(name, f"seed={seed}")
+    L.Trainer(max_steps=8, accelerator="cpu", logger=False, enable_checkpointing=False,
+              enable_progress_bar=False, enable_model_summary=False).fit(m, dm)
+    return {k: v.clone() for k, v in m.state_dict().items()}
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_a_seed_fixes_a_cpu_training_run(name):
+    a, b, c = _fit_params(name, 0), _fit_params(name, 0), _fit_params(name, 1)
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert any(not torch.equal(a[k], c[k]) for k in a if a[k].is_floating_point())
