@@ -28,11 +28,12 @@ warnings.filterwarnings("ignore")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from lit_switch.config import project_root  # noqa: E402
+from lit_switch.config import load_config  # noqa: E402
 from lit_switch.data.crop import crop_bounds  # noqa: E402
 from lit_switch.data.store import load_split  # noqa: E402
 from lit_switch.data.trajectory import state_view  # noqa: E402
 from lit_switch.kitchen.tasks import TARGET_TASKS  # noqa: E402
+from lit_switch.pipelines.generate import output_dir  # noqa: E402
 from lit_switch.registry.load import load_component  # noqa: E402
 
 H = 10
@@ -93,7 +94,7 @@ def check_task(task: str, demos, models, mean_action: torch.Tensor, view: str) -
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--alias", default="pretrained")
-    ap.add_argument("--data", default=str(project_root() / "data" / "default"))
+    ap.add_argument("--data", default=str(output_dir(load_config([]))), help="dataset folder (default: the default preset's)")
     args = ap.parse_args()
     models = {c: load_component(c, alias=args.alias) for c in ("skill_vae", "distance", "gcbc", "bc", "classifier")}
     view = models["gcbc"].hparams.get("state_view", "positions")

@@ -16,12 +16,11 @@ import json
 import os
 import shutil
 import time
-from pathlib import Path
 
 import lightning as L
 from omegaconf import DictConfig, OmegaConf
 
-from lit_switch.config import project_root, to_container
+from lit_switch.config import to_container
 from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS
 from lit_switch.pipelines.trainer import (
@@ -67,13 +66,6 @@ def check(cfg: DictConfig) -> list[str]:
     return names
 
 
-def dataset_dir(cfg: DictConfig) -> Path:
-    """``out=`` if given, else ``<root>/<paths.data>/<preset>`` (where ``data generate`` writes)."""
-    if cfg.out:
-        return Path(str(cfg.out)).expanduser().resolve()
-    return (project_root() / str(cfg.paths.data) / str(cfg.preset)).resolve()
-
-
 def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
     """Generate the dataset if missing, read the split; return (trajectories, dataset tags).
 
@@ -81,15 +73,14 @@ def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
     its fingerprint goes into the tags, so a version names the exact data it was trained on.
     """
     from lit_switch.data.store import MANIFEST, dataset_fingerprint, load_split
+    from lit_switch.pipelines.generate import generate, output_dir
 
-    folder = dataset_dir(cfg)
+    folder = output_dir(cfg)  # where `data generate` writes for this config
     if not (folder / MANIFEST).is_file() and not folder.is_file():
         if global_rank(cfg) != 0:
             raise UserError(f"rank {global_rank(cfg)} finds no dataset at {folder}: generate it before a multi-node run")
-        from lit_switch.pipelines.generate import generate
-
         print(f"no dataset at {folder}: generating it (preset {cfg.preset})")
-        folder = Path(generate(cfg))
+        folder = generate(cfg)
     task = cfg.task if cfg.dataset == "ideal" else None
     trajs = load_split(folder, str(cfg.dataset), task=task)
     tags = {"dataset_path": str(folder), "dataset_split": str(cfg.dataset), "task": str(task),
