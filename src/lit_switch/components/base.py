@@ -36,6 +36,9 @@ class Component(L.LightningModule):
     ``{stage}/{name}`` (``train/loss``, ``val/loss``, ...).
     """
 
+    # Table 7: Adam for GCBC / BC / classifier / distance; the skill VAE overrides it (RAdam).
+    optimizer: type[torch.optim.Optimizer] = torch.optim.Adam
+
     def __init__(self, state_dim: int, state_mean: Sequence[float] | None, state_std: Sequence[float] | None):
         super().__init__()
         self.register_buffer("state_mean", _vector(state_mean, state_dim, 0.0))
@@ -55,6 +58,9 @@ class Component(L.LightningModule):
 
     def _shared_step(self, batch: dict[str, Tensor], stage: str) -> tuple[Tensor, dict[str, Tensor]]:
         raise NotImplementedError
+
+    def configure_optimizers(self) -> torch.optim.Optimizer:
+        return self.optimizer(self.parameters(), lr=self.hparams.lr)
 
     def _log_metrics(self, metrics: dict[str, Tensor], stage: str, batch_size: int) -> None:
         self.log_dict(

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import torch
 import torch.nn.functional as F
 from torch import Tensor
 
@@ -38,9 +37,6 @@ class BC(Component):
     def _shared_step(self, batch: dict[str, Tensor], stage: str) -> tuple[Tensor, dict[str, Tensor]]:
         loss = F.mse_loss(self.policy(self.normalize(batch["state"])), batch["action"])
         return loss, {}
-
-    def configure_optimizers(self):
-        return torch.optim.Adam(self.parameters(), lr=self.hparams.lr)
 
     def act(self, state: Tensor) -> Tensor:
         """Raw state (B, d) -> action (B, a) in [-1, 1]."""

@@ -55,9 +55,6 @@ class Classifier(Component):
                     metrics[f"accuracy_{name}"] = correct[mask].mean()
         return loss, metrics
 
-    def configure_optimizers(self):
-        return torch.optim.Adam(self.parameters(), lr=self.hparams.lr)
-
     def score(self, state: Tensor, goal: Tensor) -> Tensor:
         """f(s, g): raw (B, d), (B, d) -> (B,) probability that the skill reaches g from s."""
         return torch.sigmoid(self.logits(state, goal))

@@ -53,9 +53,6 @@ class Distance(Component):
         accuracy = (logits.argmax(-1) == target).float().mean()
         return loss, {"accuracy": accuracy}
 
-    def configure_optimizers(self):
-        return torch.optim.Adam(self.parameters(), lr=self.hparams.lr)
-
     def embed(self, states: Tensor) -> Tensor:
         """h(s): raw states (..., d) -> (..., embed_dim)."""
         return self.encoder(self.normalize(states))

@@ -41,9 +41,6 @@ class GCBC(Component):
         loss = F.mse_loss(self.policy(x), batch["action"])
         return loss, {}
 
-    def configure_optimizers(self):
-        return torch.optim.Adam(self.parameters(), lr=self.hparams.lr)
-
     def act(self, state: Tensor, goal: Tensor) -> Tensor:
         """Raw state (B, d), raw goal (B, d) -> action (B, a) in [-1, 1]."""
         return self.policy(torch.cat([self.normalize(state), self.normalize(goal)], dim=-1))

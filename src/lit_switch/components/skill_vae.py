@@ -41,6 +41,8 @@ class SkillVAE(Component):
         state_mean, state_std: normaliser (d,), stored as buffers.
     """
 
+    optimizer = torch.optim.RAdam  # FIST: RAdam, lr 1e-3
+
     def __init__(
         self,
         state_dim: int,
@@ -89,9 +91,6 @@ class SkillVAE(Component):
         # Algorithm 3's per-window error (units of the threshold alpha), from the sampled z
         recon_error = ((a_hat - actions) ** 2).sum(-1).mean(-1).mean()
         return loss, {"recon": recon, "kl": kl, "prior": prior, "recon_error": recon_error.detach()}
-
-    def configure_optimizers(self):
-        return torch.optim.RAdam(self.parameters(), lr=self.hparams.lr)
 
     # --- what the agents use (raw states in) ----------------------------------------------
 
