@@ -133,3 +133,36 @@ def completions_from_object_qpos(obj_qpos: np.ndarray) -> np.ndarray:
         goal = np.asarray(OBS_ELEMENT_GOALS[task])
         out[:, j] = np.linalg.norm(obj_qpos[:, idx] - goal, axis=1) < BONUS_THRESH
     return out
+
+
+def short_name(tasks) -> str:
+    """'MW-K-BB-HC' for ('microwave', 'kettle', 'bottom burner', 'hinge cabinet')."""
+    return "-".join(SHORT[t] for t in validate_sequence(tasks))
+
+
+def resolve_task(value, n_subtasks: int = 4) -> tuple[str, tuple[str, ...]]:
+    """A target task from config: (name, subtasks).
+
+    ``value`` is ``task1``..``task5``, short names (``MW-BB-TB-SC``), env names joined by commas,
+    or a list of env / short names. The name is ``taskN`` when the sequence is one of the
+    paper's five, else its short form (``MW-BB-TB-SC``), so a registry alias or an MLflow run
+    names it the same way however it was written.
+    """
+    if value is None or (isinstance(value, str) and not value.strip()):
+        raise UserError("no target task: give task=task1..task5 or a sequence, e.g. task=MW-BB-TB-SC")
+    if isinstance(value, str):
+        key = value.strip()
+        if key in TARGET_TASKS:
+            return key, TARGET_TASKS[key]
+        if key.lower().startswith("task") and key[4:].isdigit():
+            raise UserError(f"unknown target task {key!r}: use task1..task5 or a sequence such as MW-BB-TB-SC")
+        tasks = parse_sequence(key)
+    else:
+        inv = {v.lower(): k for k, v in SHORT.items()}
+        tasks = validate_sequence([inv.get(str(t).strip().lower(), str(t).strip()) for t in value])
+    if len(tasks) != n_subtasks:
+        raise UserError(f"target task {','.join(tasks)} has {len(tasks)} subtasks: give {n_subtasks} distinct ones")
+    for name, seq in TARGET_TASKS.items():
+        if seq == tasks:
+            return name, tasks
+    return short_name(tasks), tasks

@@ -1,0 +1,31 @@
+# lit-switch evaluate (and the evaluation callback of finetune): seeded FrankaKitchen-v1 episodes
+# of the target's 4 subtasks with each agent, 95% intervals, logged to MLflow.
+agents: [replay, bc, gcbc, fist, switch_cls, switch_vae, switch_oldvae]  # rows of the table (replay: the demo's actions open loop)
+seeds: 20                # evaluation episodes per agent (the paper's "20 seeds")
+evaluate:
+  seed: 0                # evaluation seed stream (episode seeds disjoint from play and targets): nothing is tuned on it
+  max_steps: 280         # episode horizon (the env's TimeLimit); an episode also ends when all 4 subtasks are done
+  workers: 0             # env processes stepped in parallel; 0 = all cores, 1 = in this process
+  experiment: lit-switch-evaluate  # MLflow experiment of the evaluation runs
+  alias: null            # registry alias of the models to use; null = the fine-tuned <task>-<demos>demo-s<seed> where registered, else registry.alias
+  traces: true           # per-episode traces (policy, score, retrieved index) as an MLflow artifact
+  models:                # explicit model URIs (models:/lit-switch-gcbc/3) that override the alias, per role
+    skill_vae: null      # skills of fist / switch_cls / switch_vae (fine-tuned unless finetune_skills=false)
+    skill_vae_old: null  # the un-fine-tuned skill VAE of switch_oldvae; null = registry.alias (pretrained)
+    distance: null       # learned distance of the subgoal retrieval
+    gcbc: null
+    bc: null
+    classifier: null     # f(s, g) of switch_cls
+retrieval:
+  metric: learned        # learned: d = ||h(s) - h(s')||^2 (App. A.2) | euclidean: on states normalised with GCBC's statistics
+  horizon: ${skill_vae.horizon}  # the subgoal is the demo state H steps after the nearest one (clipped to the demo's end)
+fist:
+  replan_every: 2        # env steps between re-inferring z from q_psi (FIST's code: 2); 1 = every step
+  sample_z: true         # z ~ q_psi(z | s, g) (FIST samples); false = its mean
+switch:
+  cls_threshold: 0.5     # switch_cls: skills when f(s, g) >= this
+  alpha_vae: 1.5e-3      # switch_vae: the paper's fixed alpha (fine-tuned VAE), used when alpha_mode=fixed
+  alpha_oldvae: 4.0e-3   # switch_oldvae: the paper's fixed alpha (pretrained VAE), used when alpha_mode=fixed
+  alpha_mode: auto       # auto: alpha = the auto_quantile of the VAE's own error on offline training windows | fixed: the paper's values
+  auto_quantile: 0.9     # quantile of the per-window reconstruction error that becomes alpha in auto mode
+  auto_windows: 2048     # offline skill windows the auto alpha is computed on (seeded)

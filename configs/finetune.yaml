@@ -1,0 +1,26 @@
+# lit-switch finetune: adapt the pretrained components to the target demo(s) (paper Sec. 4.3, App. C.2).
+# The target is `task` (configs/pretrain.yaml): task1..task5 or any 4 distinct subtasks
+# (task=MW-BB-TB-SC, task=[microwave,'bottom burner','top burner','slide cabinet']).
+demos: 1                 # target demos to fine-tune on (the first N); 0 = no fine-tuning, agents use @pretrained
+demo: null               # a D4RL hdf5 / Minari dataset holding demos of `task`; null = generated targets split or recorded by the expert
+finetune_skills: true    # false: keep the pretrained skill VAE (Tables 3 and 5); GCBC is fine-tuned all the same
+finetune:
+  source_alias: null     # alias of the versions fine-tuned from; null = registry.alias (pretrained), or pretrained-ideal-<task> with dataset=ideal
+  components: [skill_vae, distance, gcbc, bc]  # what is fine-tuned; add classifier to fine-tune it too (the paper keeps it)
+  evaluate: true         # run the evaluation callback after fine-tuning (its result lands in the fine-tuning run)
+  experiment: lit-switch-finetune  # MLflow experiment of the fine-tuning runs
+  skill_vae:
+    epochs: 500          # passes over the demo's skill windows (Table 7: 500, ten times FIST's 50 for one demo instead of ten)
+    batch_size: 128      # windows per batch (FIST: 128); demo windows only (paper C.2: no offline data for the skills)
+  distance:
+    epochs: 50           # passes over the demo's anchor/positive pairs (Table 7: 50)
+    batch_size: 1024     # pairs per batch (Table 7)
+  gcbc:
+    max_steps: 5000      # optimiser steps (Table 7: 100k; the paper preset restores it; docs/finetune.md says what the cut costs)
+    demo_share: 0.02     # share of each batch from the demo(s), the rest offline (paper C.2: 2%)
+  bc:
+    max_steps: 5000      # as GCBC
+    demo_share: 0.02     # as GCBC
+  classifier:
+    max_steps: 2000      # only when classifier is in finetune.components
+    demo_share: 0.02     # share of each batch from the demo(s)

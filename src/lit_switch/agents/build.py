@@ -1,0 +1,81 @@
+"""Agent names, the model roles each one needs, and ``build_agent`` from loaded modules.
+
+Roles (what ``evaluation.assemble`` loads from the registry):
+  skills      the skill VAE whose q_psi and decoder act (fine-tuned unless finetune_skills=false)
+  scan_vae    the fine-tuned skill VAE that scans the demo (switch_vae)
+  scan_oldvae the pretrained skill VAE that scans the demo (switch_oldvae)
+  distance    the learned distance of the retrieval (retrieval.metric=learned)
+  gcbc, bc, classifier
+"""
+
+from __future__ import annotations
+
+from omegaconf import DictConfig
+
+from lit_switch.agents.base import Agent
+from lit_switch.agents.fist import FISTAgent
+from lit_switch.agents.flat import BCAgent, GCBCAgent, ReplayAgent
+from lit_switch.agents.switch import SwitchAgent
+from lit_switch.errors import UserError
+
+AGENT_ROLES: dict[str, tuple[str, ...]] = {
+    "replay": (),
+    "bc": ("bc",),
+    "gcbc": ("gcbc", "distance"),
+    "fist": ("skills", "distance"),
+    "switch_cls": ("skills", "distance", "gcbc", "classifier"),
+    "switch_vae": ("skills", "distance", "gcbc", "scan_vae"),
+    "switch_oldvae": ("skills", "distance", "gcbc", "scan_oldvae"),
+}
+AGENTS = tuple(AGENT_ROLES)
+# the component class each role must hold (a version of another component is refused)
+ROLE_COMPONENT = {"skills": "skill_vae", "scan_vae": "skill_vae", "scan_oldvae": "skill_vae",
+                  "distance": "distance", "gcbc": "gcbc", "bc": "bc", "classifier": "classifier"}
+
+
+def check_agents(names) -> list[str]:
+    names = [str(n) for n in names]
+    bad = [n for n in names if n not in AGENT_ROLES]
+    if bad or not names:
+        raise UserError(f"unknown agent(s) {bad or names}: agents=[...] takes {', '.join(AGENTS)}")
+    return names
+
+
+def roles_of(names) -> list[str]:
+    """The roles the agents ``names`` need, in a stable order (distance only for learned look-up)."""
+    out: list[str] = []
+    for n in check_agents(names):
+        for r in AGENT_ROLES[n]:
+            if r not in out:
+                out.append(r)
+    return out
+
+
+def retriever_args(cfg: DictConfig, models: dict) -> dict:
+    """GoalRetriever keywords: horizon, metric, and the distance or GCBC's (else the skills') normaliser."""
+    metric = str(cfg.retrieval.metric)
+    return {"horizon": int(cfg.retrieval.horizon), "metric": metric,
+            "distance": models.get("distance") if metric == "learned" else None,
+            "normalizer": models.get("gcbc", models.get("skills"))}
+
+
+def build_agent(name: str, models: dict, cfg: DictConfig, alphas: dict[str, float] | None = None,
+                view: str = "positions") -> Agent:
+    """The agent ``name`` from loaded ``models`` (role -> module); ``alphas`` for the VAE scans."""
+    check_agents([name])
+    alphas = alphas or {}
+    if name == "replay":
+        return ReplayAgent(view)
+    if name == "bc":
+        return BCAgent(models["bc"])
+    r = retriever_args(cfg, models)
+    if name == "gcbc":
+        return GCBCAgent(models["gcbc"], r)
+    skill = {"replan_every": int(cfg.fist.replan_every), "sample_z": bool(cfg.fist.sample_z)}
+    if name == "fist":
+        return FISTAgent(models["skills"], r, **skill)
+    if name == "switch_cls":
+        return SwitchAgent(name, "cls", models["skills"], models["gcbc"], r, classifier=models["classifier"],
+                           threshold=float(cfg.switch.cls_threshold), **skill)
+    scan = models["scan_vae" if name == "switch_vae" else "scan_oldvae"]
+    return SwitchAgent(name, "vae", models["skills"], models["gcbc"], r, scan_vae=scan, alpha=alphas[name], **skill)

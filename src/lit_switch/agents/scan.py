@@ -1,0 +1,49 @@
+"""Offline demonstration scanning with the skill VAE (paper Sec. 2.4.2, Algorithm 3).
+
+For every window t = 0..T-H of the demo, l_t = (1/H) sum_k ||a_{t+k} - pi(s_{t+k}, z)||^2 with
+z from q_phi(z | tau) (the mean by default: ``skill_vae.recon_z``); the window's terminal state
+t + H - 1 is labelled "skill" when l_t < alpha. At acting time the label of the retrieved
+subgoal decides the policy. ``calibrate_alpha`` is the automatic threshold: a quantile of the
+VAE's own per-window error on offline training windows (our errors are not on the paper's scale).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import Tensor
+
+
+def windows(states: Tensor, actions: Tensor, horizon: int) -> tuple[Tensor, Tensor, np.ndarray]:
+    """(T+1, d), (T, a) -> states (W, H, d), actions (W, H, a), starts (W,) for t = 0..T-H."""
+    T = len(actions)
+    starts = np.arange(0, T - horizon + 1)
+    if len(starts) == 0:
+        return states[:0, None].expand(0, horizon, -1), actions[:0, None].expand(0, horizon, -1), starts
+    ix = torch.as_tensor(starts[:, None] + np.arange(horizon)[None])
+    return states[ix], actions[ix], starts
+
+
+@torch.no_grad()
+def scan_demo(vae, demo_states: Tensor, demo_actions: Tensor, alpha: float) -> tuple[np.ndarray, np.ndarray]:
+    """Algorithm 3: (labels (T+1,) bool, errors (T+1,) float, NaN where no window ends there)."""
+    H = int(vae.hparams.horizon)
+    n = len(demo_states)
+    labels = np.zeros(n, dtype=bool)
+    errors = np.full(n, np.nan)
+    s, a, starts = windows(demo_states, demo_actions, H)
+    if len(starts):
+        err = vae.reconstruction_error(s, a).double().numpy()
+        ends = starts + H - 1
+        errors[ends] = err
+        labels[ends] = err < alpha
+    return labels, errors
+
+
+@torch.no_grad()
+def calibrate_alpha(vae, states: Tensor, actions: Tensor, quantile: float) -> float:
+    """The ``quantile`` of the VAE's error over windows states (W, H, d), actions (W, H, a)."""
+    if not 0.0 < quantile < 1.0:
+        raise ValueError(f"switch.auto_quantile={quantile} must lie in (0, 1)")
+    err = vae.reconstruction_error(states, actions).double().numpy()
+    return float(np.quantile(err, quantile))

@@ -1,0 +1,80 @@
+"""Switch (paper Sec. 2.4, Algorithm 2): skills where they apply, GCBC elsewhere.
+
+Each step: subgoal g by FIST's retrieval; ``is_skill_effective`` decides, per env,
+- ``cls`` (Sec. 2.4.1): f(s, g) >= ``threshold`` with the effectiveness classifier;
+- ``vae`` / ``oldvae`` (Sec. 2.4.2): the label of the subgoal's demo index from the offline scan
+  of the demo (Algorithm 3) with the fine-tuned (vae) or the pretrained (oldvae) skill VAE and
+  threshold alpha;
+then acts with the skill policy (q_psi + decoder) or with pi_GCBC(a | s, g). The trace's score
+is the classifier output, or the scan's reconstruction error of the window ending at g.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from lit_switch.agents.base import Agent, Step
+from lit_switch.agents.retrieval import GoalRetriever
+from lit_switch.agents.scan import scan_demo
+from lit_switch.agents.skills import SkillPolicy
+
+MODES = ("cls", "vae")
+
+
+class SwitchAgent(Agent):
+    """Args:
+        name: switch_cls | switch_vae | switch_oldvae. mode: 'cls' or 'vae'.
+        skill_vae: the VAE whose q_psi and decoder act. gcbc: the goal-conditioned policy.
+        retriever_args: GoalRetriever keywords (horizon, metric, distance, normalizer).
+        classifier: f(s, g) (mode cls). threshold: its cut (0.5).
+        scan_vae: the VAE that scans the demo (mode vae). alpha: the scan's threshold.
+        replan_every, sample_z: as FIST.
+    """
+
+    def __init__(self, name: str, mode: str, skill_vae, gcbc, retriever_args: dict, *, classifier=None,
+                 threshold: float = 0.5, scan_vae=None, alpha: float | None = None,
+                 replan_every: int = 2, sample_z: bool = True):
+        if mode not in MODES:
+            raise ValueError(f"switch mode {mode!r}: use one of {MODES}")
+        if mode == "cls" and classifier is None:
+            raise ValueError(f"{name}: mode cls needs a classifier")
+        if mode == "vae" and (scan_vae is None or alpha is None):
+            raise ValueError(f"{name}: mode vae needs scan_vae and alpha")
+        super().__init__(name, gcbc.hparams.state_view)
+        self.mode = mode
+        self.gcbc = gcbc
+        self.skills = SkillPolicy(skill_vae, replan_every, sample_z)
+        self.retriever_args = retriever_args
+        self.classifier = classifier
+        self.threshold = float(threshold)
+        self.scan_vae = scan_vae
+        self.alpha = None if alpha is None else float(alpha)
+
+    def _reset(self, seeds: list[int]) -> None:
+        self.retriever = GoalRetriever(self.demo_states, **self.retriever_args)
+        self.skills.reset(seeds)
+        if self.mode == "vae":
+            self.labels, self.errors = scan_demo(self.scan_vae, self.demo_states, self.demo_actions, self.alpha)
+
+    def decide(self, states: torch.Tensor, goal_idx: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """is_skill_effective per env: (use_skill (N,) bool, score (N,) float)."""
+        if self.mode == "cls":
+            score = self.classifier.score(states, self.demo_states[goal_idx]).double().numpy()
+            return score >= self.threshold, score
+        g = goal_idx.numpy()
+        return self.labels[g], self.errors[g]
+
+    def _act(self, states: torch.Tensor) -> Step:
+        idx, goal = self.retriever.lookup(states)
+        use, score = self.decide(states, goal)
+        goals = self.demo_states[goal]
+        actions = torch.zeros(len(states), self.demo_actions.shape[1])
+        sk, gc = np.flatnonzero(use), np.flatnonzero(~use)
+        if len(sk):
+            actions[sk] = self.skills.act(states[sk], goals[sk], sk)
+        if len(gc):
+            actions[gc] = self.gcbc.act(states[gc], goals[gc])
+        self.skills.pause(~use)
+        policy = ["skill" if u else "gcbc" for u in use]
+        return Step(actions, policy, score, idx.numpy(), goal.numpy())

@@ -1,0 +1,123 @@
+"""Target demonstrations of any 4-subtask sequence (one-shot imitation's input).
+
+Where they come from, in this order:
+1. ``demo=PATH``: a D4RL hdf5 or Minari dataset; its demos whose rewarded subtasks, in reward
+   order, are exactly the target sequence;
+2. the generated dataset's ``targets-<task>`` split (the paper's five tasks);
+3. otherwise the scripted expert records them from the custom-target seed stream
+   (``custom_target_seed``: apart from play, targets and evaluation), cached beside the dataset
+   in ``<dataset>/targets-cache/<SEQ>-<fingerprint>.npz`` so a second call reads them back.
+``demos=N`` takes the first N; the rest stay held out.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from collections import Counter
+from itertools import permutations
+from pathlib import Path
+
+import numpy as np
+
+from lit_switch.data.store import MANIFEST, fingerprint, load_cache, load_split, read_manifest, save_cache
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.errors import UserError
+from lit_switch.kitchen.tasks import SUBTASKS, short_name
+
+CUSTOM_STREAM = 3  # episode seeds seed * 10^7 + 3 * 10^6 + ...: disjoint from play (0), targets (1), evaluation (2)
+CACHE_DIR = "targets-cache"
+
+
+def custom_target_seed(seed: int, tasks: tuple[str, ...], attempt: int) -> int:
+    """Expert seed of one attempt at a custom target sequence (index of the 4-permutation, attempt < 1000)."""
+    perms = list(permutations(SUBTASKS, len(tasks)))
+    k = perms.index(tuple(tasks))
+    if attempt >= 1000:
+        raise UserError(f"the expert needed over 1000 attempts at {short_name(tasks)}: it cannot perform that sequence")
+    return int(seed) * 10**7 + CUSTOM_STREAM * 10**6 + k * 1000 + attempt
+
+
+def completed_order(traj: Trajectory) -> tuple[str, ...]:
+    """The subtasks a trajectory was rewarded for, in reward order."""
+    return tuple(name for name, _ in sorted(traj.reward_steps().items(), key=lambda kv: kv[1]))
+
+
+def demo_fingerprint(demos: list[Trajectory]) -> str:
+    """16 hex digits of sha256 over the demos' observations and actions."""
+    h = hashlib.sha256()
+    for d in demos:
+        h.update(np.ascontiguousarray(d.observations, dtype=np.float32).tobytes())
+        h.update(np.ascontiguousarray(d.actions, dtype=np.float32).tobytes())
+    return h.hexdigest()[:16]
+
+
+def from_file(path: str, tasks: tuple[str, ...]) -> list[Trajectory]:
+    """The demos of ``tasks`` in a D4RL / Minari file (UserError naming what the file holds)."""
+    trajs = load_split(path, "play")
+    keep = [t for t in trajs if completed_order(t) == tasks]
+    if not keep:
+        seen = Counter(short_name(o) for t in trajs if len(o := completed_order(t)) == len(tasks) and len(set(o)) == len(o))
+        top = ", ".join(f"{k} ({v})" for k, v in seen.most_common(3)) or "no complete 4-subtask demo"
+        raise UserError(f"{path} holds no demo of {short_name(tasks)} (it holds: {top}): give the matching task= or another demo=")
+    return keep
+
+
+def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_steps: int, recorder=None) -> list[Trajectory]:
+    """The first ``n`` successful expert demos of ``tasks`` from the custom-target stream."""
+    from lit_switch.data.generation import record_to_trajectory
+
+    if recorder is None:
+        from lit_switch.kitchen.expert import record_episode as recorder
+    out: list[Trajectory] = []
+    attempts = 3 * n + 20
+    for a in range(attempts):
+        s = custom_target_seed(seed, tasks, a)
+        rec = recorder(tasks, s, max_steps=max_steps, arm_std=arm_std)
+        if rec.success:
+            tr = record_to_trajectory(rec, "targets")
+            tr.meta["attempt"] = a
+            out.append(tr)
+            if len(out) == n:
+                return out
+    raise UserError(f"the scripted expert completed only {len(out)} of {n} demos of {short_name(tasks)} in "
+                    f"{attempts} attempts: choose another order (docs/expert.md, 'Other orders') or give demo=PATH")
+
+
+def target_demos(folder: Path, name: str, tasks: tuple[str, ...], n: int, *, demo_path: str | None,
+                 seed: int, arm_std: float, max_steps: int = 320, recorder=None) -> list[Trajectory]:
+    """The first ``n`` demos of the target (see the module docstring)."""
+    if n < 1:
+        raise UserError(f"demos={n}: target_demos needs at least 1")
+    if demo_path:
+        got, where = from_file(str(demo_path), tasks), str(demo_path)
+    else:
+        man = read_manifest(folder) if (Path(folder) / MANIFEST).is_file() else None
+        split = f"targets-{name}"
+        if man is not None and split in man["splits"]:
+            got, where = load_split(folder, split), f"{folder} split {split}"
+        else:
+            got, where = cached_recording(Path(folder), tasks, n, seed=seed, arm_std=arm_std,
+                                          max_steps=max_steps, recorder=recorder)
+    if len(got) < n:
+        raise UserError(f"demos={n} but {where} holds {len(got)} demo(s) of {short_name(tasks)}: use demos<={len(got)}")
+    return got[:n]
+
+
+def cached_recording(folder: Path, tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float,
+                     max_steps: int, recorder=None) -> tuple[list[Trajectory], str]:
+    """Expert demos of ``tasks``, read from / written to ``<folder>/targets-cache``."""
+    spec = {"tasks": list(tasks), "seed": int(seed), "arm_std": float(arm_std), "max_steps": int(max_steps),
+            "recorder": "expert" if recorder is None else getattr(recorder, "__name__", "custom")}
+    cache = folder / CACHE_DIR / f"{short_name(tasks)}-{fingerprint(spec)}.npz"
+    if cache.is_file():
+        got = load_cache(cache)
+        if len(got) >= n:
+            return got, str(cache)
+    print(f"recording {n} expert demo(s) of {short_name(tasks)} (cached in {cache})", file=sys.stderr)
+    got = record(tasks, n, seed=seed, arm_std=arm_std, max_steps=max_steps, recorder=recorder)
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    tmp = cache.with_name(cache.name + ".partial.npz")
+    save_cache(got, tmp)
+    tmp.replace(cache)  # never a half-written cache
+    return got, str(cache)

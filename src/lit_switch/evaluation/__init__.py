@@ -1,0 +1,1 @@
+"""Evaluation: env batches, rollouts, metrics with intervals, the evaluation Callback, reports."""

@@ -1,0 +1,114 @@
+"""Which registered versions the agents use, loading them, and the VAE scans' thresholds.
+
+Per role (``agents.build``): an explicit ``evaluate.models.<role>`` URI wins; else the
+fine-tuned alias ``<task>-<N>demo-s<seed>`` (``finetuned_alias``) where that component has it,
+else the source alias (``pretrained``; ``pretrained-ideal-<task>`` with dataset=ideal).
+``skills`` is the fine-tuned skill VAE unless ``finetune_skills=false``; ``scan_oldvae`` is
+always the source version; ``scan_vae`` the fine-tuned one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from omegaconf import DictConfig
+
+from lit_switch.agents.build import ROLE_COMPONENT
+from lit_switch.agents.scan import calibrate_alpha
+from lit_switch.errors import UserError
+from lit_switch.registry.load import load_component
+from lit_switch.registry.log import registered_name
+from lit_switch.registry.store import client
+
+CLASS_OF = {"skill_vae": "SkillVAE", "distance": "Distance", "gcbc": "GCBC", "bc": "BC", "classifier": "Classifier"}
+
+
+def source_alias(cfg: DictConfig) -> str:
+    """The alias fine-tuning starts from: finetune.source_alias, else pretrained(-ideal-<task>)."""
+    if cfg.finetune.source_alias:
+        return str(cfg.finetune.source_alias)
+    if str(cfg.dataset) == "ideal":
+        return f"{cfg.registry.alias}-ideal-{cfg.task}"
+    return str(cfg.registry.alias)
+
+
+def finetuned_alias(cfg: DictConfig, task_name: str) -> str:
+    """``task1-1demo-s0`` (``-ideal`` appended with dataset=ideal): names task, demos and seed."""
+    tail = "-ideal" if str(cfg.dataset) == "ideal" else ""
+    return f"{task_name}-{int(cfg.demos)}demo-s{int(cfg.seed)}{tail}"
+
+
+def aliases(cfg: DictConfig, component: str) -> dict[str, str]:
+    """alias -> version of a component's registered model ({} if it is not registered)."""
+    from mlflow.exceptions import MlflowException
+
+    try:
+        return dict(client(cfg).get_registered_model(registered_name(cfg, component)).aliases or {})
+    except MlflowException:
+        return {}
+
+
+def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
+    """role -> ``models:/<name>/<version>`` for every role (see the module docstring)."""
+    ft = finetuned_alias(cfg, task_name)
+    src = str(cfg.evaluate.alias) if cfg.evaluate.alias else source_alias(cfg)
+    out = {}
+    for role in roles:
+        explicit = cfg.evaluate.models.get(role)
+        if explicit:
+            out[role] = str(explicit)
+            continue
+        comp = ROLE_COMPONENT[role]
+        have = aliases(cfg, comp)
+        want_ft = int(cfg.demos) > 0 and not cfg.evaluate.alias and role != "scan_oldvae" and not (
+            role == "skills" and not cfg.finetune_skills)
+        alias = ft if want_ft and ft in have else src
+        if alias not in have:
+            raise UserError(f"{registered_name(cfg, comp)} has no version @{alias} (for {role}): run `lit-switch pretrain`"
+                            f"{' / finetune' if alias == ft else ''} first, or see `lit-switch models list`")
+        out[role] = f"models:/{registered_name(cfg, comp)}/{have[alias]}"
+    return out
+
+
+def load_models(cfg: DictConfig, uris: dict[str, str]) -> dict[str, torch.nn.Module]:
+    """Load each role's module (frozen, eval mode), refusing a version of the wrong component."""
+    cache: dict[str, torch.nn.Module] = {}
+    out = {}
+    for role, uri in uris.items():
+        if uri not in cache:
+            cache[uri] = load_component(uri, cfg=cfg)
+        m = cache[uri]
+        want = CLASS_OF[ROLE_COMPONENT[role]]
+        if type(m).__name__ != want:
+            raise UserError(f"{uri} is a {type(m).__name__}, not a {want} ({role}): point evaluate.models.{role} at a "
+                            f"{ROLE_COMPONENT[role]} version")
+        out[role] = m
+    views = {str(m.hparams.state_view) for m in out.values()}
+    if len(views) > 1:
+        raise UserError(f"the models were trained on different state views {sorted(views)}: use versions of one data.state_view")
+    return out
+
+
+def offline_windows(trajs, horizon: int, n: int, seed: int, view: str) -> tuple[torch.Tensor, torch.Tensor]:
+    """``n`` seeded skill windows (n, H, d), (n, H, a) of the offline data (auto alpha)."""
+    from lit_switch.data import samplers as S
+    from lit_switch.data.datamodule import FlatBuffer
+
+    buf = FlatBuffer.build(trajs, view)
+    s_rows, a_rows = S.skill_windows(buf.table, horizon, n, np.random.default_rng([seed, 0xA1]))
+    return buf.states[torch.from_numpy(s_rows)][:, :horizon], buf.actions[torch.from_numpy(a_rows)]
+
+
+def scan_alphas(cfg: DictConfig, models: dict, agents, offline) -> dict[str, dict]:
+    """Per VAE-switch agent: {'fixed', 'auto', 'used'} alpha (auto from ``offline`` windows)."""
+    out = {}
+    for name, role, key in (("switch_vae", "scan_vae", "alpha_vae"), ("switch_oldvae", "scan_oldvae", "alpha_oldvae")):
+        if name not in agents:
+            continue
+        fixed = float(cfg.switch[key])
+        auto = calibrate_alpha(models[role], *offline(), float(cfg.switch.auto_quantile))
+        mode = str(cfg.switch.alpha_mode)
+        if mode not in ("auto", "fixed"):
+            raise UserError(f"switch.alpha_mode={mode!r}: use auto or fixed")
+        out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode}
+    return out

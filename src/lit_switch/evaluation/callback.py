@@ -1,0 +1,125 @@
+"""The evaluation Callback: registered versions -> agents -> seeded kitchen episodes -> metrics.
+
+``EvaluationCallback(cfg, task_name, tasks, demo, offline)`` runs after a fit (``on_fit_end``:
+``finetune`` attaches it, so its result lands in the fine-tuning run) or alone (``run()``:
+``lit-switch evaluate``). It loads the versions named by the config (``assemble``), builds each
+agent of ``cfg.agents`` and runs ``cfg.seeds`` episodes per agent from the evaluation seed
+stream, ``evaluate.workers`` env processes at a time. Under ``torch.distributed`` (Lightning
+DDP, or ``torchrun ... lit-switch evaluate``) the episodes are sharded across ranks (seed i on
+rank i mod world) and gathered on rank 0, which summarises and logs.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import lightning as L
+import torch
+from lightning.pytorch.callbacks import Callback
+from omegaconf import DictConfig
+
+from lit_switch.agents.build import build_agent, check_agents, roles_of
+from lit_switch.data.generation import episode_seed
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.evaluation.assemble import load_models, offline_windows, resolve_uris, scan_alphas
+from lit_switch.evaluation.envs import KitchenEnvs
+from lit_switch.evaluation.metrics import summarize
+from lit_switch.evaluation.rollout import run_episodes
+
+EVAL_STREAM = 2  # episode seeds seed * 10^7 + 2 * 10^6 + i: apart from play (0), targets (1), custom targets (3)
+
+
+def eval_seeds(seed: int, n: int) -> list[int]:
+    """The evaluation episodes' seeds (their own stream: nothing is tuned on them)."""
+    return [episode_seed(int(seed), EVAL_STREAM, 0, i) for i in range(int(n))]
+
+
+def dist_info() -> tuple[int, int]:
+    """(rank, world size) of torch.distributed, (0, 1) outside it."""
+    if torch.distributed.is_available() and torch.distributed.is_initialized():
+        return torch.distributed.get_rank(), torch.distributed.get_world_size()
+    return 0, 1
+
+
+def gather_to_rank0(obj, rank: int, world: int) -> list | None:
+    """Every rank's ``obj`` on rank 0 (a list in rank order), None elsewhere."""
+    if world == 1:
+        return [obj]
+    out = [None] * world if rank == 0 else None
+    torch.distributed.gather_object(obj, out, dst=0)
+    return out
+
+
+class EvaluationCallback(Callback):
+    """See the module docstring. ``offline`` is the offline trajectories (auto alpha windows)."""
+
+    def __init__(self, cfg: DictConfig, task_name: str, tasks: tuple[str, ...], demo: Trajectory,
+                 offline: list[Trajectory], *, run_id: str | None = None, demo_fingerprint: str = ""):
+        self.cfg = cfg
+        self.task_name = task_name
+        self.tasks = tuple(tasks)
+        self.demo = demo
+        self.offline = offline
+        self.run_id = run_id
+        self.demo_fingerprint = demo_fingerprint
+        self.agents = check_agents(cfg.agents)
+        self.result: dict | None = None
+
+    def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if not trainer.interrupted:
+            self.result = self.run()
+
+    def models(self) -> tuple[dict, dict, dict]:
+        """(role -> uri, role -> module, agent -> alpha dict) for the configured agents."""
+        uris = resolve_uris(self.cfg, self.task_name, roles_of(self.agents))
+        models = load_models(self.cfg, uris)
+        view = next((str(m.hparams.state_view) for m in models.values()), str(self.cfg.data.state_view))
+        H = int(self.cfg.skill_vae.horizon)
+
+        def offline():
+            return offline_windows(self.offline, H, int(self.cfg.switch.auto_windows), int(self.cfg.evaluate.seed), view)
+
+        return uris, models, scan_alphas(self.cfg, models, self.agents, offline)
+
+    def run(self) -> dict | None:
+        """Evaluate every agent; on rank 0 return (and log) the result dict, elsewhere None."""
+        from lit_switch.evaluation.report import format_table, log_evaluation
+
+        cfg = self.cfg
+        rank, world = dist_info()
+        uris, models, alphas = self.models()
+        view = next((str(m.hparams.state_view) for m in models.values()), str(cfg.data.state_view))
+        seeds = eval_seeds(cfg.evaluate.seed, cfg.seeds)
+        mine = seeds[rank::world]
+        max_steps = int(cfg.evaluate.max_steps)
+        episodes: dict[str, list[dict]] = {}
+        t0 = time.perf_counter()
+        if mine:
+            with KitchenEnvs(self.tasks, len(mine), workers=int(cfg.evaluate.workers),
+                             arm_std=float(cfg.kitchen.reset.arm_std), max_steps=max_steps) as envs:
+                for name in self.agents:
+                    agent = build_agent(name, models, cfg, {k: v["used"] for k, v in alphas.items()}, view)
+                    t1 = time.perf_counter()
+                    eps = run_episodes(agent, self.demo, envs, mine, max_steps)
+                    episodes[name] = [e.to_dict(trace=bool(cfg.evaluate.traces)) for e in eps]
+                    if rank == 0:
+                        s = summarize(episodes[name])
+                        print(f"  {name:<14} success {s['success_rate']:.2f}  reward {s['mean_reward']:.2f}  "
+                              f"({time.perf_counter() - t1:.0f} s)", file=sys.stderr)
+        parts = gather_to_rank0(episodes, rank, world)
+        if rank != 0:
+            return None
+        merged = {name: sorted((e for p in parts for e in p.get(name, [])), key=lambda e: seeds.index(e["seed"]))
+                  for name in self.agents}
+        result = {
+            "task": self.task_name, "tasks": list(self.tasks), "seeds": len(seeds),
+            "agents": {name: summarize(eps) for name, eps in merged.items()},
+            "alpha": alphas, "models": uris, "retrieval": str(cfg.retrieval.metric),
+            "arm_std": float(cfg.kitchen.reset.arm_std), "finetune_skills": bool(cfg.finetune_skills),
+            "demos": int(cfg.demos), "demo_fingerprint": self.demo_fingerprint,
+            "wall_s": round(time.perf_counter() - t0, 1), "world_size": world,
+        }
+        result["run_id"] = log_evaluation(cfg, result, merged, format_table(result), self.run_id)
+        self.result = result
+        return result

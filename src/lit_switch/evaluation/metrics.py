@@ -1,0 +1,62 @@
+"""Per-agent metrics over episodes, with 95% intervals.
+
+- success rate (all 4 target subtasks done) and ordered-success rate (done in the demo's
+  order): Wilson score interval for a binomial proportion (sensible at 0/20 and 20/20, where
+  the normal approximation collapses to a point);
+- mean reward (target subtasks done, 0-4; the number in parentheses in the paper's tables):
+  percentile bootstrap of the mean, 10,000 resamples from a fixed seed (deterministic).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+Z95 = 1.959963984540054
+BOOTSTRAP = 10_000
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of k successes in n trials."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def bootstrap_mean(values: Sequence[float], n_boot: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:
+    """2.5 and 97.5 percentiles of the resampled mean."""
+    x = np.asarray(values, dtype=float)
+    if len(x) == 0:
+        return (math.nan, math.nan)
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, len(x), size=(n_boot, len(x)))].mean(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return (float(lo), float(hi))
+
+
+def summarize(episodes: list[dict]) -> dict:
+    """Metrics of one agent from its episode dicts (``rollout.Episode.to_dict``)."""
+    n = len(episodes)
+    succ = sum(bool(e["success"]) for e in episodes)
+    ordered = sum(bool(e["ordered"]) for e in episodes)
+    rewards = [float(e["reward"]) for e in episodes]
+    skill = [int(e["skill_steps"]) for e in episodes]
+    lengths = [int(e["length"]) for e in episodes]
+    return {
+        "episodes": n,
+        "success_rate": succ / n if n else math.nan,
+        "success_ci95": list(wilson(succ, n)),
+        "mean_reward": float(np.mean(rewards)) if n else math.nan,
+        "reward_ci95": list(bootstrap_mean(rewards)),
+        "ordered_success_rate": ordered / n if n else math.nan,
+        "ordered_ci95": list(wilson(ordered, n)),
+        "mean_length": float(np.mean(lengths)) if n else math.nan,
+        "skill_steps": float(np.mean(skill)) if n else math.nan,
+        "skill_share": float(np.sum(skill) / max(1, np.sum(lengths))),
+    }

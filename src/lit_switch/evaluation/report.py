@@ -1,0 +1,71 @@
+"""The evaluation table and its MLflow record.
+
+``format_table``: one row per agent: success rate [95% CI], mean reward [95% CI] (0-4),
+ordered-success rate, mean episode length, skill share. ``log_evaluation`` logs params, one
+metric per agent and quantity (``gcbc.success_rate``), tags naming every model version used
+(``model.<role>``), and the artifacts ``results.json``, ``table.md`` and ``episodes.json``
+(per-episode traces), into the given run or a new run of ``evaluate.experiment``.
+"""
+
+from __future__ import annotations
+
+import json
+
+from omegaconf import DictConfig
+
+METRICS = ("success_rate", "mean_reward", "ordered_success_rate", "mean_length", "skill_steps", "skill_share")
+
+
+def format_table(result: dict) -> str:
+    """Markdown table of ``result["agents"]``."""
+    head = (f"task {result['task']} ({', '.join(result['tasks'])}), {result['seeds']} seeded episodes per agent, "
+            f"arm_std {result['arm_std']}, retrieval {result['retrieval']}")
+    rows = ["| agent | success [95% CI] | reward 0-4 [95% CI] | ordered | length | skill share |",
+            "|---|---|---|---|---|---|"]
+    for name, m in result["agents"].items():
+        lo, hi = m["success_ci95"]
+        rlo, rhi = m["reward_ci95"]
+        rows.append(f"| {name} | {100 * m['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
+                    f"{m['mean_reward']:.2f} [{rlo:.2f}, {rhi:.2f}] | {100 * m['ordered_success_rate']:.0f}% | "
+                    f"{m['mean_length']:.0f} | {m['skill_share']:.2f} |")
+    alpha = "; ".join(f"{k}: alpha {v['mode']} = {v['used']:.4g} (fixed {v['fixed']:.4g}, auto {v['auto']:.4g})"
+                      for k, v in result.get("alpha", {}).items())
+    return "\n".join([head, "", *rows] + ([f"", alpha] if alpha else [])) + "\n"
+
+
+def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, run_id: str | None) -> str:
+    """Log into ``run_id`` (the fine-tuning run) or a new evaluation run; return the run id."""
+    from mlflow.entities import Metric, Param, RunTag
+
+    from lit_switch.registry.store import client, experiment_id
+
+    c = client(cfg)
+    tags = {"task": result["task"], "task_sequence": ",".join(result["tasks"]), "kind": "evaluation",
+            "agents": ",".join(result["agents"]), "demo_fingerprint": result["demo_fingerprint"],
+            "preset": str(cfg.preset), **{f"model.{r}": u for r, u in result["models"].items()}}
+    own = run_id is None
+    if own:
+        exp = experiment_id(cfg, str(cfg.evaluate.experiment))
+        name = f"eval-{result['task']}-{result['demos']}demo-{'ft' if result['finetune_skills'] else 'frozen'}-{result['retrieval']}"
+        run_id = c.create_run(exp, run_name=name, tags=tags).info.run_id
+    params = {"eval.seeds": result["seeds"], "eval.task": result["task"], "eval.retrieval": result["retrieval"],
+              "eval.arm_std": result["arm_std"], "eval.finetune_skills": result["finetune_skills"],
+              "eval.replan_every": cfg.fist.replan_every, "eval.sample_z": cfg.fist.sample_z,
+              "eval.cls_threshold": cfg.switch.cls_threshold, "eval.alpha_mode": cfg.switch.alpha_mode}
+    for k, v in result.get("alpha", {}).items():
+        params[f"eval.{k}.alpha"] = f"{v['used']:.6g}"
+    metrics = [Metric(f"{a}.{k}", float(m[k]), 0, 0) for a, m in result["agents"].items() for k in METRICS]
+    try:
+        c.log_batch(run_id, metrics=metrics, params=[Param(k, str(v)) for k, v in params.items()],
+                    tags=[RunTag(k, str(v)) for k, v in tags.items()] if not own else [])
+        c.log_dict(run_id, {k: v for k, v in result.items() if k != "run_id"}, "evaluation/results.json")
+        c.log_text(run_id, table, "evaluation/table.md")
+        if cfg.evaluate.traces:
+            c.log_text(run_id, json.dumps(episodes), "evaluation/episodes.json")
+    except BaseException:
+        if own:
+            c.set_terminated(run_id, "FAILED")
+        raise
+    if own:
+        c.set_terminated(run_id, "FINISHED")
+    return run_id

@@ -1,0 +1,78 @@
+"""Seeded episodes of one agent over a batch of envs: the loop between ``Agent.act`` and the envs.
+
+An episode ends when all target subtasks are done or after ``max_steps`` (280, the env's
+TimeLimit). Each env is stepped until it ends; the agent acts on the whole batch every step
+(one forward pass) and an ended env's action is dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lit_switch.agents.base import Agent, Trace
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.evaluation.envs import KitchenEnvs
+
+
+@dataclass
+class Episode:
+    """One evaluated episode: seed, target subtasks completed (name, step) in order, trace."""
+
+    agent: str
+    seed: int
+    tasks: tuple[str, ...]
+    completed: list[tuple[str, int]]
+    length: int
+    trace: Trace
+
+    @property
+    def reward(self) -> int:
+        return len(self.completed)
+
+    @property
+    def success(self) -> bool:
+        return self.reward == len(self.tasks)
+
+    @property
+    def ordered(self) -> bool:
+        return self.success and tuple(t for t, _ in self.completed) == self.tasks
+
+    @property
+    def skill_steps(self) -> int:
+        return sum(p == "skill" for p in self.trace.policy[: self.length])
+
+    def to_dict(self, trace: bool = True) -> dict:
+        out = {"agent": self.agent, "seed": self.seed, "tasks": list(self.tasks),
+               "completed": [[t, s] for t, s in self.completed], "reward": self.reward,
+               "success": self.success, "ordered": self.ordered, "length": self.length,
+               "skill_steps": self.skill_steps}
+        if trace:
+            out["trace"] = self.trace.cut(self.length).to_dict()
+        return out
+
+
+def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_steps: int = 280) -> list[Episode]:
+    """``len(seeds) == envs.n`` episodes of ``agent`` imitating ``demo``, all envs at once."""
+    seeds = [int(s) for s in seeds]
+    tasks = envs.tasks
+    obs = envs.reset(seeds)
+    agent.reset(demo, seeds)
+    n = len(seeds)
+    completed: list[list[tuple[str, int]]] = [[] for _ in range(n)]
+    active = np.ones(n, dtype=bool)
+    length = np.full(n, max_steps)
+    for t in range(max_steps):
+        actions = agent.act(obs)
+        obs, done = envs.step(actions, active)
+        for i in np.flatnonzero(active):
+            for task in done[i]:
+                if task in tasks and task not in (c for c, _ in completed[i]):
+                    completed[i].append((task, t))
+            if len(completed[i]) == len(tasks):
+                active[i] = False
+                length[i] = t + 1
+        if not active.any():
+            break
+    return [Episode(agent.name, seeds[i], tasks, completed[i], int(length[i]), agent.traces[i]) for i in range(n)]

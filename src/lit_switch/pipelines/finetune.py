@@ -1,0 +1,190 @@
+"""``lit-switch finetune``: adapt the pretrained components to the target demo(s), then evaluate.
+
+Paper Sec. 4.3 and App. C.2, per component (``finetune.<component>``):
+- skill VAE with q_psi: all parameters, ``epochs`` passes over the demo's skill windows, demo
+  windows only (Table 7: 500 epochs);
+- distance: ``epochs`` passes over the demo's anchor/positive pairs (Table 7: 50);
+- GCBC, BC (and the classifier if listed): ``max_steps`` steps with ``demo_share`` (2%) of each
+  batch from the demo and the rest from the offline data.
+An "epoch" over the demo is ceil(windows / batch_size) batches drawn uniformly from its windows.
+Each fine-tuned module is a new version of its registered model with alias
+``<task>-<N>demo-s<seed>`` and tags naming the source version (``finetuned_from``) and the
+demo's fingerprint. The MLflow record is one parent run per fine-tuning in
+``finetune.experiment`` with a child run per component; the evaluation callback, attached to
+the last fit, logs its result into the parent run. A rerun with the same source versions, demo,
+settings and seed reuses what is registered (nothing is trained twice); ``demos=0`` trains
+nothing and the agents use the source versions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+
+import lightning as L
+from omegaconf import DictConfig, OmegaConf
+
+from lit_switch.config import to_container
+from lit_switch.data import samplers as S
+from lit_switch.data.datamodule import FlatBuffer
+from lit_switch.data.targets import demo_fingerprint, target_demos
+from lit_switch.errors import UserError
+from lit_switch.evaluation.assemble import aliases, finetuned_alias, source_alias
+from lit_switch.kitchen.tasks import resolve_task
+from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
+from lit_switch.registry.load import load_component
+from lit_switch.registry.log import log_and_register, registered_name
+from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
+
+DEMO_ONLY = ("skill_vae", "distance")  # trained on the demo alone (paper C.2); the rest mix in offline data
+FINETUNABLE = ("skill_vae", "distance", "gcbc", "bc", "classifier")
+
+
+def demo_steps(comp: str, demos, batch_size: int, epochs: int, horizon: int, view: str) -> int:
+    """Optimiser steps of ``epochs`` passes over the demo windows (skill VAE) or rows (distance)."""
+    buf = FlatBuffer.build(demos, view)
+    n = S.window_count(buf.table, horizon) if comp == "skill_vae" else S.window_count(buf.table, 1)
+    if n == 0:
+        raise UserError(f"the demo is too short for {comp} fine-tuning ({horizon + 1} states needed)")
+    return int(epochs) * math.ceil(n / int(batch_size))
+
+
+def component_cfg(cfg: DictConfig, comp: str, demos) -> DictConfig:
+    """cfg with ``cfg[comp]`` set to the fine-tuning batch size, steps, demo share and validation."""
+    sec = cfg.finetune[comp]
+    if comp in DEMO_ONLY:
+        bs = int(sec.batch_size)
+        steps = demo_steps(comp, demos, bs, int(sec.epochs), int(cfg.skill_vae.horizon), str(cfg.data.state_view))
+        over = {"max_steps": steps, "batch_size": bs, "demo_share": 0.0, "val_fraction": 0.0, "val_batches": 0}
+    else:
+        steps = int(sec.max_steps)
+        over = {"max_steps": steps, "demo_share": float(sec.demo_share)}
+    over["batches_per_epoch"] = max(1, min(steps, int(cfg[comp].batches_per_epoch)))
+    sub = OmegaConf.merge(cfg, {comp: over, "registry": {"experiment": str(cfg.finetune.experiment)}})
+    return sub
+
+
+def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str) -> str:
+    blob = {"component": comp, "source": source_uri, "demo": demo_fp, "section": to_container(cfg.finetune[comp]),
+            "seed": int(cfg.seed), "demos": int(cfg.demos)}
+    return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def _reusable(cfg: DictConfig, comp: str, alias: str, key: str) -> int | None:
+    """The version already fine-tuned with this key under ``alias``, else None."""
+    ver = aliases(cfg, comp).get(alias)
+    if ver is None:
+        return None
+    mv = client(cfg).get_model_version(registered_name(cfg, comp), ver)
+    return int(ver) if mv.tags.get("finetune_key") == key else None
+
+
+def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, source_uri: str, tags: dict,
+                 parent: str, callbacks=()) -> dict:
+    """Fine-tune one component from ``source_uri``; register it under ``alias``; return its record."""
+    sub = component_cfg(cfg, comp, demos)
+    import lit_switch.components as comps
+
+    L.seed_everything(int(cfg.seed), workers=True, verbose=False)
+    module = load_component(source_uri, cfg=cfg, freeze=False)
+    module.train()
+    for p in module.parameters():
+        p.requires_grad_(True)
+    trajs, mix = (demos, None) if comp in DEMO_ONLY else (offline, demos)
+    dm = comps.datamodule_for(comp, sub, trajs, demos=mix)
+    tracking = ensure_store(cfg)
+    ctags = {**tags, "component": comp, "finetuned_from": source_uri, "mlflow.parentRunId": parent}
+    logger = make_logger(sub, tracking, None, run_name=f"{comp}-{alias}", tags=ctags)
+    run_id = logger.run_id
+    c = client(cfg)
+    from mlflow.entities import Param
+
+    c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in to_container(sub[comp]).items()]
+                + [Param("ft.source", source_uri), Param("ft.alias", alias), Param("ft.seed", str(cfg.seed))])
+    c.log_text(run_id, OmegaConf.to_yaml(sub, resolve=True), "config.yaml")
+    reg_cfg = OmegaConf.merge(sub, {"registry": {"alias": alias}})
+    reg = RegisterOnFitEnd(lambda m: log_and_register(reg_cfg, m, comp, run_id, ctags))
+    ckpt = checkpoints_dir(cfg) / f"finetune-{alias}-{comp}"
+    trainer = build_trainer(sub, comp, ckpt, logger, [reg, *callbacks])
+    t0 = time.perf_counter()
+    trainer.fit(module, datamodule=dm)
+    fit_s = time.perf_counter() - t0
+    c.log_metric(run_id, "time/fit_s", fit_s)
+    print(f"{comp}: fine-tuned {trainer.global_step} steps in {fit_s:.1f} s from {source_uri}; registered "
+          f"{registered_name(cfg, comp)} version {reg.version} @{alias}", file=sys.stderr)
+    return {"component": comp, "version": reg.version, "steps": int(trainer.global_step), "fit_s": round(fit_s, 1),
+            "run_id": run_id, "finetuned_from": source_uri, "reused": False}
+
+
+def prepare(cfg: DictConfig):
+    """(task name, subtasks, offline trajectories, data tags, target demos (>= 1)) for a config."""
+    from lit_switch.pipelines.generate import output_dir
+    from lit_switch.pipelines.pretrain import load_dataset
+
+    name, tasks = resolve_task(cfg.task)
+    n = int(cfg.demos)
+    if n < 0:
+        raise UserError(f"demos={n}: give 0 (no fine-tuning) or more")
+    data_cfg = OmegaConf.merge(cfg, {"task": name}) if str(cfg.dataset) == "ideal" else cfg
+    offline, data_tags = load_dataset(data_cfg)
+    demos = target_demos(output_dir(cfg), name, tasks, max(1, n), demo_path=cfg.demo, seed=int(cfg.seed),
+                         arm_std=float(cfg.kitchen.reset.arm_std), max_steps=int(cfg.data.play.max_steps))
+    return name, tasks, offline, data_tags, demos
+
+
+def finetune(cfg: DictConfig) -> dict:
+    """Fine-tune ``finetune.components`` on the first ``demos`` demos of ``task``; evaluate if asked."""
+    from lit_switch.evaluation.callback import EvaluationCallback
+
+    set_threads(cfg)
+    name, tasks, offline, data_tags, demos = prepare(cfg)
+    n = int(cfg.demos)
+    comps = [str(c) for c in cfg.finetune.components]
+    bad = [c for c in comps if c not in FINETUNABLE]
+    if bad:
+        raise UserError(f"unknown component(s) {bad} in finetune.components: use {', '.join(FINETUNABLE)}")
+    used = demos[:n] if n else []
+    fp = demo_fingerprint(used) if used else ""
+    alias, src = finetuned_alias(cfg, name), source_alias(cfg)
+    ensure_store(cfg)
+    c = client(cfg)
+    exp = experiment_id(cfg, str(cfg.finetune.experiment))
+    tags = {"task": name, "task_sequence": ",".join(tasks), "demos": str(n), "finetune_seed": str(cfg.seed),
+            "demo_fingerprint": fp, "preset": str(cfg.preset), "dataset_split": data_tags["dataset_split"],
+            "dataset_fingerprint": data_tags["dataset_fingerprint"], "alias": alias if n else src}
+    parent = c.create_run(exp, run_name=f"finetune-{alias if n else name + '-0demo'}", tags={**tags, "kind": "finetune"}).info.run_id
+    evaluation = EvaluationCallback(cfg, name, tasks, demos[0], offline, run_id=parent, demo_fingerprint=fp) \
+        if cfg.finetune.evaluate else None
+    records = []
+    try:
+        todo = []
+        for comp in comps if n else []:
+            have = aliases(cfg, comp)
+            if src not in have:
+                raise UserError(f"{registered_name(cfg, comp)} has no version @{src} to fine-tune: run `lit-switch pretrain` first")
+            uri = f"models:/{registered_name(cfg, comp)}/{have[src]}"
+            key = finetune_key(cfg, comp, uri, fp)
+            ver = _reusable(cfg, comp, alias, key)
+            if ver is not None:
+                print(f"{comp}: {registered_name(cfg, comp)} version {ver} @{alias} already fine-tuned with these "
+                      "settings; reused", file=sys.stderr)
+                records.append({"component": comp, "version": ver, "reused": True, "finetuned_from": uri})
+            else:
+                todo.append((comp, uri, key))
+        for i, (comp, uri, key) in enumerate(todo):
+            last = i == len(todo) - 1
+            cbs = [evaluation] if (last and evaluation is not None) else []
+            records.append(finetune_one(cfg, comp, offline=offline, demos=used, alias=alias, source_uri=uri,
+                                        tags={**tags, "finetune_key": key}, parent=parent, callbacks=cbs))
+        if evaluation is not None and not todo:
+            evaluation.run()  # nothing to fit (demos=0 or all reused): evaluate alone
+        c.log_dict(parent, {"components": records}, "finetune/components.json")
+        c.set_terminated(parent, "FINISHED")
+    except BaseException:
+        c.set_terminated(parent, "FAILED")
+        raise
+    return {"task": name, "alias": alias if n else src, "components": records, "run_id": parent,
+            "evaluation": None if evaluation is None else evaluation.result}
