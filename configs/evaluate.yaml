@@ -10,8 +10,9 @@ evaluate:
   alias: null            # registry alias of the models to use; null = the fine-tuned <task>-<demos>demo-s<seed> where registered, else registry.alias
   traces: true           # per-episode traces (policy, score, retrieved index) as an MLflow artifact
   models:                # explicit model URIs (models:/lit-switch-gcbc/3) that override the alias, per role
-    skill_vae: null      # skills of fist / switch_cls / switch_vae (fine-tuned unless finetune_skills=false)
-    skill_vae_old: null  # the un-fine-tuned skill VAE of switch_oldvae; null = registry.alias (pretrained)
+    skills: null         # skill VAE whose q_psi and decoder act in fist / switch_* (fine-tuned unless finetune_skills=false)
+    scan_vae: null       # skill VAE that scans the demo for switch_vae (the fine-tuned one)
+    scan_oldvae: null    # skill VAE that scans the demo for switch_oldvae (the pretrained one)
     distance: null       # learned distance of the subgoal retrieval
     gcbc: null
     bc: null

@@ -1,0 +1,99 @@
+"""finetune -> registry -> evaluate end to end on a fake dataset in a per-test store (smoke sizes):
+versions, aliases and tags; reuse on a rerun; demos=0; frozen skills; a short seeded evaluation of
+every agent in the kitchen logged to MLflow; the CLI's JSON line."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from lit_switch.agents.build import AGENTS
+from lit_switch.cli import main
+from lit_switch.errors import UserError
+from lit_switch.pipelines.evaluate import evaluate
+from lit_switch.pipelines.finetune import finetune
+from lit_switch.pipelines.pretrain import pretrain
+from lit_switch.registry.listing import list_versions
+from lit_switch.registry.store import client
+
+TINY = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.gcbc.max_steps=5",
+        "finetune.bc.max_steps=5", "seeds=2", "evaluate.max_steps=12", "evaluate.workers=1")
+
+
+@pytest.fixture
+def pretrained(mlflow_store, smoke_cfg, fake_dataset):
+    pretrain(smoke_cfg(f"out={fake_dataset}"))
+
+    def cfg(*extra):
+        return smoke_cfg(f"out={fake_dataset}", "task=task1", *TINY, *extra)
+
+    return cfg
+
+
+def versions(cfg):
+    return {(v["component"], v["version"]): v for v in list_versions(cfg)}
+
+
+def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(pretrained):
+    cfg = pretrained()
+    out = finetune(cfg)
+    vs = versions(cfg)
+    for comp in ("skill_vae", "distance", "gcbc", "bc"):
+        v = vs[(comp, 2)]
+        assert v["aliases"] == ["task1-1demo-s0"]
+        assert v["tags"]["finetuned_from"] == f"models:/lit-switch-{comp}/1"
+        assert len(v["tags"]["demo_fingerprint"]) == 16 and v["tags"]["task"] == "task1"
+    assert ("classifier", 2) not in vs                     # the paper keeps the classifier
+    res = out["evaluation"]
+    assert list(res["agents"]) == list(AGENTS) and res["seeds"] == 2
+    assert res["models"]["skills"] == "models:/lit-switch-skill_vae/2"
+    assert res["models"]["scan_oldvae"] == "models:/lit-switch-skill_vae/1"
+    assert res["models"]["classifier"] == "models:/lit-switch-classifier/1"
+    for m in res["agents"].values():
+        lo, hi = m["success_ci95"]
+        assert 0 <= lo <= m["success_rate"] <= hi <= 1 and 0 <= m["mean_reward"] <= 4
+    assert res["agents"]["fist"]["skill_share"] == 1.0 and res["agents"]["gcbc"]["skill_share"] == 0.0
+    run = client(cfg).get_run(out["run_id"])             # the result lands in the fine-tuning run
+    assert "gcbc.success_rate" in run.data.metrics and run.info.status == "FINISHED"
+    assert run.data.tags["model.skills"] == "models:/lit-switch-skill_vae/2"
+    arts = {a.path for a in client(cfg).list_artifacts(out["run_id"], "evaluation")}
+    assert {"evaluation/results.json", "evaluation/table.md", "evaluation/episodes.json"} <= arts
+
+    again = finetune(cfg)                                 # same settings: reused, nothing new
+    assert all(r["reused"] for r in again["components"]) and len(versions(cfg)) == len(vs)
+
+
+def test_demos_zero_registers_nothing_and_frozen_skills_use_pretrained(pretrained):
+    out = finetune(pretrained("demos=0", "agents=[fist,switch_vae]"))
+    assert out["components"] == [] and all(v == 1 for _, v in versions(pretrained()))
+    assert out["evaluation"]["models"]["skills"] == "models:/lit-switch-skill_vae/1"
+    finetune(pretrained("finetune.evaluate=false"))
+    res = evaluate(pretrained("finetune_skills=false", "agents=[fist,switch_vae,gcbc]"))
+    assert res["models"]["skills"] == "models:/lit-switch-skill_vae/1"      # Tables 3 and 5
+    assert res["models"]["scan_vae"] == "models:/lit-switch-skill_vae/2"    # VAE still scans with the fine-tuned one
+    assert res["models"]["gcbc"] == "models:/lit-switch-gcbc/2"
+
+
+def test_evaluate_cli_prints_one_json_line_and_is_seeded(pretrained, fake_dataset, capsys):
+    args = ["evaluate", "preset=smoke", f"out={fake_dataset}", "task=task1", "demos=0", "agents=[replay,fist]",
+            "seeds=2", "evaluate.max_steps=8", "evaluate.workers=1", "trainer.progress_bar=false", "--json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert first["task"] == "task1" and first["seeds"] == 2 and set(first["agents"]) == {"replay", "fist"}
+    assert set(first["agents"]["fist"]) >= {"success_rate", "success_ci95", "mean_reward", "reward_ci95",
+                                            "ordered_success_rate", "mean_length"}
+    assert main(args) == 0
+    second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert first["agents"] == second["agents"]
+
+
+def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflow_store, smoke_cfg, fake_dataset):
+    with pytest.raises(UserError, match=r"unknown agent\(s\) \['oracle'\]"):
+        evaluate(pretrained("agents=[gcbc,oracle]"))
+    with pytest.raises(UserError, match="repeats kettle"):
+        evaluate(pretrained("task=K-K-MW-BB"))
+    with pytest.raises(UserError, match="no version @nope"):
+        evaluate(pretrained("evaluate.alias=nope", "agents=[gcbc]"))
+    with pytest.raises(UserError, match="is a GCBC, not a SkillVAE"):
+        evaluate(pretrained("agents=[fist]", "evaluate.models.skills=models:/lit-switch-gcbc/1"))

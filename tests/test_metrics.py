@@ -1,0 +1,38 @@
+"""The interval arithmetic of the evaluation (values checked by hand / against the textbook)."""
+
+from __future__ import annotations
+
+import pytest
+
+from lit_switch.evaluation.metrics import bootstrap_mean, summarize, wilson
+
+
+def test_wilson_interval_known_values():
+    lo, hi = wilson(0, 20)
+    assert lo == 0.0 and hi == pytest.approx(0.1611, abs=1e-4)      # z^2 / (n + z^2)
+    lo, hi = wilson(20, 20)
+    assert lo == pytest.approx(0.8389, abs=1e-4) and hi == 1.0
+    lo, hi = wilson(10, 20)
+    assert lo == pytest.approx(0.2993, abs=1e-4) and hi == pytest.approx(0.7007, abs=1e-4)
+    lo, hi = wilson(7, 20)                                            # 0.35: [0.181, 0.567]
+    assert lo == pytest.approx(0.1812, abs=1e-3) and hi == pytest.approx(0.5671, abs=1e-3)
+
+
+def test_bootstrap_mean_is_deterministic_and_brackets_the_mean():
+    assert bootstrap_mean([3, 3, 3]) == (3.0, 3.0)
+    x = [0, 4] * 10
+    a, b = bootstrap_mean(x), bootstrap_mean(x)
+    assert a == b
+    assert a[0] < 2.0 < a[1] and 0.9 < a[0] < 1.5 and 2.5 < a[1] < 3.1   # sd 2, n 20: 2 +- 0.88
+
+
+def test_summarize_counts_success_order_and_skill_share():
+    eps = [{"success": True, "ordered": True, "reward": 4, "skill_steps": 10, "length": 100},
+           {"success": True, "ordered": False, "reward": 4, "skill_steps": 0, "length": 150},
+           {"success": False, "ordered": False, "reward": 2, "skill_steps": 30, "length": 280},
+           {"success": False, "ordered": False, "reward": 0, "skill_steps": 0, "length": 280}]
+    m = summarize(eps)
+    assert m["success_rate"] == 0.5 and m["ordered_success_rate"] == 0.25
+    assert m["mean_reward"] == 2.5 and m["mean_length"] == pytest.approx(202.5)
+    assert m["skill_share"] == pytest.approx(40 / 810)
+    assert m["success_ci95"] == list(wilson(2, 4))
