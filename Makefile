@@ -4,12 +4,15 @@ VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 ARGS    ?=
+TASK    ?= task1
+AGENTS  ?= [replay,bc,gcbc,fist,switch_cls,switch_vae,switch_oldvae]
+SEEDS   ?= 20
 export MLFLOW_DISABLE_TELEMETRY := true
 export MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR := false
 export PYTHONWARNINGS := ignore
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all data stats expert-eval pretrain test test-slow lint bench ui clean
+.PHONY: help venv all data stats expert-eval pretrain finetune evaluate test test-slow lint bench ui clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-12s %s\n", $$1, $$2}'
@@ -24,11 +27,12 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP) ## create the virtual environment (done by every target)
 
-all: $(STAMP) ## the main job on the embedded default: generate data, pretrain all components
+all: $(STAMP) ## the main job on the embedded default: data, pretrain, fine-tune on one task1 demo, evaluate 7 agents
 	$(BIN)/lit-switch data generate preset=default $(ARGS)
 	$(BIN)/lit-switch data stats data/default
 	$(BIN)/lit-switch pretrain preset=default $(ARGS)
 	$(BIN)/lit-switch models list
+	$(BIN)/lit-switch finetune preset=default task=$(TASK) demos=1 agents=$(AGENTS) seeds=$(SEEDS) $(ARGS)
 
 data: $(STAMP) ## generate the default dataset (ARGS='preset=smoke' for the small one)
 	$(BIN)/lit-switch data generate preset=default $(ARGS)
@@ -42,6 +46,12 @@ expert-eval: $(STAMP) ## scripted expert: 7 subtasks and 35 canonical chains, 50
 pretrain: $(STAMP) ## train and register the five components (default preset)
 	$(BIN)/lit-switch pretrain preset=default $(ARGS)
 
+finetune: $(STAMP) ## fine-tune @pretrained on one demo of TASK (default task1), register, evaluate (ARGS='demos=0' ...)
+	$(BIN)/lit-switch finetune preset=default task=$(TASK) demos=1 agents=$(AGENTS) seeds=$(SEEDS) $(ARGS)
+
+evaluate: $(STAMP) ## evaluate AGENTS on TASK with the registered versions, SEEDS episodes each; JSON last line
+	$(BIN)/lit-switch evaluate preset=default task=$(TASK) agents=$(AGENTS) seeds=$(SEEDS) $(ARGS) --json
+
 test: $(STAMP) ## the default test run (slow tests excluded)
 	$(BIN)/pytest -q
 
@@ -54,6 +64,7 @@ lint: $(STAMP) ## ruff
 bench: $(STAMP) ## benchmarks (last line of each: one JSON object)
 	$(BIN)/python bench/data_generation.py
 	$(BIN)/python bench/training_throughput.py
+	$(BIN)/python bench/rollout_throughput.py
 
 ui: $(STAMP) ## MLflow UI on http://127.0.0.1:5000 over mlruns/
 	$(BIN)/mlflow server --backend-store-uri sqlite:///mlruns/mlflow.db --default-artifact-root ./mlruns --host 127.0.0.1 --port 5000 --workers 1

@@ -104,6 +104,8 @@ def test_ideal_dataset_of_a_task(mlflow_store, smoke_cfg, fake_dataset):
     tags = client(smoke_cfg()).get_run(res[0]["run_id"]).data.tags
     assert (tags["dataset_split"], tags["task"]) == ("ideal", "task1")
     assert int(tags["episodes"]) == man["splits"]["ideal-task1"]["episodes"] < man["splits"]["play"]["episodes"]
+    aliases = client(smoke_cfg()).get_registered_model("lit-switch-bc").aliases
+    assert {k: int(v) for k, v in aliases.items()} == {"pretrained-ideal-task1": 1}  # @pretrained untouched
 
 
 class _FailAt(L.Callback):

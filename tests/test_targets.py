@@ -6,7 +6,13 @@ import pytest
 from conftest import fake_recorder
 from test_data_readers import write_d4rl
 
-from lit_switch.data.targets import CACHE_DIR, custom_target_seed, demo_fingerprint, from_file, target_demos
+from lit_switch.data.targets import (
+    CACHE_DIR,
+    custom_target_seed,
+    demo_fingerprint,
+    from_file,
+    target_demos,
+)
 from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS, resolve_task
 

@@ -20,7 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_switch.data.store import MANIFEST, fingerprint, load_cache, load_split, read_manifest, save_cache
+from lit_switch.data.store import (
+    MANIFEST,
+    fingerprint,
+    load_cache,
+    load_split,
+    read_manifest,
+    save_cache,
+)
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import SUBTASKS, short_name

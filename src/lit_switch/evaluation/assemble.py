@@ -16,6 +16,7 @@ from omegaconf import DictConfig
 from lit_switch.agents.build import ROLE_COMPONENT
 from lit_switch.agents.scan import calibrate_alpha
 from lit_switch.errors import UserError
+from lit_switch.registry.aliases import finetuned_alias, pretrained_alias
 from lit_switch.registry.load import load_component
 from lit_switch.registry.log import registered_name
 from lit_switch.registry.store import client
@@ -23,19 +24,9 @@ from lit_switch.registry.store import client
 CLASS_OF = {"skill_vae": "SkillVAE", "distance": "Distance", "gcbc": "GCBC", "bc": "BC", "classifier": "Classifier"}
 
 
-def source_alias(cfg: DictConfig) -> str:
-    """The alias fine-tuning starts from: finetune.source_alias, else pretrained(-ideal-<task>)."""
-    if cfg.finetune.source_alias:
-        return str(cfg.finetune.source_alias)
-    if str(cfg.dataset) == "ideal":
-        return f"{cfg.registry.alias}-ideal-{cfg.task}"
-    return str(cfg.registry.alias)
-
-
-def finetuned_alias(cfg: DictConfig, task_name: str) -> str:
-    """``task1-1demo-s0`` (``-ideal`` appended with dataset=ideal): names task, demos and seed."""
-    tail = "-ideal" if str(cfg.dataset) == "ideal" else ""
-    return f"{task_name}-{int(cfg.demos)}demo-s{int(cfg.seed)}{tail}"
+def source_alias(cfg: DictConfig, task_name: str | None = None) -> str:
+    """The alias fine-tuning starts from: finetune.source_alias, else the pretrained alias."""
+    return str(cfg.finetune.source_alias) if cfg.finetune.source_alias else pretrained_alias(cfg, task_name)
 
 
 def aliases(cfg: DictConfig, component: str) -> dict[str, str]:
@@ -51,7 +42,7 @@ def aliases(cfg: DictConfig, component: str) -> dict[str, str]:
 def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
     """role -> ``models:/<name>/<version>`` for every role (see the module docstring)."""
     ft = finetuned_alias(cfg, task_name)
-    src = str(cfg.evaluate.alias) if cfg.evaluate.alias else source_alias(cfg)
+    src = str(cfg.evaluate.alias) if cfg.evaluate.alias else source_alias(cfg, task_name)
     out = {}
     for role in roles:
         explicit = cfg.evaluate.models.get(role)

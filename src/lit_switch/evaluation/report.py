@@ -30,7 +30,7 @@ def format_table(result: dict) -> str:
                     f"{m['mean_length']:.0f} | {m['skill_share']:.2f} |")
     alpha = "; ".join(f"{k}: alpha {v['mode']} = {v['used']:.4g} (fixed {v['fixed']:.4g}, auto {v['auto']:.4g})"
                       for k, v in result.get("alpha", {}).items())
-    return "\n".join([head, "", *rows] + ([f"", alpha] if alpha else [])) + "\n"
+    return "\n".join([head, "", *rows] + (["", alpha] if alpha else [])) + "\n"
 
 
 def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, run_id: str | None) -> str:

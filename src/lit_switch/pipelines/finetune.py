@@ -32,9 +32,10 @@ from lit_switch.data import samplers as S
 from lit_switch.data.datamodule import FlatBuffer
 from lit_switch.data.targets import demo_fingerprint, target_demos
 from lit_switch.errors import UserError
-from lit_switch.evaluation.assemble import aliases, finetuned_alias, source_alias
+from lit_switch.evaluation.assemble import aliases, source_alias
 from lit_switch.kitchen.tasks import resolve_task
 from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
+from lit_switch.registry.aliases import finetuned_alias
 from lit_switch.registry.load import load_component
 from lit_switch.registry.log import log_and_register, registered_name
 from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
@@ -148,7 +149,7 @@ def finetune(cfg: DictConfig) -> dict:
         raise UserError(f"unknown component(s) {bad} in finetune.components: use {', '.join(FINETUNABLE)}")
     used = demos[:n] if n else []
     fp = demo_fingerprint(used) if used else ""
-    alias, src = finetuned_alias(cfg, name), source_alias(cfg)
+    alias, src = finetuned_alias(cfg, name), source_alias(cfg, name)
     ensure_store(cfg)
     c = client(cfg)
     exp = experiment_id(cfg, str(cfg.finetune.experiment))

@@ -30,6 +30,7 @@ from lit_switch.pipelines.trainer import (
     make_logger,
     set_threads,
 )
+from lit_switch.registry.aliases import pretrained_alias
 from lit_switch.registry.log import log_and_register, registered_name
 from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
 
@@ -188,6 +189,8 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
 def pretrain(cfg: DictConfig) -> list[dict]:
     """Train ``cfg.components`` on ``cfg.dataset`` and register each; return one dict per component."""
     names = check(cfg)
+    if cfg.dataset == "ideal":  # never move @pretrained to a model of another dataset
+        cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
     set_threads(cfg)
     trajs, data_tags = load_dataset(cfg)
     if not trajs:
