@@ -14,7 +14,7 @@ from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import SUBTASKS, TARGET_TASKS, canonical_chains
 
 
-def fake_record(tasks, seed, *, max_steps=320, noise=0.05):
+def fake_record(tasks, seed, *, max_steps=320, noise=0.05, arm_std=0.0):
     """A stand-in for kitchen.expert.record_episode: rewards at 30 + 50k + seed % 7; every 5th fails."""
     rng = np.random.default_rng(seed)
     T = max_steps
@@ -206,3 +206,26 @@ def test_minari_files_alone_give_the_cached_arrays(generated, tmp_path):
             np.testing.assert_array_equal(x.completions, y.completions)
             assert x.tasks == y.tasks and x.meta["seed"] == y.meta["seed"]
     assert load_split(copy, "subtask_local")[5].meta["offset"] == load_split(out, "subtask_local")[5].meta["offset"]
+
+
+def test_reset_std_reaches_the_recorder_and_the_fingerprint(tmp_path):
+    seen = []
+
+    def rec(tasks, seed, **kw):
+        seen.append(kw["arm_std"])
+        return fake_record(tasks, seed, **kw)
+
+    spec = gen.dataset_spec(seed=0, play_demos=5, sets=5, max_steps=320, target_demos=1, arm_std=0.07)
+    assert spec["reset"] == {"arm_std": 0.07}
+    assert gen.config_fingerprint(spec) != gen.config_fingerprint({**spec, "reset": {"arm_std": 0.1}})
+    out, made = gen.generate_dataset(tmp_path / "d", spec, workers=1, recorder=rec)
+    assert made and set(seen) == {0.07}
+    with pytest.raises(UserError, match=r"kitchen.reset.arm_std=0.07.*delete the folder"):
+        gen.generate_dataset(out, {**spec, "reset": {"arm_std": 0.1}}, workers=1, recorder=rec)
+    # a folder made before the perturbed reset existed (no "reset" in its spec): refused, with the fix
+    man = json.loads((out / "manifest.json").read_text())
+    man["spec"].pop("reset")
+    man["config_fingerprint"] = gen.config_fingerprint(man["spec"])
+    (out / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(UserError, match="before the perturbed reset.*delete the folder"):
+        gen.generate_dataset(out, spec, workers=1, recorder=rec)

@@ -13,6 +13,7 @@ from lit_switch.kitchen.expert import EpisodeRecord, record_episode
 from lit_switch.kitchen.expert.controller import R_FWD, rot_y, rot_z, rotation_error
 from lit_switch.kitchen.expert.segments import _stalled
 from lit_switch.kitchen.expert.transit import uses_via
+from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 from lit_switch.kitchen.tasks import SUBTASKS, completions_from_object_qpos
 from lit_switch.pipelines.expert_eval import parse_chains
 
@@ -100,9 +101,9 @@ def test_short_chain_succeeds_and_holds() -> None:
 
 
 def test_blocked_knob_approach_is_retried() -> None:
-    # seed 1001: a finger hits the bottom knob on both approaches, the roll misses, and the
-    # plan is rebuilt once from the scene
-    r = record_episode(("bottom burner",), 1001, max_steps=120)
+    # seed 1001 from the env's fixed reset (arm_std=0): a finger hits the bottom knob on both
+    # approaches, the roll misses, and the plan is rebuilt once from the scene
+    r = record_episode(("bottom burner",), 1001, max_steps=120, arm_std=0.0)
     kinds = [entry[1] for entry in r.info["log"]]
     assert "retry" in kinds
     assert r.success and 80 < r.reward_steps["bottom burner"] < 120
@@ -137,7 +138,8 @@ def test_expert_eval_json(capsys: pytest.CaptureFixture) -> None:
                "--json"])
     assert rc == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(out) == {"subtasks", "chains"}
+    assert set(out) == {"arm_std", "subtasks", "chains"}
+    assert out["arm_std"] == DEFAULT_ARM_STD  # kitchen.reset.arm_std of configs/kitchen.yaml
     assert list(out["subtasks"]) == list(SUBTASKS)
     for s in out["subtasks"].values():
         assert set(s) == {"success_rate", "mean_steps_to_reward"}
@@ -151,3 +153,5 @@ def test_expert_eval_json(capsys: pytest.CaptureFixture) -> None:
 def test_expert_eval_bad_input_exits_2(capsys: pytest.CaptureFixture) -> None:
     assert main(["expert", "eval", "--episodes", "0", "--chains", "none"]) == 2
     assert "--episodes" in capsys.readouterr().err
+    assert main(["expert", "eval", "--episodes", "1", "--chains", "none", "--arm-std", "-0.1"]) == 2
+    assert "--arm-std" in capsys.readouterr().err

@@ -36,10 +36,20 @@ def _parser() -> argparse.ArgumentParser:
                     help="';'-separated chains, e.g. 'microwave,kettle,bottom burner,hinge cabinet;MW-K-LS-SC'; 'none' skips")
     ev.add_argument("--workers", type=int, default=0, help="processes (0 = all cores)")
     ev.add_argument("--seed", type=int, default=1000, help="first episode seed")
+    ev.add_argument("--arm-std", type=float, default=None,
+                    help="std (rad) of the reset's arm-joint noise; default kitchen.reset.arm_std of configs/kitchen.yaml")
     ev.add_argument("--json", action="store_true")
 
     pre = sub.add_parser("pretrain", help="train and register the components: key=value overrides")
     pre.add_argument("overrides", nargs="*")
+
+    ft = sub.add_parser("finetune", help="fine-tune on the target demo(s), register, evaluate: task=task1 demos=1 ...")
+    ft.add_argument("overrides", nargs="*")
+    ft.add_argument("--json", action="store_true", help="print the evaluation as one JSON object, the last line")
+
+    evl = sub.add_parser("evaluate", help="evaluate agents on a target task: task=task1 agents=[gcbc,fist] seeds=20")
+    evl.add_argument("overrides", nargs="*")
+    evl.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
     mo = sub.add_parser("models", help="the model registry")
     msub = mo.add_subparsers(dest="action", required=True)
@@ -70,14 +80,34 @@ def _run(args) -> int:
     if args.cmd == "expert" and args.action == "eval":
         from lit_switch.pipelines.expert_eval import expert_eval
 
+        arm_std = args.arm_std
+        if arm_std is None:
+            from lit_switch.config import load_config
+
+            arm_std = float(load_config().kitchen.reset.arm_std)
         expert_eval(episodes=args.episodes, chains=args.chains, workers=args.workers,
-                    seed=args.seed, as_json=args.json)
+                    seed=args.seed, as_json=args.json, arm_std=arm_std)
         return 0
     if args.cmd == "pretrain":
         from lit_switch.config import load_config
         from lit_switch.pipelines.pretrain import pretrain
 
         pretrain(load_config(args.overrides))
+        return 0
+    if args.cmd == "finetune":
+        from lit_switch.config import load_config
+        from lit_switch.pipelines.evaluate import print_result
+        from lit_switch.pipelines.finetune import finetune
+
+        out = finetune(load_config(args.overrides))
+        if out["evaluation"] is not None:
+            print_result(out["evaluation"], args.json)
+        return 0
+    if args.cmd == "evaluate":
+        from lit_switch.config import load_config
+        from lit_switch.pipelines.evaluate import evaluate
+
+        evaluate(load_config(args.overrides), as_json=args.json)
         return 0
     if args.cmd == "models" and args.action == "list":
         from lit_switch.pipelines.models import list_models

@@ -10,6 +10,8 @@ scripted expert (``kitchen.expert.record_episode``). Everything here is a functi
   hence no demo) is shared between them.
 - a group keeps the first n successful attempts in attempt order, whatever the worker count
   and completion order, so the same seed gives the same arrays.
+- every episode starts from the perturbed reset of its episode seed
+  (``kitchen.reset.perturbed_reset``, std ``kitchen.reset.arm_std``, part of the spec).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from lit_switch.data.minari_io import dataset_id, write_minari
 from lit_switch.data.store import FORMAT, MANIFEST, fingerprint, read_manifest, save_cache
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
+from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 from lit_switch.kitchen.tasks import TARGET_TASKS, canonical_chains, parse_sequence
 
 PLAY_STREAM, TARGET_STREAM = 0, 1
@@ -109,10 +112,15 @@ def _default_recorder():
 
 
 def _attempt(job):
-    """Worker: record one episode; a Trajectory if every listed subtask completed, else None."""
-    recorder, key, tasks, seed, max_steps, split = job
+    """Worker: record one episode; a Trajectory if every listed subtask completed, else None.
+
+    ``job`` = (recorder, key, tasks, seed, max_steps, split[, arm_std]); without ``arm_std`` the
+    recorder's default (``DEFAULT_ARM_STD``).
+    """
+    recorder, key, tasks, seed, max_steps, split, *rest = job
+    arm_std = float(rest[0]) if rest else DEFAULT_ARM_STD
     warnings.filterwarnings("ignore")  # gymnasium's passive checker warns on every env, per worker
-    rec = (recorder or _default_recorder())(tasks, seed, max_steps=max_steps)
+    rec = (recorder or _default_recorder())(tasks, seed, max_steps=max_steps, arm_std=arm_std)
     if not rec.success:
         return key, None
     tr = record_to_trajectory(rec, split)
@@ -121,8 +129,12 @@ def _attempt(job):
 
 
 def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: int,
-                  recorder: Callable | None = None) -> tuple[dict[str, list[Trajectory]], dict[str, int]]:
+                  recorder: Callable | None = None, arm_std: float = DEFAULT_ARM_STD,
+                  ) -> tuple[dict[str, list[Trajectory]], dict[str, int]]:
     """Record every group's ``count`` successful demos (first successes in attempt order).
+
+    ``recorder(tasks, seed, max_steps=..., arm_std=...)`` records one episode (default: the
+    expert's ``record_episode``); ``arm_std`` is the reset perturbation (``kitchen.reset``).
 
     Returns the kept demos and the attempts used per group (attempts beyond the last kept
     success, recorded in the same round, are not counted).
@@ -164,7 +176,7 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
                 for a in range(next_attempt[g.name], next_attempt[g.name] + deficit):
                     split = "play" if g.stream == PLAY_STREAM else "targets"
                     jobs.append((recorder, (g.name, a), g.tasks, episode_seed(seed, g.stream, g.index, a),
-                                 max_steps, split))
+                                 max_steps, split, float(arm_std)))
                 next_attempt[g.name] += deficit
             if not jobs:
                 break
@@ -210,27 +222,33 @@ def ideal_indices(play: list[Trajectory]) -> dict[str, list[int]]:
 # ---- the whole dataset, written atomically ------------------------------------------------
 
 def expert_version() -> str:
-    """sha256 (16 hex) of the expert's sources: a changed expert makes a different dataset."""
+    """sha256 (16 hex) of the expert's sources and kitchen/reset.py: a changed expert (or
+    reset code) makes a different dataset."""
     import hashlib
 
     import lit_switch.kitchen.expert as expert
 
     h = hashlib.sha256()
-    for f in sorted(Path(expert.__file__).parent.glob("*.py")):
+    files = sorted(Path(expert.__file__).parent.glob("*.py"))
+    files.append(Path(expert.__file__).parent.parent / "reset.py")  # the episodes' start states
+    for f in files:
         h.update(f.name.encode() + f.read_bytes())
     return h.hexdigest()[:16]
 
 
 def dataset_spec(*, seed: int, play_demos: int, sets: int, max_steps: int, target_demos: int,
-                 chains=(), expert: str = "fake") -> dict:
+                 chains=(), expert: str = "fake", arm_std: float = DEFAULT_ARM_STD) -> dict:
     """Everything that determines the arrays (what the fingerprint hashes).
 
-    ``expert`` names the recorder's version (``expert_version()`` for the real one).
+    ``expert`` names the recorder's version (``expert_version()`` for the real one);
+    ``arm_std`` is ``kitchen.reset.arm_std``, the reset perturbation of every episode (part of
+    the config fingerprint: a folder made with another std, or before the perturbed reset
+    existed, is refused).
     """
     return {"format": FORMAT, "seed": seed, "play": {"demos": play_demos, "sets": sets,
             "max_steps": max_steps, "chains": [",".join(parse_sequence(c) if isinstance(c, str) else c)
                                                for c in chains]},
-            "targets": {"demos": target_demos}, "expert": expert}
+            "targets": {"demos": target_demos}, "reset": {"arm_std": float(arm_std)}, "expert": expert}
 
 
 def config_fingerprint(spec: dict) -> str:
@@ -255,6 +273,13 @@ def check_out(out: Path, spec: dict) -> bool:
                             "delete the folder or choose another out=...")
         return False
     cfp = config_fingerprint(spec)
+    old_reset = man.get("spec", {}).get("reset")
+    if man.get("config_fingerprint") != cfp and old_reset != spec.get("reset"):
+        was = ("the fixed reset (made before the perturbed reset existed)" if old_reset is None
+               else f"kitchen.reset.arm_std={old_reset.get('arm_std')}")
+        raise UserError(f"out={out} holds a dataset recorded from {was}; this config uses "
+                        f"kitchen.reset.arm_std={spec.get('reset', {}).get('arm_std')}: delete the folder "
+                        f"(rm -r {out}) to regenerate it, or choose another out=...")
     if man.get("config_fingerprint") != cfp:
         raise UserError(f"out={out} holds a different dataset (config fingerprint {man.get('config_fingerprint')}, "
                         f"preset {man.get('preset')}, seed {man.get('seed')}; this config gives {cfp}): "
@@ -283,7 +308,7 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
     groups = plan_groups(seed, spec["play"]["demos"], spec["play"]["sets"], spec["targets"]["demos"],
                          spec["play"]["chains"])
     got, used = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
-                        recorder=recorder)
+                              recorder=recorder, arm_std=spec["reset"]["arm_std"])
     play = [tr for g in groups if g.stream == PLAY_STREAM for tr in got[g.name]]
     splits: dict[str, list[Trajectory]] = {"play": play, "subtask_local": subtask_local(play, "play")}
     for g in groups:

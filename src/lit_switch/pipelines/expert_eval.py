@@ -1,5 +1,7 @@
 """``lit-switch expert eval``: success of the scripted expert on the 7 subtasks and on chains.
 
+Every episode starts from the perturbed reset of its seed (``kitchen.reset.perturbed_reset``,
+std ``arm_std``; the CLI's ``--arm-std``, default ``kitchen.reset.arm_std`` of the config).
 Subtask episodes start from reset with one subtask (success: reward step < 280); chain
 episodes run 4 subtasks (success: all four reward steps < 280; held: all four objects still
 within threshold at step 280). Episodes run in parallel over processes ('spawn' context,
@@ -26,15 +28,15 @@ from lit_switch.kitchen.tasks import (
 )
 
 
-def _run_one(job: tuple[tuple[str, ...], int]) -> tuple[tuple[str, ...], int, dict]:
-    """Worker: one episode -> (tasks, seed, summary)."""
+def _run_one(job: tuple[tuple[str, ...], int, float]) -> tuple[tuple[str, ...], int, dict]:
+    """Worker: one episode (tasks, seed, arm_std) -> (tasks, seed, summary)."""
     import warnings
 
     warnings.filterwarnings("ignore")
     from lit_switch.kitchen.expert import record_episode
 
-    tasks, seed = job
-    rec = record_episode(tasks, seed)
+    tasks, seed, arm_std = job
+    rec = record_episode(tasks, seed, arm_std=arm_std)
     return tasks, seed, {"success": rec.success, "held": rec.held, "length": rec.length,
                          "reward_steps": rec.reward_steps}
 
@@ -77,7 +79,8 @@ def _fmt(x, spec: str) -> str:
 
 
 def _table(summary: dict, episodes: int, wall: float) -> str:
-    lines = [f"expert eval: {episodes} episodes per entry, {wall:.1f} s wall", "",
+    lines = [f"expert eval: {episodes} episodes per entry, reset arm_std {summary['arm_std']} rad, "
+             f"{wall:.1f} s wall", "",
              f"{'subtask':<16}{'success':>9}{'steps to reward':>17}"]
     for task, s in summary["subtasks"].items():
         lines.append(f"{task:<16}{s['success_rate']:>9.2f}"
@@ -92,15 +95,25 @@ def _table(summary: dict, episodes: int, wall: float) -> str:
 
 
 def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
-                as_json: bool) -> dict:
-    """Evaluate the expert; print a table (and the JSON summary last); return the summary."""
+                as_json: bool, arm_std: float | None = None) -> dict:
+    """Evaluate the expert; print a table (and the JSON summary last); return the summary.
+
+    ``arm_std``: the reset perturbation (rad); None = ``kitchen.reset.DEFAULT_ARM_STD``.
+    """
+    if arm_std is None:
+        from lit_switch.kitchen.reset import DEFAULT_ARM_STD
+
+        arm_std = DEFAULT_ARM_STD
+    if arm_std < 0:
+        raise UserError(f"--arm-std {arm_std}: give a std >= 0 (rad; 0 = the env's fixed reset)")
     if episodes < 1:
         raise UserError(f"--episodes {episodes}: give at least 1 episode per entry")
     if workers < 0:
         raise UserError(f"--workers {workers}: give 0 (all cores) or a positive count")
     chain_list = parse_chains(chains)
-    jobs = [((t,), seed + i) for t in SUBTASKS for i in range(episodes)]
-    jobs += [(c, seed + i) for c in chain_list for i in range(episodes)]
+    arm_std = float(arm_std)
+    jobs = [((t,), seed + i, arm_std) for t in SUBTASKS for i in range(episodes)]
+    jobs += [(c, seed + i, arm_std) for c in chain_list for i in range(episodes)]
     n_workers = workers or os.cpu_count() or 1
     results: dict = {}
     t0 = time.time()
@@ -121,7 +134,7 @@ def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
     bar.close()
     wall = time.time() - t0
     ordered = {k: [r for _, r in sorted(v, key=lambda x: x[0])] for k, v in results.items()}
-    summary = _summaries(ordered, list(SUBTASKS), chain_list)
+    summary = {"arm_std": arm_std, **_summaries(ordered, list(SUBTASKS), chain_list)}
     print(_table(summary, episodes, wall))
     if as_json:
         print(json.dumps(summary))

@@ -31,6 +31,7 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
     spec = dataset_spec(seed=int(cfg.seed), play_demos=int(d.play.demos), sets=int(d.play.sets),
                         max_steps=int(d.play.max_steps), target_demos=int(d.targets.demos),
                         chains=list(OmegaConf.to_container(d.play.chains)),
+                        arm_std=float(cfg.kitchen.reset.arm_std),
                         expert=expert_version() if recorder is None else getattr(recorder, "__name__", "custom"))
     out, made = generate_dataset(output_dir(cfg), spec, workers=workers(cfg), preset=str(cfg.preset),
                                  recorder=recorder)

@@ -12,6 +12,7 @@ from lit_switch.kitchen.expert.controller import OPEN, ToolController
 from lit_switch.kitchen.expert.plans import build_plan
 from lit_switch.kitchen.expert.segments import run_plan
 from lit_switch.kitchen.expert.transit import transit
+from lit_switch.kitchen.reset import DEFAULT_ARM_STD, perturbed_reset
 from lit_switch.kitchen.tasks import SUBTASKS, completions_from_object_qpos, validate_sequence
 
 NOISE_CORR = 0.5  # AR(1) coefficient of the action noise (0 = white)
@@ -114,16 +115,17 @@ def _env_for(tasks: tuple[str, ...], max_steps: int):
 
 
 def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
-                   noise: float = 0.05) -> EpisodeRecord:
-    """Run the expert on ``tasks`` (in the given order) from the reset with ``seed``.
+                   noise: float = 0.05, arm_std: float = DEFAULT_ARM_STD) -> EpisodeRecord:
+    """Run the expert on ``tasks`` (in the given order) from the perturbed reset of ``seed``.
 
-    The env reset is deterministic (the seed only changes observation noise), so all
-    diversity comes from the expert's generator, seeded from ``seed``.
+    The episode starts from ``kitchen.reset.perturbed_reset(env, seed, arm_std)``: the arm's
+    7 joints get N(0, arm_std^2) rad noise seeded by ``seed`` (0 = the env's deterministic
+    reset). The rest of the diversity comes from the expert's generator, seeded from ``seed``.
     """
     tasks = validate_sequence(tasks)
     env = _env_for(tasks, max_steps)
     try:
-        obs, _ = env.reset(seed=int(seed))
+        obs, _ = perturbed_reset(env, int(seed), float(arm_std))
         rng = np.random.default_rng([int(seed), 7])
         rec = _Recorder(env, rng, noise, max_steps, obs["observation"])
         log: list = []
