@@ -97,3 +97,13 @@ def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflo
         evaluate(pretrained("evaluate.alias=nope", "agents=[gcbc]"))
     with pytest.raises(UserError, match="is a GCBC, not a SkillVAE"):
         evaluate(pretrained("agents=[fist]", "evaluate.models.skills=models:/lit-switch-gcbc/1"))
+
+
+def test_a_sequence_outside_the_paper_is_recorded_finetuned_and_evaluated(pretrained, fake_dataset):
+    out = finetune(pretrained("task=[microwave,'bottom burner','top burner','slide cabinet']",
+                              "agents=[replay,gcbc,switch_cls]", "finetune.components=[gcbc]"))
+    assert out["alias"] == "MW-BB-TB-SC-1demo-s0"
+    assert out["evaluation"]["tasks"] == ["microwave", "bottom burner", "top burner", "slide cabinet"]
+    assert list((fake_dataset / "targets-cache").glob("MW-BB-TB-SC-*.npz"))      # the expert's demo, cached
+    res = evaluate(pretrained("task=MW-BB-TB-SC", "agents=[gcbc]", "seeds=1"))   # same task, other spelling
+    assert res["models"]["gcbc"] == f"models:/lit-switch-gcbc/{out['components'][0]['version']}"
