@@ -9,7 +9,11 @@ On the held-out target demos (never seen in training), for each of the five targ
 - distance: subgoal look-up across two demos of the same task: for every state of demo 1 the
   nearest state of demo 0 by d, and the error in task progress |t0/T0 - t1/T1|, against the
   same look-up by Euclidean distance on normalised raw states.
-Prints a table and, as the last line, one JSON object.
+Before that, every method an agent calls is run on the real states of each task's first demo:
+SkillVAE.infer_z (sample and mean), decode, encode, reconstruction_error; Distance.embed and
+distance; GCBC.act; BC.act; Classifier.score. Each output must have the documented shape and
+be finite; otherwise the script prints what failed and exits 1 (e.g. a diverged skill VAE
+whose q_psi is NaN). Prints a table and, as the last line, one JSON object.
 
     .venv/bin/python scripts/check_pretrained.py [--alias pretrained] [--data data/default]
 """
@@ -19,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import warnings
 
 os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
@@ -50,6 +55,50 @@ def in_window_mask(traj) -> np.ndarray:
 
 def split_means(values: np.ndarray, steps: np.ndarray, mask: np.ndarray) -> tuple[float, float]:
     return float(values[mask[steps]].mean()), float(values[~mask[steps]].mean())
+
+
+def _check(name: str, out: torch.Tensor, shape: tuple[int, ...]) -> str | None:
+    """None if ``out`` has ``shape`` and only finite entries, else what is wrong."""
+    if tuple(out.shape) != shape:
+        return f"{name}: shape {tuple(out.shape)}, expected {shape}"
+    bad = int((~torch.isfinite(out)).sum())
+    if bad:
+        return f"{name}: {bad} of {out.numel()} outputs non-finite"
+    return None
+
+
+@torch.no_grad()
+def check_api(task: str, demo, models, view: str) -> list[str]:
+    """Run every agent-facing method on the demo's real states; return the failures (empty if none)."""
+    s = torch.as_tensor(state_view(demo.observations, view, has_velocities=demo.has_velocities))
+    a = torch.as_tensor(demo.actions)
+    vae, dist = models["skill_vae"], models["distance"]
+    h, z_dim = int(vae.hparams.horizon), int(vae.hparams.z_dim)
+    d, n_act = s.shape[1], a.shape[1]
+    B = len(demo) - h  # windows of H actions and H + 1 states, as in training
+    win_s = torch.stack([s[t : t + h + 1] for t in range(B)])
+    win_a = torch.stack([a[t : t + h] for t in range(B)])
+    state, goal = s[:B], s[h : h + B]  # goal = s_{t+H}
+    torch.manual_seed(0)
+    z_mean = vae.infer_z(state, goal, sample=False)
+    mu, log_std = vae.encode(win_s, win_a)
+    outputs = {
+        "skill_vae.infer_z(sample=True)": (vae.infer_z(state, goal, sample=True), (B, z_dim)),
+        "skill_vae.infer_z(sample=False)": (z_mean, (B, z_dim)),
+        "skill_vae.decode": (vae.decode(state, z_mean), (B, n_act)),
+        "skill_vae.encode.mean": (mu, (B, z_dim)),
+        "skill_vae.encode.log_std": (log_std, (B, z_dim)),
+        "skill_vae.reconstruction_error": (vae.reconstruction_error(win_s, win_a), (B,)),
+        "distance.embed": (dist.embed(state), (B, int(dist.hparams.embed_dim))),
+        "distance.distance": (dist.distance(state, goal), (B,)),
+        "gcbc.act": (models["gcbc"].act(state, goal), (B, n_act)),
+        "bc.act": (models["bc"].act(state), (B, n_act)),
+        "classifier.score": (models["classifier"].score(state, goal), (B,)),
+    }
+    fails = [f"{task}: {msg}" for name, (out, shape) in outputs.items() if (msg := _check(name, out, shape))]
+    if not fails and d != int(vae.hparams.state_dim):
+        fails.append(f"{task}: demo states are {d}-d, the skill VAE expects {vae.hparams.state_dim}")
+    return fails
 
 
 @torch.no_grad()
@@ -98,10 +147,18 @@ def main() -> None:
     args = ap.parse_args()
     models = {c: load_component(c, alias=args.alias) for c in ("skill_vae", "distance", "gcbc", "bc", "classifier")}
     view = models["gcbc"].hparams.get("state_view", "positions")
+    targets = {task: load_split(args.data, "targets", task=task) for task in TARGET_TASKS}
+    fails = [f for task, demos in targets.items() for f in check_api(task, demos[0], models, view)]
+    if fails:
+        print(f"check_pretrained: {len(fails)} agent-facing output(s) wrong on real demo states "
+              f"(alias {args.alias}):", file=sys.stderr)
+        for f in fails:
+            print(f"  {f}", file=sys.stderr)
+        sys.exit(1)
+    print(f"agent API: all outputs finite with the right shapes on {len(targets)} target demos")
     train = load_split(args.data, "subtask_local")
     mean_action = torch.as_tensor(np.concatenate([tr.actions for tr in train]).mean(0))
-    rows = {task: check_task(task, load_split(args.data, "targets", task=task), models, mean_action, view)
-            for task in TARGET_TASKS}
+    rows = {task: check_task(task, demos, models, mean_action, view) for task, demos in targets.items()}
     keys = list(next(iter(rows.values())))
     mean = {k: float(np.mean([r[k] for r in rows.values()])) for k in keys}
     print(f"{'':20}" + "".join(f"{t:>8}" for t in [*rows, "mean"]))

@@ -2,7 +2,9 @@
 skill_vae:
   max_steps: 8000         # optimiser steps (default preset, ~48 ms each on one CPU thread); paper: 200 epochs (presets/paper.yaml)
   batch_size: 128         # windows per batch (Table 7)
-  lr: 1.0e-3              # RAdam learning rate (FIST)
+  optimizer: adam         # adam | radam (FIST's; its un-normalised first steps threw q_psi to NaN: docs/components.md)
+  lr: 1.0e-3              # learning rate (FIST)
+  grad_clip: 100.0        # clip the total gradient norm to this: a guard against eq. 2's 1/var_psi spikes (docs/components.md); null = off
   z_dim: 10               # skill dimension (Table 7)
   horizon: 10             # H: actions per skill window, H + 1 states (Table 7)
   hidden: 128             # units of the LSTM encoder, decoder and q_psi (Table 7)

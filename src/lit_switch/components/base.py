@@ -36,7 +36,8 @@ class Component(L.LightningModule):
     ``{stage}/{name}`` (``train/loss``, ``val/loss``, ...).
     """
 
-    # Table 7: Adam for GCBC / BC / classifier / distance; the skill VAE overrides it (RAdam).
+    # Table 7: Adam for GCBC / BC / classifier / distance; the skill VAE too by default
+    # (skill_vae.optimizer; FIST's RAdam diverged there: docs/components.md).
     optimizer: type[torch.optim.Optimizer] = torch.optim.Adam
 
     def __init__(self, state_dim: int, state_mean: Sequence[float] | None, state_std: Sequence[float] | None):

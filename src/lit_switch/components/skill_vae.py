@@ -9,6 +9,12 @@ beta multiplies the per-dimension KL, as FIST does (its 5e-4 is on per-element m
 The posterior is detached in the prior term (stop-gradient): q_psi fits q_phi, never the
 other way round. The goal is g = s_{t + goal_offset}: goal_offset = H (FIST, and the
 H-step look-ahead of the subgoal retrieval) or H - 1 (eq. 2 as printed); see docs/components.md.
+Optimiser: Adam (``optimizer='adam'``), not FIST's RAdam: RAdam's first 5 steps are
+un-normalised momentum steps (lr x gradient), and eq. 2's gradient w.r.t. q_psi grows as
+1 / var_psi (6e4-1e5 at the first step on the default data), so one early batch threw q_psi to
+NaN on 2 of 5 seeds. The trainer also clips the total gradient norm (``skill_vae.grad_clip``,
+100), which keeps such spikes out of Adam's second moment (docs/components.md, "Why the skill
+VAE diverged and the fix").
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from lit_switch.errors import UserError
 from lit_switch.nets.skill_vae import InverseSkillDynamics, SkillDecoder, SkillEncoder, gaussian_kl
 
 RECON_Z = ("mean", "sample")
+OPTIMIZERS: dict[str, type[torch.optim.Optimizer]] = {"adam": torch.optim.Adam, "radam": torch.optim.RAdam}
 
 
 class SkillVAE(Component):
@@ -37,11 +44,10 @@ class SkillVAE(Component):
         beta: weight of the per-dimension KL (FIST 5e-4). prior_weight: weight of eq. (2) (1).
         goal_offset: g = s_{t + goal_offset}; H or H - 1.
         recon_z: z used by ``reconstruction_error``: 'mean' of q_phi, or a 'sample'.
-        lr: RAdam learning rate (1e-3). state_view: the state the module expects ('positions' | 'full').
+        optimizer: 'adam' (default) or 'radam' (FIST's; diverges, see the module docstring).
+        lr: learning rate (1e-3, FIST). state_view: the state the module expects ('positions' | 'full').
         state_mean, state_std: normaliser (d,), stored as buffers.
     """
-
-    optimizer = torch.optim.RAdam  # FIST: RAdam, lr 1e-3
 
     def __init__(
         self,
@@ -57,6 +63,7 @@ class SkillVAE(Component):
         prior_weight: float = 1.0,
         goal_offset: int = 10,
         recon_z: str = "mean",
+        optimizer: str = "adam",
         lr: float = 1e-3,
         state_view: str = "positions",
         state_mean: Sequence[float] | None = None,
@@ -67,10 +74,18 @@ class SkillVAE(Component):
             raise UserError(f"skill_vae.goal_offset={goal_offset}: use {horizon} (s_t+H, FIST) or {horizon - 1} (s_t+H-1, eq. 2)")
         if recon_z not in RECON_Z:
             raise UserError(f"skill_vae.recon_z={recon_z!r}: use one of {', '.join(RECON_Z)}")
+        if optimizer not in OPTIMIZERS:
+            raise UserError(f"skill_vae.optimizer={optimizer!r}: use one of {', '.join(OPTIMIZERS)}")
         self.save_hyperparameters(ignore=["state_mean", "state_std"])
         self.encoder = SkillEncoder(state_dim, action_dim, z_dim, hidden)
         self.decoder = SkillDecoder(state_dim, action_dim, z_dim, hidden, decoder_layers, batch_norm)
         self.prior = InverseSkillDynamics(state_dim, z_dim, hidden, prior_layers, batch_norm)
+
+    @property
+    def optimizer(self) -> type[torch.optim.Optimizer]:
+        """The class ``Component.configure_optimizers`` builds (hparam ``optimizer``; a module
+        pickled before that hparam existed, e.g. one fine-tuned from an old version, gets Adam)."""
+        return OPTIMIZERS[self.hparams.get("optimizer", "adam")]
 
     # --- training -----------------------------------------------------------------------
 

@@ -3,11 +3,14 @@
 Everything here is configuration (``configs/trainer.yaml``): accelerator, devices, strategy and
 num_nodes scale a fit out (``trainer.strategy=ddp trainer.devices=2``) with no code change.
 Checkpoints go to ``<mlruns>/checkpoints/<key>/`` (``default_root_dir`` too, else Lightning
-writes into the project's top level).
+writes into the project's top level). Every fit stops with a UserError at the first
+non-finite training loss (``StopOnNonFinite``), so a diverged module is never registered;
+``<component>.grad_clip`` clips the gradient norm where a section sets it.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 
@@ -16,6 +19,8 @@ import torch
 from lightning.pytorch.callbacks import Callback, ModelCheckpoint
 from lightning.pytorch.loggers import MLFlowLogger
 from omegaconf import DictConfig, OmegaConf
+
+from lit_switch.errors import UserError
 
 LAST_CKPT = "last.ckpt"
 
@@ -36,6 +41,33 @@ class RegisterOnFitEnd(Callback):
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if trainer.is_global_zero and not trainer.interrupted:
             self.version = self.register(pl_module)
+
+
+class StopOnNonFinite(Callback):
+    """Raises ``UserError`` naming ``component`` and the step at the first non-finite training loss.
+
+    Checked after every optimiser step (``outputs["loss"]``, one scalar comparison); under DDP
+    the decision is reduced over the ranks (any), so every rank raises together. Lightning
+    re-raises it out of ``trainer.fit`` after marking the logger's run FAILED, and
+    ``on_fit_end`` never runs, so ``RegisterOnFitEnd`` registers nothing.
+    """
+
+    def __init__(self, component: str) -> None:
+        self.component = component
+
+    def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, outputs,
+                           batch, batch_idx: int) -> None:
+        loss = outputs.get("loss") if isinstance(outputs, dict) else outputs
+        if loss is None:
+            return
+        value = float(loss.detach()) if isinstance(loss, torch.Tensor) else float(loss)
+        bad = trainer.strategy.reduce_boolean_decision(not math.isfinite(value), all=False)
+        if bad:
+            step = trainer.global_step - 1  # the step whose loss this is (0-based; global_step has moved on)
+            raise UserError(
+                f"{self.component}: loss is non-finite ({value}) at step {step}: the fit diverged and "
+                f"nothing was registered; set {self.component}.grad_clip (a gradient-norm limit) or lower "
+                f"{self.component}.lr and rerun (docs/components.md)")
 
 
 def set_threads(cfg: DictConfig) -> None:
@@ -59,7 +91,11 @@ def make_logger(cfg: DictConfig, tracking_uri: str, run_id: str | None,
 
 def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
                   logger: MLFlowLogger | bool, callbacks: list[Callback] = ()) -> L.Trainer:
-    """The Trainer for ``component``: its ``max_steps`` / ``max_epochs``, checkpoints in ``ckpt_dir``."""
+    """The Trainer for ``component``: its ``max_steps`` / ``max_epochs`` / ``grad_clip``, checkpoints in ``ckpt_dir``.
+
+    ``StopOnNonFinite(component)`` is always added before ``callbacks``: a diverged fit raises
+    before any later callback (e.g. ``RegisterOnFitEnd``) sees it.
+    """
     t = cfg.trainer
     section = cfg[component] if component in cfg else OmegaConf.create({})
     max_steps = int(section.get("max_steps", -1) or -1)
@@ -74,9 +110,13 @@ def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
         kwargs["check_val_every_n_epoch"] = None
     if t.limit_val_batches is not None:
         kwargs["limit_val_batches"] = t.limit_val_batches
+    clip = section.get("grad_clip", None)
+    if clip is not None and float(clip) > 0:  # total gradient norm over all parameters
+        kwargs["gradient_clip_val"] = float(clip)
+        kwargs["gradient_clip_algorithm"] = "norm"
     return L.Trainer(
         accelerator=t.accelerator, devices=t.devices, strategy=t.strategy, num_nodes=t.num_nodes,
         precision=t.precision, max_steps=max_steps, max_epochs=max_epochs,
         log_every_n_steps=int(t.log_every_n_steps), enable_progress_bar=bool(t.progress_bar),
         enable_model_summary=False, deterministic=bool(t.deterministic),
-        default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ckpt, *callbacks], **kwargs)
+        default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ckpt, StopOnNonFinite(component), *callbacks], **kwargs)

@@ -3,7 +3,8 @@
 The artifact is the pickled LightningModule (config, weights and normalisation buffers in one
 object; style note 5): MLflow 3.18's default "pt2" serialisation keeps only ``forward`` and so
 loses ``encode`` / ``act`` / ``score``, hence ``serialization_format="pickle"``. Passing
-``pip_requirements`` skips MLflow's requirement inference (6-11 s per model).
+``pip_requirements`` skips MLflow's requirement inference (6-11 s per model). A module with a
+non-finite parameter or buffer (a diverged fit) is refused before anything is logged.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import torch
 from omegaconf import DictConfig
 
 from lit_switch.config import project_root
+from lit_switch.errors import UserError
 from lit_switch.registry.store import client, ensure_store
 
 MODEL_ARTIFACT = "model"
@@ -50,13 +52,32 @@ def pip_requirements() -> list[str]:
     return reqs
 
 
+def first_non_finite(module: torch.nn.Module) -> str | None:
+    """The name of the first parameter or floating-point buffer with a NaN / inf entry, else None."""
+    tensors = [*module.named_parameters(), *module.named_buffers()]
+    for name, t in tensors:
+        if t.is_floating_point() and not bool(torch.isfinite(t.detach()).all()):
+            return name
+    return None
+
+
+def check_finite(module: torch.nn.Module, component: str) -> None:
+    """UserError naming ``component`` and the first non-finite tensor (nothing is logged then)."""
+    bad = first_non_finite(module)
+    if bad is not None:
+        raise UserError(f"{component}: refusing to register a module with a non-finite tensor "
+                        f"{bad!r} (a diverged fit): nothing logged; retrain it (docs/components.md)")
+
+
 def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, run_id: str,
                      tags: dict[str, str]) -> int:
     """Log ``module`` into run ``run_id``, register it, alias it ``cfg.registry.alias``; return the version.
 
     ``tags`` (dataset fingerprint/path/split/task, preset, seed, ...) go on the model version and
-    the run. Called only after a completed fit, so a failed run never leaves a version behind.
+    the run. Called only after a completed fit, so a failed run never leaves a version behind;
+    a module with a non-finite parameter or buffer raises UserError before anything is logged.
     """
+    check_finite(module, component)
     import mlflow
     import mlflow.pytorch
 
