@@ -18,7 +18,8 @@ evaluate:
     bc: null
     classifier: null     # f(s, g) of switch_cls
 retrieval:
-  metric: learned        # learned: d = ||h(s) - h(s')||^2 (App. A.2) | euclidean: on states normalised with GCBC's statistics
+  metric: euclidean      # euclidean: on states normalised with GCBC's statistics | learned: d = ||h(s) - h(s')||^2 (App. A.2, the paper's);
+                         # euclidean by default: more precise on held-out demos (scripts/check_pretrained.py, docs/training.md)
   horizon: ${skill_vae.horizon}  # the subgoal is the demo state H steps after the nearest one (clipped to the demo's end)
 fist:
   replan_every: 2        # env steps between re-inferring z from q_psi (FIST's code: 2); 1 = every step
@@ -27,6 +28,6 @@ switch:
   cls_threshold: 0.5     # switch_cls: skills when f(s, g) >= this
   alpha_vae: 1.5e-3      # switch_vae: the paper's fixed alpha (fine-tuned VAE), used when alpha_mode=fixed
   alpha_oldvae: 4.0e-3   # switch_oldvae: the paper's fixed alpha (pretrained VAE), used when alpha_mode=fixed
-  alpha_mode: auto       # auto: alpha = the auto_quantile of the VAE's own error on offline training windows | fixed: the paper's values
-  auto_quantile: 0.9     # quantile of the per-window reconstruction error that becomes alpha in auto mode
-  auto_windows: 2048     # offline skill windows the auto alpha is computed on (seeded)
+  alpha_mode: auto       # auto: alpha = auto_scale x the VAE's mean error on its own training windows | fixed: the paper's values
+  auto_scale: 1.0        # auto mode: multiple of the mean per-window error ("set according to the average reconstruction loss during training", Sec. 2.4.2)
+  auto_windows: 2048     # offline skill windows the pretrained VAE's mean is computed on (seeded); the fine-tuned VAE uses all the demo's windows

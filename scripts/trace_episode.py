@@ -24,8 +24,8 @@ from lit_switch.registry.store import client  # noqa: E402
 
 def newest_evaluation(c) -> str:
     exps = [e.experiment_id for e in c.search_experiments()]
-    runs = c.search_runs(exps, "tags.kind = 'evaluation' or tags.kind = 'finetune'", order_by=["attributes.start_time DESC"],
-                         max_results=20)
+    runs = c.search_runs(exps, "", order_by=["attributes.start_time DESC"], max_results=50)
+    runs = [r for r in runs if r.data.tags.get("kind") in ("evaluation", "finetune")]
     for r in runs:
         if any(a.path == "evaluation" for a in c.list_artifacts(r.info.run_id)):
             return r.info.run_id

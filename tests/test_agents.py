@@ -83,7 +83,7 @@ def test_scan_labels_the_terminal_state_of_each_window_below_alpha():
     np.testing.assert_allclose(errors[2:10], 0.1 * np.arange(8), rtol=1e-6)
     assert np.isnan(errors[[0, 1, 10]]).all()
     assert calibrate_alpha(StubVAE(), s[None, :3].expand(4, -1, -1) + torch.arange(4.0)[:, None, None],
-                           torch.zeros(4, 3, 9), 0.5) == pytest.approx(0.15)
+                           torch.zeros(4, 3, 9), 2.0) == pytest.approx(0.3)    # 2 x mean(0, .1, .2, .3)
 
 
 def small_models(seed: int = 0) -> dict:
@@ -118,7 +118,7 @@ def alphas_for(models, demo) -> dict:
 
 @pytest.mark.parametrize("name", AGENTS)
 def test_batched_acting_equals_acting_env_by_env(name):
-    cfg = load_config(["retrieval.metric=learned", "fist.replan_every=2"])
+    cfg = load_config(["retrieval.metric=learned", "fist.replan_every=2"])  # learned: the distance net in the loop
     models, demo = small_models(), random_demo()
     seeds = [11, 12, 13, 14]
     rng = np.random.default_rng(3)

@@ -50,6 +50,8 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     assert res["models"]["skills"] == "models:/lit-switch-skill_vae/2"
     assert res["models"]["scan_oldvae"] == "models:/lit-switch-skill_vae/1"
     assert res["models"]["classifier"] == "models:/lit-switch-classifier/1"
+    assert res["alpha"]["switch_vae"]["calibrated_on"] == "demo"          # the fine-tuned VAE's own windows
+    assert res["alpha"]["switch_oldvae"]["calibrated_on"] == "offline"
     for m in res["agents"].values():
         lo, hi = m["success_ci95"]
         assert 0 <= lo <= m["success_rate"] <= hi <= 1 and 0 <= m["mean_reward"] <= 4

@@ -3,8 +3,10 @@
 For every window t = 0..T-H of the demo, l_t = (1/H) sum_k ||a_{t+k} - pi(s_{t+k}, z)||^2 with
 z from q_phi(z | tau) (the mean by default: ``skill_vae.recon_z``); the window's terminal state
 t + H - 1 is labelled "skill" when l_t < alpha. At acting time the label of the retrieved
-subgoal decides the policy. ``calibrate_alpha`` is the automatic threshold: a quantile of the
-VAE's own per-window error on offline training windows (our errors are not on the paper's scale).
+subgoal decides the policy. ``calibrate_alpha`` is the automatic threshold: a multiple of the
+VAE's mean per-window error on its own training windows (Sec. 2.4.2: alpha "can be set
+according to the average reconstruction loss during the training of the skill VAE"; our errors
+are not on the paper's scale, so the paper's fixed values label nothing).
 """
 
 from __future__ import annotations
@@ -41,9 +43,10 @@ def scan_demo(vae, demo_states: Tensor, demo_actions: Tensor, alpha: float) -> t
 
 
 @torch.no_grad()
-def calibrate_alpha(vae, states: Tensor, actions: Tensor, quantile: float) -> float:
-    """The ``quantile`` of the VAE's error over windows states (W, H, d), actions (W, H, a)."""
-    if not 0.0 < quantile < 1.0:
-        raise ValueError(f"switch.auto_quantile={quantile} must lie in (0, 1)")
-    err = vae.reconstruction_error(states, actions).double().numpy()
-    return float(np.quantile(err, quantile))
+def calibrate_alpha(vae, states: Tensor, actions: Tensor, scale: float) -> float:
+    """``scale`` x the VAE's mean error over windows states (W, H, d), actions (W, H, a)."""
+    if not scale > 0:
+        raise ValueError(f"switch.auto_scale={scale} must be > 0")
+    if len(states) == 0:
+        raise ValueError("no windows to calibrate alpha on")
+    return float(scale * vae.reconstruction_error(states, actions).double().mean())

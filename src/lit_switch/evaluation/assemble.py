@@ -90,16 +90,32 @@ def offline_windows(trajs, horizon: int, n: int, seed: int, view: str) -> tuple[
     return buf.states[torch.from_numpy(s_rows)][:, :horizon], buf.actions[torch.from_numpy(a_rows)]
 
 
-def scan_alphas(cfg: DictConfig, models: dict, agents, offline) -> dict[str, dict]:
-    """Per VAE-switch agent: {'fixed', 'auto', 'used'} alpha (auto from ``offline`` windows)."""
+def is_finetuned(cfg: DictConfig, uri: str) -> bool:
+    """Whether a ``models:/<name>/<version>`` version was fine-tuned (has a ``finetuned_from`` tag)."""
+    name, _, ver = uri[len("models:/"):].partition("/")
+    if not uri.startswith("models:/") or not ver.isdigit():
+        return False
+    return "finetuned_from" in client(cfg).get_model_version(name, ver).tags
+
+
+def scan_alphas(cfg: DictConfig, models: dict, uris: dict, agents, offline, demo_windows) -> dict[str, dict]:
+    """Per VAE-switch agent: {'fixed', 'auto', 'used', 'mode', 'calibrated_on'} alpha.
+
+    Auto: ``switch.auto_scale`` x the scanning VAE's mean error on its own training windows:
+    the demo's windows (``demo_windows()``) for a fine-tuned version, seeded offline windows
+    (``offline()``) for a pretrained one.
+    """
+    mode = str(cfg.switch.alpha_mode)
+    if mode not in ("auto", "fixed"):
+        raise UserError(f"switch.alpha_mode={mode!r}: use auto or fixed")
     out = {}
     for name, role, key in (("switch_vae", "scan_vae", "alpha_vae"), ("switch_oldvae", "scan_oldvae", "alpha_oldvae")):
         if name not in agents:
             continue
         fixed = float(cfg.switch[key])
-        auto = calibrate_alpha(models[role], *offline(), float(cfg.switch.auto_quantile))
-        mode = str(cfg.switch.alpha_mode)
-        if mode not in ("auto", "fixed"):
-            raise UserError(f"switch.alpha_mode={mode!r}: use auto or fixed")
-        out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode}
+        where = "demo" if is_finetuned(cfg, uris[role]) else "offline"
+        windows = demo_windows() if where == "demo" else offline()
+        auto = calibrate_alpha(models[role], *windows, float(cfg.switch.auto_scale))
+        out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode,
+                     "calibrated_on": where}
     return out

@@ -20,8 +20,9 @@ from lightning.pytorch.callbacks import Callback
 from omegaconf import DictConfig
 
 from lit_switch.agents.build import build_agent, check_agents, roles_of
+from lit_switch.agents.scan import windows
 from lit_switch.data.generation import episode_seed
-from lit_switch.data.trajectory import Trajectory
+from lit_switch.data.trajectory import Trajectory, state_view
 from lit_switch.evaluation.assemble import load_models, offline_windows, resolve_uris, scan_alphas
 from lit_switch.evaluation.envs import KitchenEnvs
 from lit_switch.evaluation.metrics import summarize
@@ -80,7 +81,12 @@ class EvaluationCallback(Callback):
         def offline():
             return offline_windows(self.offline, H, int(self.cfg.switch.auto_windows), int(self.cfg.evaluate.seed), view)
 
-        return uris, models, scan_alphas(self.cfg, models, self.agents, offline)
+        def demo():
+            s = torch.as_tensor(state_view(self.demo.observations, view, has_velocities=self.demo.has_velocities))
+            ws, wa, _ = windows(s, torch.as_tensor(self.demo.actions), H)
+            return ws, wa
+
+        return uris, models, scan_alphas(self.cfg, models, uris, self.agents, offline, demo)
 
     def run(self) -> dict | None:
         """Evaluate every agent; on rank 0 return (and log) the result dict, elsewhere None."""

@@ -28,7 +28,8 @@ def format_table(result: dict) -> str:
         rows.append(f"| {name} | {100 * m['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
                     f"{m['mean_reward']:.2f} [{rlo:.2f}, {rhi:.2f}] | {100 * m['ordered_success_rate']:.0f}% | "
                     f"{m['mean_length']:.0f} | {m['skill_share']:.2f} |")
-    alpha = "; ".join(f"{k}: alpha {v['mode']} = {v['used']:.4g} (fixed {v['fixed']:.4g}, auto {v['auto']:.4g})"
+    alpha = "; ".join(f"{k}: alpha {v['mode']} = {v['used']:.4g} (fixed {v['fixed']:.4g}, auto {v['auto']:.4g} "
+                      f"on {v['calibrated_on']} windows)"
                       for k, v in result.get("alpha", {}).items())
     return "\n".join([head, "", *rows] + (["", alpha] if alpha else [])) + "\n"
 
