@@ -32,7 +32,7 @@ all: $(STAMP) ## the main job on the embedded default: data, pretrain, fine-tune
 	$(BIN)/lit-switch data stats data/default
 	$(BIN)/lit-switch pretrain preset=default $(ARGS)
 	$(BIN)/lit-switch models list
-	$(BIN)/lit-switch finetune preset=default task=$(TASK) demos=1 agents=$(AGENTS) seeds=$(SEEDS) $(ARGS)
+	$(BIN)/lit-switch finetune preset=default task='$(TASK)' demos=1 agents='$(AGENTS)' seeds=$(SEEDS) $(ARGS)
 
 data: $(STAMP) ## generate the default dataset (ARGS='preset=smoke' for the small one)
 	$(BIN)/lit-switch data generate preset=default $(ARGS)
@@ -47,10 +47,10 @@ pretrain: $(STAMP) ## train and register the five components (default preset)
 	$(BIN)/lit-switch pretrain preset=default $(ARGS)
 
 finetune: $(STAMP) ## fine-tune @pretrained on one demo of TASK (default task1), register, evaluate (ARGS='demos=0' ...)
-	$(BIN)/lit-switch finetune preset=default task=$(TASK) demos=1 agents=$(AGENTS) seeds=$(SEEDS) $(ARGS)
+	$(BIN)/lit-switch finetune preset=default task='$(TASK)' demos=1 agents='$(AGENTS)' seeds=$(SEEDS) $(ARGS)
 
 evaluate: $(STAMP) ## evaluate AGENTS on TASK with the registered versions, SEEDS episodes each; JSON last line
-	$(BIN)/lit-switch evaluate preset=default task=$(TASK) agents=$(AGENTS) seeds=$(SEEDS) $(ARGS) --json
+	$(BIN)/lit-switch evaluate preset=default task='$(TASK)' agents='$(AGENTS)' seeds=$(SEEDS) $(ARGS) --json
 
 test: $(STAMP) ## the default test run (slow tests excluded)
 	$(BIN)/pytest -q

@@ -32,9 +32,13 @@ def test_bad_chain_is_refused_before_any_work(tmp_path, capsys, chain, words):
 def test_out_holding_another_dataset(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
-    (out / "manifest.json").write_text(json.dumps({"fingerprint": "0123", "config_fingerprint": "0123", "preset": "x", "seed": 9}))
+    (out / "manifest.json").write_text(json.dumps({"fingerprint": "0123", "config_fingerprint": "0123", "preset": "x",
+                                                   "seed": 9, "spec": {"reset": {"arm_std": 0.1}}}))
     msg = run(capsys, "data", "generate", "preset=smoke", f"out={out}")
     assert "holds a different dataset" in msg and "out=" in msg and "delete" in msg
+    (out / "manifest.json").write_text(json.dumps({"fingerprint": "0123", "config_fingerprint": "0123", "preset": "x", "seed": 9}))
+    msg = run(capsys, "data", "generate", "preset=smoke", f"out={out}")
+    assert "recorded from the fixed reset" in msg and "rm -r" in msg          # made before the perturbed reset
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     assert [p.name for p in out.iterdir()] == ["manifest.json"]
 
