@@ -6,6 +6,7 @@ Reads ``evaluation/episodes.json`` of an evaluation run (the fine-tuning run or 
 which the target subtasks were completed. The default run is the newest evaluation.
 
     .venv/bin/python scripts/trace_episode.py [--run RUN_ID] --agent gcbc [--episode 0] [--every 10]
+    .venv/bin/python scripts/trace_episode.py [--run RUN_ID] --summary   # every agent: completions, indices
 """
 
 from __future__ import annotations
@@ -35,14 +36,29 @@ def newest_evaluation(c) -> str:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--run", default=None)
-    p.add_argument("--agent", required=True)
+    p.add_argument("--agent", default=None)
+    p.add_argument("--summary", action="store_true", help="per agent: subtasks completed, median last / furthest index")
     p.add_argument("--episode", type=int, default=0)
     p.add_argument("--every", type=int, default=0, help="also print every N-th step")
     a = p.parse_args()
     c = client(load_config())
     run = a.run or newest_evaluation(c)
     path = c.download_artifacts(run, "evaluation/episodes.json")
-    eps = json.load(open(path))[a.agent]
+    everything = json.load(open(path))
+    if a.summary:
+        print(f"{'agent':<14} {'median last index':>17} {'median furthest':>15}  subtasks completed")
+        for name, es in everything.items():
+            done: dict[str, int] = {}
+            for e in es:
+                for task, _ in e["completed"]:
+                    done[task] = done.get(task, 0) + 1
+            last = np.median([e["trace"]["index"][-1] for e in es])
+            far = np.median([max(e["trace"]["index"]) for e in es])
+            print(f"{name:<14} {last:>17.0f} {far:>15.0f}  {done} of {len(es)} episodes")
+        return
+    if a.agent is None:
+        raise SystemExit("give --agent NAME or --summary")
+    eps = everything[a.agent]
     ep = eps[a.episode]
     tr = ep["trace"]
     print(f"run {run} agent {a.agent} episode {a.episode} seed {ep['seed']}: completed {ep['completed']} "
