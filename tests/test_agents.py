@@ -136,6 +136,29 @@ def test_batched_acting_equals_acting_env_by_env(name):
         assert batched.traces[i].index == single.traces[0].index
     assert np.isfinite(got).all() and np.abs(got).max() <= 1.0
     assert all(len(tr.policy) == len(obs_seq) for tr in batched.traces)
+    if name in ("switch_vae", "switch_oldvae"):                     # both policies acted in the batch
+        assert {p for tr in batched.traces for p in tr.policy} == {"skill", "gcbc"}
+
+
+def test_skill_policy_replans_every_k_steps_and_after_a_pause():
+    from lit_switch.agents.skills import SkillPolicy
+
+    vae = small_models()["skills"]
+    calls = []
+    hook = vae.prior.register_forward_hook(lambda mod, args, out: calls.append(len(args[0])))
+    try:
+        sp = SkillPolicy(vae, replan_every=3, sample_z=True)
+        sp.reset([1, 2])
+        s = torch.zeros(2, D)
+        rows = np.arange(2)
+        for _ in range(4):
+            sp.act(s, s, rows)
+        assert calls == [2, 2]                          # steps 0 and 3
+        sp.pause(np.array([True, False]))               # env 0 acted with GCBC
+        sp.act(s, s, rows)
+        assert calls == [2, 2, 1]                       # env 0 re-plans at once, env 1 keeps its z
+    finally:
+        hook.remove()
 
 
 def test_other_seed_other_skill_samples_and_mean_z_is_seed_free():

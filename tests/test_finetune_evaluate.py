@@ -79,15 +79,22 @@ def test_demos_zero_registers_nothing_and_frozen_skills_use_pretrained(pretraine
 
 def test_evaluate_cli_prints_one_json_line_and_is_seeded(pretrained, fake_dataset, capsys):
     args = ["evaluate", "preset=smoke", f"out={fake_dataset}", "task=task1", "demos=0", "agents=[replay,fist]",
-            "seeds=2", "evaluate.max_steps=8", "evaluate.workers=1", "trainer.progress_bar=false", "--json"]
-    assert main(args) == 0
-    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+            "seeds=2", "evaluate.max_steps=8", "evaluate.workers=1", "trainer.progress_bar=false"]
+
+    def run(*extra):
+        assert main(args + list(extra) + ["--json"]) == 0
+        out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        c = client(pretrained())
+        return out, json.load(open(c.download_artifacts(out["run_id"], "evaluation/episodes.json")))
+
+    first, eps1 = run()
     assert first["task"] == "task1" and first["seeds"] == 2 and set(first["agents"]) == {"replay", "fist"}
     assert set(first["agents"]["fist"]) >= {"success_rate", "success_ci95", "mean_reward", "reward_ci95",
                                             "ordered_success_rate", "mean_length"}
-    assert main(args) == 0
-    second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert first["agents"] == second["agents"]
+    second, eps2 = run()
+    assert first["agents"] == second["agents"] and eps1 == eps2             # same seeds, same traces
+    _, eps3 = run("evaluate.seed=1")                                         # another evaluation stream
+    assert {e["seed"] for e in eps3["fist"]}.isdisjoint(e["seed"] for e in eps1["fist"])
 
 
 def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflow_store, smoke_cfg, fake_dataset):
@@ -95,8 +102,15 @@ def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflo
         evaluate(pretrained("agents=[gcbc,oracle]"))
     with pytest.raises(UserError, match="repeats kettle"):
         evaluate(pretrained("task=K-K-MW-BB"))
-    with pytest.raises(UserError, match="no version @nope"):
+    with pytest.raises(UserError, match="no model is registered as @nope"):
         evaluate(pretrained("evaluate.alias=nope", "agents=[gcbc]"))
+    with pytest.raises(UserError, match=r"run `lit-switch finetune task=task1 demos=1` first"):
+        evaluate(pretrained("agents=[gcbc]"))                    # demos=1 but nothing fine-tuned yet
+    for bad, msg in (("seeds=0", "seeds=0"), ("retrieval.metric=cosine", "retrieval.metric"),
+                     ("fist.replan_every=0", "replan_every"), ("switch.alpha_mode=median", "alpha_mode"),
+                     ("switch.auto_scale=0", "auto_scale")):
+        with pytest.raises(UserError, match=msg):
+            evaluate(pretrained(bad, "demos=0"))
     with pytest.raises(UserError, match="is a GCBC, not a SkillVAE"):
         evaluate(pretrained("agents=[fist]", "evaluate.models.skills=models:/lit-switch-gcbc/1"))
 

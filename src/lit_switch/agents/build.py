@@ -41,12 +41,12 @@ def check_agents(names) -> list[str]:
     return names
 
 
-def roles_of(names) -> list[str]:
+def roles_of(names, metric: str = "learned") -> list[str]:
     """The roles the agents ``names`` need, in a stable order (distance only for learned look-up)."""
     out: list[str] = []
     for n in check_agents(names):
         for r in AGENT_ROLES[n]:
-            if r not in out:
+            if r not in out and not (r == "distance" and metric != "learned"):
                 out.append(r)
     return out
 
@@ -56,7 +56,7 @@ def retriever_args(cfg: DictConfig, models: dict) -> dict:
     metric = str(cfg.retrieval.metric)
     return {"horizon": int(cfg.retrieval.horizon), "metric": metric,
             "distance": models.get("distance") if metric == "learned" else None,
-            "normalizer": models.get("gcbc", models.get("skills"))}
+            "normalizer": models.get("gcbc", models.get("skills", models.get("bc")))}
 
 
 def build_agent(name: str, models: dict, cfg: DictConfig, alphas: dict[str, float] | None = None,

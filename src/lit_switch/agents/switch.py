@@ -2,9 +2,12 @@
 
 Each step: subgoal g by FIST's retrieval; ``is_skill_effective`` decides, per env,
 - ``cls`` (Sec. 2.4.1): f(s, g) >= ``threshold`` with the effectiveness classifier;
-- ``vae`` / ``oldvae`` (Sec. 2.4.2): the label of the subgoal's demo index from the offline scan
-  of the demo (Algorithm 3) with the fine-tuned (vae) or the pretrained (oldvae) skill VAE and
-  threshold alpha;
+- ``vae`` / ``oldvae`` (Sec. 2.4.2): the label from the offline scan of the demo (Algorithm 3)
+  with the fine-tuned (vae) or the pretrained (oldvae) skill VAE and threshold alpha, read at
+  the terminal state i* + H - 1 of the window that starts at the nearest demo state i*: the
+  window of the skill about to run towards the subgoal (the paper's subgoal is that terminal
+  state, s_{t+H-1}; ours is H steps ahead as in FIST, so reading the label at the subgoal would
+  judge the window one step later). Past the last window (i* > T - H) the last label holds;
 then acts with the skill policy (q_psi + decoder) or with pi_GCBC(a | s, g). The trace's score
 is the classifier output, or the scan's reconstruction error of the window ending at g.
 """
@@ -57,17 +60,19 @@ class SwitchAgent(Agent):
         if self.mode == "vae":
             self.labels, self.errors = scan_demo(self.scan_vae, self.demo_states, self.demo_actions, self.alpha)
 
-    def decide(self, states: torch.Tensor, goal_idx: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+    def decide(self, states: torch.Tensor, idx: torch.Tensor, goal_idx: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """is_skill_effective per env: (use_skill (N,) bool, score (N,) float)."""
         if self.mode == "cls":
             score = self.classifier.score(states, self.demo_states[goal_idx]).double().numpy()
             return score >= self.threshold, score
-        g = goal_idx.numpy()
-        return self.labels[g], self.errors[g]
+        H = int(self.scan_vae.hparams.horizon)
+        last = max(H - 1, len(self.demo_actions) - 1)
+        end = np.minimum(idx.numpy() + H - 1, last)
+        return self.labels[end], self.errors[end]
 
     def _act(self, states: torch.Tensor) -> Step:
         idx, goal = self.retriever.lookup(states)
-        use, score = self.decide(states, goal)
+        use, score = self.decide(states, idx, goal)
         goals = self.demo_states[goal]
         actions = torch.zeros(len(states), self.demo_actions.shape[1])
         sk, gc = np.flatnonzero(use), np.flatnonzero(~use)

@@ -13,6 +13,7 @@ Where they come from, in this order:
 from __future__ import annotations
 
 import hashlib
+import os
 import sys
 from collections import Counter
 from itertools import permutations
@@ -124,7 +125,7 @@ def cached_recording(folder: Path, tasks: tuple[str, ...], n: int, *, seed: int,
     print(f"recording {n} expert demo(s) of {short_name(tasks)} (cached in {cache})", file=sys.stderr)
     got = record(tasks, n, seed=seed, arm_std=arm_std, max_steps=max_steps, recorder=recorder)
     cache.parent.mkdir(parents=True, exist_ok=True)
-    tmp = cache.with_name(cache.name + ".partial.npz")
+    tmp = cache.with_name(f"{cache.name}.{os.getpid()}.partial.npz")  # one per process (torchrun ranks)
     save_cache(got, tmp)
     tmp.replace(cache)  # never a half-written cache
     return got, str(cache)

@@ -39,11 +39,21 @@ def aliases(cfg: DictConfig, component: str) -> dict[str, str]:
         return {}
 
 
+FINETUNED_ROLES = ("skills", "scan_vae", "distance", "gcbc", "bc", "classifier")  # scan_oldvae: always the source
+
+
 def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
-    """role -> ``models:/<name>/<version>`` for every role (see the module docstring)."""
-    ft = finetuned_alias(cfg, task_name)
-    src = str(cfg.evaluate.alias) if cfg.evaluate.alias else source_alias(cfg, task_name)
-    out = {}
+    """role -> ``models:/<name>/<version>`` for every role (see the module docstring).
+
+    ``evaluate.alias`` replaces the fine-tuned alias (components without it fall back to the
+    source alias; ``scan_oldvae`` always gets the source). With ``demos > 0`` and no role
+    finding the fine-tuned alias, this is an error: evaluating ``@pretrained`` under a
+    one-demo label would mislead.
+    """
+    src = source_alias(cfg, task_name)
+    ft = str(cfg.evaluate.alias) if cfg.evaluate.alias else finetuned_alias(cfg, task_name)
+    wants_ft = bool(cfg.evaluate.alias) or int(cfg.demos) > 0
+    out, got_ft = {}, False
     for role in roles:
         explicit = cfg.evaluate.models.get(role)
         if explicit:
@@ -51,13 +61,18 @@ def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
             continue
         comp = ROLE_COMPONENT[role]
         have = aliases(cfg, comp)
-        want_ft = int(cfg.demos) > 0 and not cfg.evaluate.alias and role != "scan_oldvae" and not (
-            role == "skills" and not cfg.finetune_skills)
-        alias = ft if want_ft and ft in have else src
+        want = wants_ft and role in FINETUNED_ROLES and not (role == "skills" and not cfg.finetune_skills)
+        alias = ft if want and ft in have else src
+        got_ft |= alias == ft and want
         if alias not in have:
-            raise UserError(f"{registered_name(cfg, comp)} has no version @{alias} (for {role}): run `lit-switch pretrain`"
-                            f"{' / finetune' if alias == ft else ''} first, or see `lit-switch models list`")
+            raise UserError(f"{registered_name(cfg, comp)} has no version @{alias} (for {role}): run `lit-switch pretrain` "
+                            "first, or see `lit-switch models list`")
         out[role] = f"models:/{registered_name(cfg, comp)}/{have[alias]}"
+    needs_ft = [r for r in out if r in FINETUNED_ROLES and not cfg.evaluate.models.get(r)
+                and not (r == "skills" and not cfg.finetune_skills)]
+    if wants_ft and needs_ft and not got_ft:
+        raise UserError(f"no model is registered as @{ft}: run `lit-switch finetune task={task_name} demos={int(cfg.demos)}` "
+                        "first, or evaluate the pretrained versions with demos=0")
     return out
 
 
@@ -102,8 +117,8 @@ def scan_alphas(cfg: DictConfig, models: dict, uris: dict, agents, offline, demo
     """Per VAE-switch agent: {'fixed', 'auto', 'used', 'mode', 'calibrated_on'} alpha.
 
     Auto: ``switch.auto_scale`` x the scanning VAE's mean error on its own training windows:
-    the demo's windows (``demo_windows()``) for a fine-tuned version, seeded offline windows
-    (``offline()``) for a pretrained one.
+    the demo's windows (``demo_windows(H)``) for a fine-tuned version, seeded offline windows
+    (``offline(H)``) for a pretrained one, H being the scanning VAE's horizon.
     """
     mode = str(cfg.switch.alpha_mode)
     if mode not in ("auto", "fixed"):
@@ -114,7 +129,8 @@ def scan_alphas(cfg: DictConfig, models: dict, uris: dict, agents, offline, demo
             continue
         fixed = float(cfg.switch[key])
         where = "demo" if is_finetuned(cfg, uris[role]) else "offline"
-        windows = demo_windows() if where == "demo" else offline()
+        H = int(models[role].hparams.horizon)  # the scan's own window length
+        windows = demo_windows(H) if where == "demo" else offline(H)
         auto = calibrate_alpha(models[role], *windows, float(cfg.switch.auto_scale))
         out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode,
                      "calibrated_on": where}

@@ -23,6 +23,7 @@ from lit_switch.agents.build import build_agent, check_agents, roles_of
 from lit_switch.agents.scan import windows
 from lit_switch.data.generation import episode_seed
 from lit_switch.data.trajectory import Trajectory, state_view
+from lit_switch.errors import UserError
 from lit_switch.evaluation.assemble import load_models, offline_windows, resolve_uris, scan_alphas
 from lit_switch.evaluation.envs import KitchenEnvs
 from lit_switch.evaluation.metrics import summarize
@@ -52,6 +53,26 @@ def gather_to_rank0(obj, rank: int, world: int) -> list | None:
     return out
 
 
+def check_settings(cfg: DictConfig) -> None:
+    """Refuse bad evaluation settings up front (before any env process starts or anything trains)."""
+    from lit_switch.agents.retrieval import METRICS
+
+    checks = [
+        (int(cfg.seeds) >= 1, f"seeds={cfg.seeds}: evaluate at least 1 episode per agent"),
+        (int(cfg.evaluate.max_steps) >= 1, f"evaluate.max_steps={cfg.evaluate.max_steps}: must be >= 1 (the env's limit is 280)"),
+        (str(cfg.retrieval.metric) in METRICS, f"retrieval.metric={cfg.retrieval.metric!r}: use one of {', '.join(METRICS)}"),
+        (int(cfg.retrieval.horizon) >= 0, f"retrieval.horizon={cfg.retrieval.horizon}: must be >= 0"),
+        (int(cfg.fist.replan_every) >= 1, f"fist.replan_every={cfg.fist.replan_every}: must be >= 1 (1 = every step)"),
+        (str(cfg.switch.alpha_mode) in ("auto", "fixed"), f"switch.alpha_mode={cfg.switch.alpha_mode!r}: use auto or fixed"),
+        (float(cfg.switch.auto_scale) > 0, f"switch.auto_scale={cfg.switch.auto_scale}: must be > 0"),
+        (int(cfg.switch.auto_windows) >= 1, f"switch.auto_windows={cfg.switch.auto_windows}: must be >= 1"),
+        (0.0 <= float(cfg.switch.cls_threshold) <= 1.0, f"switch.cls_threshold={cfg.switch.cls_threshold}: must lie in [0, 1]"),
+    ]
+    for ok, msg in checks:
+        if not ok:
+            raise UserError(msg)
+
+
 class EvaluationCallback(Callback):
     """See the module docstring. ``offline`` is the offline trajectories (auto alpha windows)."""
 
@@ -65,25 +86,31 @@ class EvaluationCallback(Callback):
         self.run_id = run_id
         self.demo_fingerprint = demo_fingerprint
         self.agents = check_agents(cfg.agents)
+        check_settings(cfg)
         self.result: dict | None = None
+
+    def roles(self) -> list[str]:
+        return roles_of(self.agents, str(self.cfg.retrieval.metric))
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if not trainer.interrupted:
+            trainer.strategy.barrier()  # rank 0 registers in on_fit_end too: every rank then resolves the same versions
             self.result = self.run()
 
     def models(self) -> tuple[dict, dict, dict]:
         """(role -> uri, role -> module, agent -> alpha dict) for the configured agents."""
-        uris = resolve_uris(self.cfg, self.task_name, roles_of(self.agents))
+        uris = resolve_uris(self.cfg, self.task_name, self.roles())
         models = load_models(self.cfg, uris)
         view = next((str(m.hparams.state_view) for m in models.values()), str(self.cfg.data.state_view))
-        H = int(self.cfg.skill_vae.horizon)
 
-        def offline():
+        def offline(H: int):
             return offline_windows(self.offline, H, int(self.cfg.switch.auto_windows), int(self.cfg.evaluate.seed), view)
 
-        def demo():
+        def demo(H: int):
             s = torch.as_tensor(state_view(self.demo.observations, view, has_velocities=self.demo.has_velocities))
             ws, wa, _ = windows(s, torch.as_tensor(self.demo.actions), H)
+            if len(ws) == 0:
+                raise UserError(f"the demo has {len(self.demo)} steps, fewer than the skill horizon {H}: give a longer demo")
             return ws, wa
 
         return uris, models, scan_alphas(self.cfg, models, uris, self.agents, offline, demo)

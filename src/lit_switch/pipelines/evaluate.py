@@ -53,8 +53,15 @@ def evaluate(cfg: DictConfig, as_json: bool = False) -> dict | None:
     set_threads(cfg)
     started = _init_distributed()
     try:
-        name, tasks, offline, _, demos = prepare(cfg)
+        from lit_switch.agents.build import roles_of
         from lit_switch.data.targets import demo_fingerprint
+        from lit_switch.evaluation.assemble import resolve_uris
+        from lit_switch.evaluation.callback import check_settings
+        from lit_switch.kitchen.tasks import resolve_task
+
+        check_settings(cfg)  # bad settings and missing models fail before any data is made
+        resolve_uris(cfg, resolve_task(cfg.task)[0], roles_of(cfg.agents, str(cfg.retrieval.metric)))
+        name, tasks, offline, _, demos = prepare(cfg)
 
         n = int(cfg.demos)
         cb = EvaluationCallback(cfg, name, tasks, demos[0], offline,

@@ -68,9 +68,13 @@ def component_cfg(cfg: DictConfig, comp: str, demos) -> DictConfig:
     return sub
 
 
-def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str) -> str:
-    blob = {"component": comp, "source": source_uri, "demo": demo_fp, "section": to_container(cfg.finetune[comp]),
-            "seed": int(cfg.seed), "demos": int(cfg.demos)}
+def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data_fp: str) -> str:
+    """What makes two fine-tunings the same: source, demo, offline data, every setting of the fit, seed."""
+    sub = component_cfg(cfg, comp, None) if comp not in DEMO_ONLY else cfg
+    blob = {"component": comp, "source": source_uri, "demo": demo_fp, "data": data_fp,
+            "finetune": to_container(cfg.finetune[comp]), "section": to_container(sub[comp]),
+            "view": str(cfg.data.state_view), "trainer": to_container(cfg.trainer), "seed": int(cfg.seed),
+            "demos": int(cfg.demos)}
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -156,9 +160,11 @@ def finetune(cfg: DictConfig) -> dict:
     tags = {"task": name, "task_sequence": ",".join(tasks), "demos": str(n), "finetune_seed": str(cfg.seed),
             "demo_fingerprint": fp, "preset": str(cfg.preset), "dataset_split": data_tags["dataset_split"],
             "dataset_fingerprint": data_tags["dataset_fingerprint"], "alias": alias if n else src}
+    evaluation = EvaluationCallback(cfg, name, tasks, demos[0], offline, demo_fingerprint=fp) \
+        if cfg.finetune.evaluate else None  # checks agents and settings before anything runs
     parent = c.create_run(exp, run_name=f"finetune-{alias if n else name + '-0demo'}", tags={**tags, "kind": "finetune"}).info.run_id
-    evaluation = EvaluationCallback(cfg, name, tasks, demos[0], offline, run_id=parent, demo_fingerprint=fp) \
-        if cfg.finetune.evaluate else None
+    if evaluation is not None:
+        evaluation.run_id = parent
     records = []
     try:
         todo = []
@@ -167,7 +173,7 @@ def finetune(cfg: DictConfig) -> dict:
             if src not in have:
                 raise UserError(f"{registered_name(cfg, comp)} has no version @{src} to fine-tune: run `lit-switch pretrain` first")
             uri = f"models:/{registered_name(cfg, comp)}/{have[src]}"
-            key = finetune_key(cfg, comp, uri, fp)
+            key = finetune_key(cfg, comp, uri, fp, data_tags["dataset_fingerprint"])
             ver = _reusable(cfg, comp, alias, key)
             if ver is not None:
                 print(f"{comp}: {registered_name(cfg, comp)} version {ver} @{alias} already fine-tuned with these "
