@@ -123,3 +123,22 @@ def test_a_sequence_outside_the_paper_is_recorded_finetuned_and_evaluated(pretra
     assert list((fake_dataset / "targets-cache").glob("MW-BB-TB-SC-*.npz"))      # the expert's demo, cached
     res = evaluate(pretrained("task=MW-BB-TB-SC", "agents=[gcbc]", "seeds=1"))   # same task, other spelling
     assert res["models"]["gcbc"] == f"models:/lit-switch-gcbc/{out['components'][0]['version']}"
+
+
+def test_readme_pull_snippet_runs_as_printed(pretrained, mlflow_store, tmp_path):
+    """The README's plain-MLflow snippet, verbatim, in a fresh shell at a project root (cwd)."""
+    import os
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false"))
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = next(b for b in re.findall(r"```bash\n(.*?)```", readme, re.S) if "MLFLOW_TRACKING_URI" in b)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MLFLOW_TRACKING")}
+    env["PATH"] = f"{Path(sys.executable).parent}:{env['PATH']}"      # `python` is the venv's
+    out = subprocess.run(["bash", "-c", block], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "GCBC" in out.stdout
+    assert not (tmp_path / "mlflow.db").exists()                        # no stray default store
