@@ -46,6 +46,17 @@ def mlflow_template(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture
+def one_thread():
+    """One intra-op thread: on a busy 2-core machine two threads ran the small nets 10-40x slower."""
+    import torch
+
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)
+
+
+@pytest.fixture
 def mlflow_store(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, mlflow_template: Path) -> Path:
     """An empty MLflow store of this test only: ``<tmp>/mlruns`` (cwd = ``<tmp>``)."""
     import mlflow

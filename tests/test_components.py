@@ -15,13 +15,7 @@ from lit_switch.errors import UserError
 NAMES = list(COMPONENTS)
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """One intra-op thread: on a busy 2-core machine two threads ran these 10-40x slower."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")  # conftest.py
 
 
 def synthetic(n: int = 8, T: int = 30, seed: int = 0) -> list[Trajectory]:

@@ -33,12 +33,7 @@ from lit_switch.registry.log import log_and_register
 STEPS = 80  # the old optimiser went to NaN at step 3-4; the fixed one is checked well past that
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")  # conftest.py
 
 
 def jumpy(n: int = 12, T: int = 200, seed: int = 0) -> list[Trajectory]:

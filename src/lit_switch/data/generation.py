@@ -42,6 +42,11 @@ PLAY_STREAM, TARGET_STREAM = 0, 1
 MAX_ATTEMPTS = 10_000  # attempts per group fit below 10^4 (episode_seed layout)
 
 
+def attempt_budget(n: int) -> int:
+    """Expert attempts allowed for ``n`` successful demos of one sequence before giving up."""
+    return min(3 * n + 20, MAX_ATTEMPTS)
+
+
 def episode_seed(seed: int, stream: int, group: int, attempt: int) -> int:
     """The expert's seed of one attempt; disjoint across streams, groups and attempts.
 
@@ -168,7 +173,7 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
                 deficit = g.count - len(kept(g))
                 if deficit <= 0:
                     continue
-                if next_attempt[g.name] + deficit > min(3 * g.count + 20, MAX_ATTEMPTS):
+                if next_attempt[g.name] + deficit > attempt_budget(g.count):
                     ok = len(kept(g))
                     raise UserError(f"the expert completed only {ok} of {g.count} demos of {','.join(g.tasks)} "
                                     f"in {next_attempt[g.name]} attempts: drop that sequence from "

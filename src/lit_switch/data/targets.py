@@ -73,12 +73,12 @@ def from_file(path: str, tasks: tuple[str, ...]) -> list[Trajectory]:
 
 def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_steps: int, recorder=None) -> list[Trajectory]:
     """The first ``n`` successful expert demos of ``tasks`` from the custom-target stream."""
-    from lit_switch.data.generation import record_to_trajectory
+    from lit_switch.data.generation import attempt_budget, record_to_trajectory
 
     if recorder is None:
         from lit_switch.kitchen.expert import record_episode as recorder
     out: list[Trajectory] = []
-    attempts = 3 * n + 20
+    attempts = min(attempt_budget(n), 1000)  # custom_target_seed holds 1000 attempts per sequence
     for a in range(attempts):
         s = custom_target_seed(seed, tasks, a)
         rec = recorder(tasks, s, max_steps=max_steps, arm_std=arm_std)

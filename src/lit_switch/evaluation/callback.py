@@ -11,6 +11,7 @@ rank i mod world) and gathered on rank 0, which summarises and logs.
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 
@@ -97,12 +98,13 @@ class EvaluationCallback(Callback):
             trainer.strategy.barrier()  # rank 0 registers in on_fit_end too: every rank then resolves the same versions
             self.result = self.run()
 
-    def models(self) -> tuple[dict, dict, dict]:
-        """(role -> uri, role -> module, agent -> alpha dict) for the configured agents."""
+    def models(self) -> tuple[dict, dict, dict, str]:
+        """(role -> uri, role -> module, agent -> alpha dict, state view) for the configured agents."""
         uris = resolve_uris(self.cfg, self.task_name, self.roles())
         models = load_models(self.cfg, uris)
         view = next((str(m.hparams.state_view) for m in models.values()), str(self.cfg.data.state_view))
 
+        @functools.cache  # both VAE scans may calibrate on the same offline windows
         def offline(H: int):
             return offline_windows(self.offline, H, int(self.cfg.switch.auto_windows), int(self.cfg.evaluate.seed), view)
 
@@ -113,7 +115,7 @@ class EvaluationCallback(Callback):
                 raise UserError(f"the demo has {len(self.demo)} steps, fewer than the skill horizon {H}: give a longer demo")
             return ws, wa
 
-        return uris, models, scan_alphas(self.cfg, models, uris, self.agents, offline, demo)
+        return uris, models, scan_alphas(self.cfg, models, uris, self.agents, offline, demo), view
 
     def run(self) -> dict | None:
         """Evaluate every agent; on rank 0 return (and log) the result dict, elsewhere None."""
@@ -121,8 +123,7 @@ class EvaluationCallback(Callback):
 
         cfg = self.cfg
         rank, world = dist_info()
-        uris, models, alphas = self.models()
-        view = next((str(m.hparams.state_view) for m in models.values()), str(cfg.data.state_view))
+        uris, models, alphas, view = self.models()
         seeds = eval_seeds(cfg.evaluate.seed, cfg.seeds)
         mine = seeds[rank::world]
         max_steps = int(cfg.evaluate.max_steps)
@@ -143,7 +144,8 @@ class EvaluationCallback(Callback):
         parts = gather_to_rank0(episodes, rank, world)
         if rank != 0:
             return None
-        merged = {name: sorted((e for p in parts for e in p.get(name, [])), key=lambda e: seeds.index(e["seed"]))
+        order = {s: i for i, s in enumerate(seeds)}
+        merged = {name: sorted((e for p in parts for e in p.get(name, [])), key=lambda e: order[e["seed"]])
                   for name in self.agents}
         result = {
             "task": self.task_name, "tasks": list(self.tasks), "seeds": len(seeds),
