@@ -5,14 +5,14 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 ARGS    ?=
 TASK    ?= task1
-AGENTS  ?= [replay,bc,gcbc,fist,switch_cls,switch_vae,switch_oldvae]
+AGENTS  ?= [replay,nn,bc,gcbc,fist,switch_cls,switch_vae,switch_oldvae]
 SEEDS   ?= 20
 export MLFLOW_DISABLE_TELEMETRY := true
 export MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR := false
 export PYTHONWARNINGS := ignore
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all data stats expert-eval pretrain finetune evaluate test test-slow lint bench ui clean
+.PHONY: help venv all data stats expert-eval pretrain finetune evaluate paper test test-slow lint bench ui clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-12s %s\n", $$1, $$2}'
@@ -51,6 +51,12 @@ finetune: $(STAMP) ## fine-tune @pretrained on one demo of TASK (default task1),
 
 evaluate: $(STAMP) ## evaluate AGENTS on TASK with the registered versions, SEEDS episodes each; JSON last line
 	$(BIN)/lit-switch evaluate preset=default task='$(TASK)' agents='$(AGENTS)' seeds=$(SEEDS) $(ARGS) --json
+
+PRESET  ?= default
+paper: $(STAMP) ## the paper's Tables 1-5, Figures 4-5 and our extra studies -> docs/results.md (PRESET=paper: Table 7 scale); reruns continue
+	$(BIN)/lit-switch data generate preset=$(PRESET) $(ARGS)
+	$(BIN)/lit-switch pretrain preset=$(PRESET) resume=true $(ARGS)
+	$(BIN)/lit-switch paper preset=$(PRESET) $(ARGS)
 
 test: $(STAMP) ## the default test run (slow tests excluded)
 	$(BIN)/pytest -q

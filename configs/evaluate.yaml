@@ -1,6 +1,6 @@
 # lit-switch evaluate (and the evaluation callback of finetune): seeded FrankaKitchen-v1 episodes
 # of the target's 4 subtasks with each agent, 95% intervals, logged to MLflow.
-agents: [replay, bc, gcbc, fist, switch_cls, switch_vae, switch_oldvae]  # rows of the table (replay: the demo's actions open loop)
+agents: [replay, nn, bc, gcbc, fist, switch_cls, switch_vae, switch_oldvae]  # rows of the table (replay: the demo's actions open loop; nn: the demo's action at the nearest demo state)
 seeds: 20                # evaluation episodes per agent (the paper's "20 seeds")
 evaluate:
   seed: 0                # evaluation seed stream (episode seeds disjoint from play and targets): nothing is tuned on it

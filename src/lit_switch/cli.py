@@ -51,6 +51,9 @@ def _parser() -> argparse.ArgumentParser:
     evl.add_argument("overrides", nargs="*")
     evl.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
+    pa = sub.add_parser("paper", help="the paper's tables and figures from our runs -> docs/results.md (reuses finished jobs)")
+    pa.add_argument("overrides", nargs="*")
+
     mo = sub.add_parser("models", help="the model registry")
     msub = mo.add_subparsers(dest="action", required=True)
     ml = msub.add_parser("list", help="registered versions")
@@ -108,6 +111,11 @@ def _run(args) -> int:
         from lit_switch.pipelines.evaluate import evaluate
 
         evaluate(load_config(args.overrides), as_json=args.json)
+        return 0
+    if args.cmd == "paper":
+        from lit_switch.pipelines.paper import paper
+
+        paper(list(args.overrides))
         return 0
     if args.cmd == "models" and args.action == "list":
         from lit_switch.pipelines.models import list_models

@@ -1,4 +1,4 @@
-"""The acting contract and the seven agents: replay, bc, gcbc, fist, switch_cls, switch_vae, switch_oldvae.
+"""The acting contract and the eight agents: replay, nn, bc, gcbc, fist, switch_cls, switch_vae, switch_oldvae.
 
 Every agent meets ``reset(demo, seeds)`` / ``act(obs) -> action`` over a batch of envs
 (``base.Agent``); ``build_agent`` assembles one from loaded modules (``evaluation.assemble``

@@ -15,11 +15,13 @@ from omegaconf import DictConfig
 from lit_switch.agents.base import Agent
 from lit_switch.agents.fist import FISTAgent
 from lit_switch.agents.flat import BCAgent, GCBCAgent, ReplayAgent
+from lit_switch.agents.nearest import NearestNeighborAgent
 from lit_switch.agents.switch import SwitchAgent
 from lit_switch.errors import UserError
 
 AGENT_ROLES: dict[str, tuple[str, ...]] = {
     "replay": (),
+    "nn": (),
     "bc": ("bc",),
     "gcbc": ("gcbc", "distance"),
     "fist": ("skills", "distance"),
@@ -66,6 +68,8 @@ def build_agent(name: str, models: dict, cfg: DictConfig, alphas: dict[str, floa
     alphas = alphas or {}
     if name == "replay":
         return ReplayAgent(view)
+    if name == "nn":
+        return NearestNeighborAgent(view)
     if name == "bc":
         return BCAgent(models["bc"])
     r = retriever_args(cfg, models)

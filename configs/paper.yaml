@@ -1,0 +1,24 @@
+# lit-switch paper (make paper): the paper's Tables 1-5 and Figures 4-5 from our own runs, plus
+# the questions it left open, written to ${paper.out}/results.md (docs/results.md). Every job
+# is a fine-tuning or an evaluation logged to MLflow and tagged paper.key: a rerun reuses what
+# is registered and evaluated, so an interrupted `make paper` continues where it stopped.
+paper:
+  out: docs                  # results.md and img/*.png (relative to the project root)
+  tasks: [task1, task2, task3, task4, task5]  # Tables 2-5 (Tables 2/3: task1-3, Tables 4/5: task4-5)
+  seeds: [0]                 # fine-tuning seeds per cell; >1 (the paper preset) reports the spread across them
+  agents: [replay, nn, bc, gcbc, fist, switch_cls, switch_oldvae, switch_vae]  # Tables 2/4 (replay, nn: no-learning rows)
+  frozen_agents: [fist, switch_cls, switch_oldvae, switch_vae]  # Tables 3/5: finetune_skills=false
+  table1:
+    tasks: [task1, task2, task3]
+    demos: [0, 1, 10]        # 0 = the pretrained skills as they are (the paper's 0-shot)
+    ideal: true              # the ideal-dataset columns: skills pretrained on ideal-<task> (play minus the target's set)
+    skill_steps_demos: 1     # the skill VAE gets finetune.skill_vae.epochs x this / demos epochs: 10 demos get
+                             # 50 epochs (FIST's setting), the same optimiser steps as 500 epochs of one demo
+  unseen: [MW-BB-TB-SC, MW-SC-BB-K, SC-LS-K-MW]  # in no play demo: a canonical set play lacks, and two
+                             # non-canonical orders (transitions play never shows) the expert performs
+  sensitivity:
+    task: task2              # fixed before any result was seen (the paper's best Switch task)
+    alpha_scales: [0.25, 0.5, 1.0, 2.0, 4.0]  # alpha = scale x the calibrated mean error (switch.auto_scale)
+    cls_thresholds: [0.1, 0.3, 0.5, 0.7, 0.9]
+  lookup:
+    agents: [gcbc, fist]     # plus the Switch variant with the highest mean success in Tables 2/4

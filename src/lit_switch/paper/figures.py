@@ -1,0 +1,79 @@
+"""The PNG figures of ``lit-switch paper`` (matplotlib, Agg backend: no display needed).
+
+- ``switching_figure``: per task, the switching score of the first evaluation episode of each
+  Switch variant over time (classifier output f(s, g) for CLS; the scan's reconstruction error
+  at the retrieved demo window for VAE and OldVAE), the steps the skills acted marked, the
+  threshold drawn, and each completed subtask's zone shaded (Figures 4 and 5);
+- ``success_bars``: success rate with its 95% interval per agent and task.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from lit_switch.paper.reference import LABELS  # noqa: E402
+from lit_switch.paper.zones import zone_spans  # noqa: E402
+
+VARIANTS = ("switch_cls", "switch_vae", "switch_oldvae")
+
+
+def switching_figure(task: str, episodes: dict, thresholds: dict, path: Path) -> Path | None:
+    """Figure 4/5 for ``task`` from ``episodes`` (agent -> episode dicts); None if no variant ran."""
+    rows = [v for v in VARIANTS if episodes.get(v)]
+    if not rows:
+        return None
+    fig, axes = plt.subplots(len(rows), 1, figsize=(8, 2.2 * len(rows)), sharex=True, squeeze=False)
+    for ax, v in zip(axes[:, 0], rows, strict=True):
+        e = episodes[v][0]
+        score = [float("nan") if s is None else s for s in e["trace"]["score"]]
+        steps = range(len(score))
+        for sub, a, b in zone_spans(e):
+            ax.axvspan(a, b, color="tab:green", alpha=0.2, lw=0)
+            ax.text((a + b) / 2, 1.0, sub, transform=ax.get_xaxis_transform(), ha="center", va="bottom", fontsize=7)
+        ax.plot(steps, score, color="black", lw=1)
+        skill = [i for i, p in enumerate(e["trace"]["policy"]) if p == "skill"]
+        ax.scatter(skill, [score[i] for i in skill], s=4, color="tab:blue", label="skills acted", zorder=3)
+        if v in thresholds:
+            ax.axhline(thresholds[v], color="tab:red", lw=0.8, ls="--", label="threshold")
+        ax.set_ylabel("f(s, g)" if v == "switch_cls" else "recon. error", fontsize=8)
+        ax.set_title(f"{LABELS[v]}: seed {e['seed']}, {e['reward']}/4 subtasks", fontsize=9)
+        if v != "switch_cls":
+            ax.set_yscale("log")
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("env step")
+    fig.suptitle(f"{task}: switching score over an episode (green: completed subtasks' zones)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def success_bars(cells: dict, tasks: list[str], agents: list[str], path: Path) -> Path:
+    """Grouped bars: success rate per agent for each task, with the 95% interval as error bars."""
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tasks)), 3.2))
+    width = 0.8 / max(1, len(agents))
+    for j, a in enumerate(agents):
+        xs, ys, lo, hi = [], [], [], []
+        for i, t in enumerate(tasks):
+            c = cells.get((t, a))
+            if c is None:
+                continue
+            xs.append(i + (j - (len(agents) - 1) / 2) * width)
+            ys.append(100 * c.success)
+            lo.append(100 * (c.success - c.ci[0]))
+            hi.append(100 * (c.ci[1] - c.success))
+        ax.bar(xs, ys, width, yerr=[lo, hi], capsize=2, label=LABELS.get(a, a))
+    ax.set_xticks(range(len(tasks)), tasks)
+    ax.set_ylabel("success (%)")
+    ax.set_ylim(0, 105)
+    ax.legend(fontsize=7, ncol=4, loc="upper left")
+    ax.set_title("Success rate, 95% Wilson interval (one-shot, fine-tuned)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,117 @@
+"""The jobs of ``lit-switch paper``: one fine-tuning, evaluation or pretraining each.
+
+A job is a list of config overrides on top of the user's own (``preset=...``), a kind, a group
+(which table it feeds) and a few labels (task, seed, demos, ...). Its key hashes what makes two
+jobs the same; with the dataset's fingerprint and the pretrained versions it tags the MLflow run
+the job produced (``paper.key``), which is how a rerun finds and reuses it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+
+from omegaconf import DictConfig
+
+from lit_switch.kitchen.tasks import resolve_task
+
+SWITCHES = ("switch_cls", "switch_oldvae", "switch_vae")
+
+
+@dataclass(frozen=True)
+class Job:
+    """``kind``: finetune | evaluate | pretrain; ``overrides``: key=value on top of the user's."""
+
+    group: str
+    kind: str
+    overrides: tuple[str, ...]
+    labels: dict = field(default_factory=dict, compare=False, hash=False)
+
+    @property
+    def name(self) -> str:
+        return f"{self.group}/" + "/".join(f"{k}={v}" for k, v in self.labels.items())
+
+    def key(self, world: str) -> str:
+        blob = {"kind": self.kind, "overrides": sorted(self.overrides), "world": world}
+        return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _list(xs) -> str:
+    return "[" + ",".join(str(x) for x in xs) + "]"
+
+
+def _task_name(task: str) -> str:
+    return resolve_task(task)[0]
+
+
+def main_jobs(p: DictConfig) -> list[Job]:
+    """Tables 2 and 4: fine-tune on one demo, evaluate every agent; one job per task and seed."""
+    return [Job("main", "finetune", (f"task={t}", "demos=1", f"seed={s}", f"agents={_list(p.agents)}"),
+                {"task": _task_name(t), "seed": int(s)})
+            for t in p.tasks for s in p.seeds]
+
+
+def frozen_jobs(p: DictConfig) -> list[Job]:
+    """Tables 3 and 5: the same fine-tuned models, but the pretrained skills act."""
+    return [Job("frozen", "evaluate", (f"task={t}", "demos=1", f"seed={s}", "finetune_skills=false",
+                                       f"agents={_list(p.frozen_agents)}"), {"task": _task_name(t), "seed": int(s)})
+            for t in p.tasks for s in p.seeds]
+
+
+def table1_jobs(p: DictConfig, cfg: DictConfig) -> list[Job]:
+    """Table 1: FIST over datasets x demos (the subtask-local 1-demo cell is Table 2's FIST)."""
+    t1 = p.table1
+    comps = ["skill_vae"] + (["distance"] if str(cfg.retrieval.metric) == "learned" else [])
+    jobs: list[Job] = []
+    for dataset in ["subtask_local"] + (["ideal"] if t1.ideal else []):
+        for t in t1.tasks:
+            name = _task_name(t)
+            if dataset == "ideal":
+                jobs.append(Job("table1", "pretrain", ("dataset=ideal", f"task={name}", f"components={_list(comps)}",
+                                                       "resume=true"), {"task": name, "dataset": dataset}))
+            for d in t1.demos:
+                d = int(d)
+                if dataset == "subtask_local" and d == 1:
+                    continue  # the main job's fist row
+                for s in p.seeds:
+                    base = (f"task={name}", f"dataset={dataset}", f"demos={d}", f"seed={s}", "agents=[fist]")
+                    labels = {"task": name, "dataset": dataset, "demos": d, "seed": int(s)}
+                    if d == 0:
+                        jobs.append(Job("table1", "evaluate", base, labels))
+                        continue
+                    epochs = max(1, round(int(cfg.finetune.skill_vae.epochs) * int(t1.skill_steps_demos) / d))
+                    jobs.append(Job("table1", "finetune", (*base, f"finetune.components={_list(comps)}",
+                                                           f"finetune.skill_vae.epochs={epochs}"), labels))
+    return jobs
+
+
+def unseen_jobs(p: DictConfig) -> list[Job]:
+    """Sequences in no play demo: fine-tune on one (expert-recorded) demo, evaluate every agent."""
+    return [Job("unseen", "finetune", (f"task={t}", "demos=1", f"seed={s}", f"agents={_list(p.agents)}"),
+                {"task": _task_name(t), "seed": int(s)})
+            for t in p.unseen for s in p.seeds]
+
+
+def sensitivity_jobs(p: DictConfig) -> list[Job]:
+    """alpha = scale x calibrated for both VAE switches; the classifier's threshold; first seed."""
+    sp, s = p.sensitivity, int(p.seeds[0])
+    base = (f"task={sp.task}", "demos=1", f"seed={s}")
+    name = _task_name(sp.task)
+    jobs = [Job("sensitivity", "evaluate", (*base, "agents=[switch_oldvae,switch_vae]", f"switch.auto_scale={x}"),
+                {"task": name, "param": "alpha_scale", "value": float(x)}) for x in sp.alpha_scales]
+    jobs.append(Job("sensitivity", "evaluate", (*base, "agents=[switch_oldvae,switch_vae]", "switch.alpha_mode=fixed"),
+                    {"task": name, "param": "alpha_scale", "value": "paper"}))
+    jobs += [Job("sensitivity", "evaluate", (*base, "agents=[switch_cls]", f"switch.cls_threshold={x}"),
+                 {"task": name, "param": "cls_threshold", "value": float(x)}) for x in sp.cls_thresholds]
+    return jobs
+
+
+def lookup_jobs(p: DictConfig, cfg: DictConfig, best_switch: str) -> list[Job]:
+    """The other retrieval metric for gcbc, fist and the best Switch variant, every task, first seed."""
+    other = "learned" if str(cfg.retrieval.metric) == "euclidean" else "euclidean"
+    agents = [*p.lookup.agents, best_switch]
+    s = int(p.seeds[0])
+    return [Job("lookup", "evaluate", (f"task={t}", "demos=1", f"seed={s}", f"retrieval.metric={other}",
+                                        f"agents={_list(agents)}"), {"task": _task_name(t), "metric": other})
+            for t in p.tasks]

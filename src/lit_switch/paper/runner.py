@@ -1,0 +1,116 @@
+"""Run a paper job, or reuse the finished MLflow run that already holds its result.
+
+The "world" a job runs in is the dataset's fingerprint plus the pretrained version of every
+component: re-generating the data or re-pretraining changes every key, so nothing stale is
+reused. A finished job's run is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``);
+a rerun finds it with one search and reads its ``evaluation/results.json`` and
+``evaluation/episodes.json`` back. An interrupted job leaves no tag (its run is FAILED), so the
+rerun runs it again, reusing the versions it had already fine-tuned (``finetune_key``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from lit_switch.config import load_config
+from lit_switch.paper.jobs import Job
+
+QUIET = ("trainer.progress_bar=false",)
+
+
+@dataclass
+class Record:
+    """What a job produced: its MLflow run, the evaluation result and episodes (None for pretrain)."""
+
+    job: Job
+    run_id: str | None
+    result: dict | None
+    episodes: dict | None
+    wall_s: float
+    reused: bool
+
+
+def world_fingerprint(cfg: DictConfig) -> str:
+    """Dataset fingerprint + the source alias's version of every component."""
+    from lit_switch.data.store import dataset_fingerprint
+    from lit_switch.evaluation.assemble import aliases, source_alias
+    from lit_switch.pipelines.generate import output_dir
+
+    alias = source_alias(cfg)
+    blob = {"data": dataset_fingerprint(output_dir(cfg)), "alias": alias,
+            "versions": {c: aliases(cfg, c).get(alias) for c in cfg.components}}
+    return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def job_config(base: list[str], job: Job) -> DictConfig:
+    return load_config([*base, *job.overrides, *QUIET])
+
+
+def _experiments(cfg: DictConfig) -> list[str]:
+    from lit_switch.registry.store import experiment_id
+
+    return [experiment_id(cfg, str(cfg.finetune.experiment)), experiment_id(cfg, str(cfg.evaluate.experiment))]
+
+
+def find_run(cfg: DictConfig, key: str):
+    """The newest FINISHED run tagged ``paper.key = key``, else None."""
+    from lit_switch.registry.store import client
+
+    runs = client(cfg).search_runs(_experiments(cfg), f"tags.`paper.key` = '{key}' and attributes.status = 'FINISHED'",
+                                   max_results=1, order_by=["attributes.start_time DESC"])
+    return runs[0] if runs else None
+
+
+def read_evaluation(cfg: DictConfig, run_id: str) -> tuple[dict, dict]:
+    """(results.json, episodes.json) of an evaluation logged into ``run_id``."""
+    from lit_switch.registry.store import client
+
+    c = client(cfg)
+    with tempfile.TemporaryDirectory() as tmp:
+        res = json.loads(Path(c.download_artifacts(run_id, "evaluation/results.json", tmp)).read_text())
+        eps = json.loads(Path(c.download_artifacts(run_id, "evaluation/episodes.json", tmp)).read_text())
+    res["run_id"] = run_id
+    return res, eps
+
+
+def run_job(base: list[str], job: Job, world: str) -> Record:
+    """Reuse the job's finished run, or run it (pretrain / finetune / evaluate) and tag the run."""
+    from lit_switch.registry.store import client
+
+    cfg = job_config(base, job)
+    if job.kind == "pretrain":
+        from lit_switch.pipelines.pretrain import pretrain
+
+        t0 = time.perf_counter()
+        out = pretrain(cfg)  # resume=true: a registered component is skipped
+        return Record(job, None, None, None, round(time.perf_counter() - t0, 1), all(r["skipped"] for r in out))
+    key = job.key(world)
+    run = find_run(cfg, key)
+    if run is not None:
+        res, eps = read_evaluation(cfg, run.info.run_id)
+        print(f"paper: {job.name}: reused run {run.info.run_id}", file=sys.stderr)
+        return Record(job, run.info.run_id, res, eps, float(run.data.tags.get("paper.wall_s", "nan")), True)
+    print(f"paper: {job.name}: running ({job.kind} {' '.join(job.overrides)})", file=sys.stderr)
+    t0 = time.perf_counter()
+    if job.kind == "finetune":
+        from lit_switch.pipelines.finetune import finetune
+
+        run_id = finetune(cfg)["evaluation"]["run_id"]
+    else:
+        from lit_switch.pipelines.evaluate import evaluate
+
+        run_id = evaluate(cfg)["run_id"]
+    wall = round(time.perf_counter() - t0, 1)
+    c = client(cfg)
+    for k, v in {"paper.job": job.name, "paper.wall_s": str(wall), "paper.key": key}.items():
+        c.set_tag(run_id, k, v)  # paper.key last: a run is reusable only once fully tagged
+    res, eps = read_evaluation(cfg, run_id)
+    return Record(job, run_id, res, eps, wall, False)
