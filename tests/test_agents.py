@@ -233,6 +233,17 @@ def test_replay_plays_the_demo_actions_then_zeros():
     np.testing.assert_allclose(np.stack(out), [[0, 0], [0.01, 0.01], [0.02, 0.02], [0, 0], [0, 0]], atol=1e-7)
 
 
+def test_nn_acts_with_the_demo_action_at_the_nearest_demo_state():
+    demo = line_demo(10)  # state i = i * e_0, action i = i / 100; the last state has no action of its own
+    agent = build_agent("nn", {}, load_config())
+    agent.reset(demo, [0, 1, 2])
+    obs = np.zeros((3, 59))
+    obs[:, 0] = [3.2, 7.9, 12.0]
+    a = agent.act(obs)
+    np.testing.assert_allclose(a[:, 0], [0.03, 0.08, 0.09], atol=1e-7)
+    assert agent.traces[1].index == [8] and agent.traces[2].index == [10]
+
+
 def test_unknown_agent_is_a_user_error():
     with pytest.raises(UserError, match=r"unknown agent\(s\) \['oracle'\]"):
         build_agent("oracle", {}, load_config())
