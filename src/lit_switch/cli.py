@@ -13,8 +13,17 @@ os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
 os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
 
 
+GLOBAL_FLAGS = ("anywhere on the line: --verbose shows Lightning's, MLflow's and gymnasium's start-up and INFO "
+                "lines; --debug shows the traceback of an error instead of its one-line message")
+
+
+def split_flags(argv: list[str]) -> tuple[list[str], bool, bool]:
+    """(argv without the global flags, verbose, debug): the flags may stand anywhere on the line."""
+    return [a for a in argv if a not in ("--verbose", "--debug")], "--verbose" in argv, "--debug" in argv
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="lit-switch", description=__doc__)
+    p = argparse.ArgumentParser(prog="lit-switch", description=__doc__, epilog=GLOBAL_FLAGS)
     sub = p.add_subparsers(dest="cmd", required=True)
 
     cfg = sub.add_parser("config", help="print the resolved config")
@@ -127,15 +136,27 @@ def _run(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore")
+    argv, verbose, debug = split_flags(list(sys.argv[1:] if argv is None else argv))
     args = _parser().parse_args(argv)
+    from lit_switch.terminal import configure
+
+    configure(verbose)
     try:
         return _run(args)
     except UserError as e:
+        if debug:
+            raise
         print(f"lit-switch: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("lit-switch: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug or a fault (disk full, store locked): one line unless --debug
+        if debug:
+            raise
+        first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        print(f"lit-switch: error: {type(e).__name__}: {first} (rerun with --debug for the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

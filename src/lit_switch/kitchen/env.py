@@ -26,6 +26,10 @@ def make_env(tasks, *, max_episode_steps: int = 320, terminate: bool = False, **
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         import gymnasium as gym
+
+        from lit_switch.terminal import silence_notices
+
+        silence_notices()
         import gymnasium_robotics
 
         gym.register_envs(gymnasium_robotics)
