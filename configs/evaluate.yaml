@@ -2,12 +2,15 @@
 # of the target's 4 subtasks with each agent, 95% intervals, logged to MLflow.
 agents: [replay, nn, bc, gcbc, fist, switch_cls, switch_vae, switch_oldvae]  # rows of the table (replay: the demo's actions open loop; nn: the demo's action at the nearest demo state)
 seeds: 20                # evaluation episodes per agent (the paper's "20 seeds")
+video: 0                 # render the first N episodes of each agent to MP4 in the evaluation run (evaluation/videos/);
+                         # offscreen MuJoCo: ~1-1.5 frames/s at 320x240 on a CPU with osmesa; 0 = off, costs nothing
 evaluate:
   seed: 0                # evaluation seed stream (episode seeds disjoint from play and targets): nothing is tuned on it
   max_steps: 280         # episode horizon (the env's TimeLimit); an episode also ends when all 4 subtasks are done
   workers: 0             # env processes stepped in parallel; 0 = all cores, 1 = in this process
   experiment: lit-switch-evaluate  # MLflow experiment of the evaluation runs
   alias: null            # registry alias of the models to use; null = the fine-tuned <task>-<demos>demo-s<seed> where registered, else registry.alias
+  video_size: [320, 240] # width, height of the video frames
   traces: true           # per-episode traces (policy, score, retrieved index) as an MLflow artifact
   models:                # explicit model URIs (models:/lit-switch-gcbc/3) that override the alias, per role
     skills: null         # skill VAE whose q_psi and decoder act in fist / switch_* (fine-tuned unless finetune_skills=false)

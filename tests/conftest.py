@@ -116,3 +116,21 @@ def fake_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out, _ = generate_dataset(tmp_path_factory.mktemp("data") / "fake", spec, workers=1,
                               preset="fake", recorder=fake_recorder)
     return out
+
+
+TINY_FINETUNE = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.gcbc.max_steps=5",
+                 "finetune.bc.max_steps=5", "seeds=2", "evaluate.max_steps=12", "evaluate.workers=1")
+
+
+@pytest.fixture
+def pretrained(mlflow_store, smoke_cfg, fake_dataset):
+    """Smoke models pretrained on the fake dataset in this test's store; returns ``cfg(*extra)`` for task1
+    with tiny fine-tuning and evaluation sizes."""
+    from lit_switch.pipelines.pretrain import pretrain
+
+    pretrain(smoke_cfg(f"out={fake_dataset}"))
+
+    def cfg(*extra):
+        return smoke_cfg(f"out={fake_dataset}", "task=task1", *TINY_FINETUNE, *extra)
+
+    return cfg

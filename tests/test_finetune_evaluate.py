@@ -13,22 +13,8 @@ from lit_switch.cli import main
 from lit_switch.errors import UserError
 from lit_switch.pipelines.evaluate import evaluate
 from lit_switch.pipelines.finetune import finetune
-from lit_switch.pipelines.pretrain import pretrain
 from lit_switch.registry.listing import list_versions
 from lit_switch.registry.store import client
-
-TINY = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.gcbc.max_steps=5",
-        "finetune.bc.max_steps=5", "seeds=2", "evaluate.max_steps=12", "evaluate.workers=1")
-
-
-@pytest.fixture
-def pretrained(mlflow_store, smoke_cfg, fake_dataset):
-    pretrain(smoke_cfg(f"out={fake_dataset}"))
-
-    def cfg(*extra):
-        return smoke_cfg(f"out={fake_dataset}", "task=task1", *TINY, *extra)
-
-    return cfg
 
 
 def versions(cfg):

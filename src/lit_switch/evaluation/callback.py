@@ -60,6 +60,7 @@ def check_settings(cfg: DictConfig) -> None:
 
     checks = [
         (int(cfg.seeds) >= 1, f"seeds={cfg.seeds}: evaluate at least 1 episode per agent"),
+        (int(cfg.video) >= 0, f"video={cfg.video}: give the number of episodes per agent to render (0 = none)"),
         (int(cfg.evaluate.max_steps) >= 1, f"evaluate.max_steps={cfg.evaluate.max_steps}: must be >= 1 (the env's limit is 280)"),
         (str(cfg.retrieval.metric) in METRICS, f"retrieval.metric={cfg.retrieval.metric!r}: use one of {', '.join(METRICS)}"),
         (int(cfg.retrieval.horizon) >= 0, f"retrieval.horizon={cfg.retrieval.horizon}: must be >= 0"),
@@ -128,6 +129,8 @@ class EvaluationCallback(Callback):
         mine = seeds[rank::world]
         max_steps = int(cfg.evaluate.max_steps)
         episodes: dict[str, list[dict]] = {}
+        filmed: dict[str, list] = {}  # agent -> the Episodes (with states) to render
+        keep = int(cfg.video) if rank == 0 else 0
         t0 = time.perf_counter()
         if mine:
             with KitchenEnvs(self.tasks, len(mine), workers=int(cfg.evaluate.workers),
@@ -135,8 +138,9 @@ class EvaluationCallback(Callback):
                 for name in self.agents:
                     agent = build_agent(name, models, cfg, {k: v["used"] for k, v in alphas.items()}, view)
                     t1 = time.perf_counter()
-                    eps = run_episodes(agent, self.demo, envs, mine, max_steps)
+                    eps = run_episodes(agent, self.demo, envs, mine, max_steps, keep=keep)
                     episodes[name] = [e.to_dict(trace=bool(cfg.evaluate.traces)) for e in eps]
+                    filmed[name] = eps[:keep]
                     if rank == 0:
                         s = summarize(episodes[name])
                         print(f"  {name:<14} success {s['success_rate']:.2f}  reward {s['mean_reward']:.2f}  "
@@ -156,5 +160,9 @@ class EvaluationCallback(Callback):
             "wall_s": round(time.perf_counter() - t0, 1), "world_size": world,
         }
         result["run_id"] = log_evaluation(cfg, result, merged, format_table(result), self.run_id)
+        if keep:
+            from lit_switch.evaluation.report import log_videos
+
+            result["videos"] = log_videos(cfg, result["run_id"], filmed)
         self.result = result
         return result

@@ -70,3 +70,34 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
     if own:
         c.set_terminated(run_id, "FINISHED")
     return run_id
+
+
+def log_videos(cfg: DictConfig, run_id: str, filmed: dict) -> list[str]:
+    """Render each kept episode to ``evaluation/videos/<agent>-<seed>.mp4`` (+ a PNG still) in ``run_id``."""
+    import sys
+    import tempfile
+    import time
+    from pathlib import Path
+
+    from PIL import Image
+
+    from lit_switch.evaluation.video import render_frames, write_mp4
+    from lit_switch.registry.store import client
+
+    c = client(cfg)
+    w, h = (int(x) for x in cfg.evaluate.video_size)
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for agent, eps in filmed.items():
+            for e in eps:
+                t0 = time.perf_counter()
+                frames = render_frames(e.positions, e.to_dict(), width=w, height=h)
+                mp4 = write_mp4(frames, Path(tmp) / f"{agent}-{e.seed}.mp4")
+                still = Path(tmp) / f"{agent}-{e.seed}.png"
+                Image.fromarray(frames[min(len(frames) - 1, len(frames) * 2 // 3)]).save(still)
+                for f in (mp4, still):
+                    c.log_artifact(run_id, str(f), "evaluation/videos")
+                out.append(f"evaluation/videos/{mp4.name}")
+                print(f"  video {agent} seed {e.seed}: {len(frames)} frames in {time.perf_counter() - t0:.0f} s",
+                      file=sys.stderr)
+    return out

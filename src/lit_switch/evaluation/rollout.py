@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lit_switch.agents.base import Agent, Trace
-from lit_switch.data.trajectory import Trajectory
+from lit_switch.data.trajectory import Trajectory, state_view
 from lit_switch.evaluation.envs import KitchenEnvs
 
 
@@ -26,6 +26,7 @@ class Episode:
     completed: list[tuple[str, int]]
     length: int
     trace: Trace
+    positions: np.ndarray | None = None  # (length + 1, 30) states, kept for a video only
 
     @property
     def reward(self) -> int:
@@ -53,8 +54,12 @@ class Episode:
         return out
 
 
-def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_steps: int = 280) -> list[Episode]:
-    """``len(seeds) == envs.n`` episodes of ``agent`` imitating ``demo``, all envs at once."""
+def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_steps: int = 280,
+                 keep: int = 0) -> list[Episode]:
+    """``len(seeds) == envs.n`` episodes of ``agent`` imitating ``demo``, all envs at once.
+
+    ``keep``: the first ``keep`` episodes also keep their states (positions view) for a video.
+    """
     seeds = [int(s) for s in seeds]
     tasks = envs.tasks
     obs = envs.reset(seeds)
@@ -63,7 +68,11 @@ def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_s
     completed: list[list[tuple[str, int]]] = [[] for _ in range(n)]
     active = np.ones(n, dtype=bool)
     length = np.full(n, max_steps)
+    kept = [[] for _ in range(min(keep, n))]
     for t in range(max_steps):
+        for i, rows in enumerate(kept):
+            if active[i]:
+                rows.append(state_view(obs[i:i + 1], "positions")[0])
         actions = agent.act(obs)
         obs, done = envs.step(actions, active)
         for i in np.flatnonzero(active):
@@ -75,4 +84,8 @@ def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_s
                 length[i] = t + 1
         if not active.any():
             break
-    return [Episode(agent.name, seeds[i], tasks, completed[i], int(length[i]), agent.traces[i]) for i in range(n)]
+    for i, rows in enumerate(kept):
+        if len(rows) == length[i]:
+            rows.append(state_view(obs[i:i + 1], "positions")[0])  # the state the last action led to
+    return [Episode(agent.name, seeds[i], tasks, completed[i], int(length[i]), agent.traces[i],
+                    np.stack(kept[i]) if i < len(kept) else None) for i in range(n)]

@@ -1,0 +1,47 @@
+"""Rollout videos: frames rendered from the kept states with their caption, an MP4 and a still
+logged to the evaluation run with video=1, and nothing kept when video=0 (the default)."""
+
+from __future__ import annotations
+
+import ctypes.util
+import os
+
+import numpy as np
+import pytest
+
+from lit_switch.evaluation.video import caption
+
+needs_gl = pytest.mark.skipif(not ctypes.util.find_library("OSMesa") and "MUJOCO_GL" not in os.environ,
+                              reason="offscreen rendering needs Debian's libosmesa6 (or MUJOCO_GL=egl on a GPU)")
+
+
+def test_caption_names_step_policy_and_subtasks_done():
+    assert caption(7, ["microwave", "kettle"], "gcbc") == "step 7  policy gcbc  done: microwave, kettle"
+    assert caption(0, [], "skill") == "step 0  policy skill  done: -"
+
+
+def test_episodes_keep_no_states_unless_asked(pretrained):
+    cfg = pretrained("agents=[replay]", "demos=0")
+    from lit_switch.pipelines.evaluate import evaluate
+
+    res = evaluate(cfg)
+    assert "videos" not in res
+
+
+@needs_gl
+def test_video_one_renders_an_mp4_and_a_still_into_the_evaluation_run(pretrained):
+    from lit_switch.pipelines.evaluate import evaluate
+    from lit_switch.registry.store import client
+
+    cfg = pretrained("agents=[gcbc]", "demos=0", "video=1", "evaluate.max_steps=3", "evaluate.video_size=[64,48]")
+    res = evaluate(cfg)
+    assert len(res["videos"]) == 1 and res["videos"][0].endswith(".mp4")
+    names = {a.path for a in client(cfg).list_artifacts(res["run_id"], "evaluation/videos")}
+    mp4 = next(n for n in names if n.endswith(".mp4"))
+    assert mp4.replace(".mp4", ".png") in names
+    local = client(cfg).download_artifacts(res["run_id"], mp4)
+    import imageio.v2 as imageio
+
+    frames = [f for f in imageio.get_reader(local)]
+    assert len(frames) == 4 and frames[0].shape[:2] == (48, 64)  # 3 steps: 4 states
+    assert np.std(frames[-1]) > 5  # a rendered scene, not a blank frame
