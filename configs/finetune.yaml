@@ -5,7 +5,7 @@ demos: 1                 # target demos to fine-tune on (the first N); 0 = no fi
 demo: null               # a D4RL hdf5 / Minari dataset holding demos of `task`; null = generated targets split or recorded by the expert
 finetune_skills: true    # false: keep the pretrained skill VAE (Tables 3 and 5); GCBC is fine-tuned all the same
 finetune:
-  source_alias: null     # alias of the versions fine-tuned from; null = registry.alias (pretrained), or pretrained-ideal-<task> with dataset=ideal
+  source_alias: null     # alias of the versions fine-tuned from; null = the pretrained alias of this preset and dataset (pretrained, pretrained-smoke, pretrained-ideal-<task>: registry/aliases.py)
   components: [skill_vae, distance, gcbc, bc]  # what is fine-tuned; add classifier to fine-tune it too (the paper keeps it)
   evaluate: true         # run the evaluation callback after fine-tuning (its result lands in the fine-tuning run)
   experiment: lit-switch-finetune  # MLflow experiment of the fine-tuning runs

@@ -15,7 +15,10 @@ distance; GCBC.act; BC.act; Classifier.score. Each output must have the document
 be finite; otherwise the script prints what failed and exits 1 (e.g. a diverged skill VAE
 whose q_psi is NaN). Prints a table and, as the last line, one JSON object.
 
-    .venv/bin/python scripts/check_pretrained.py [--alias pretrained] [--data data/default]
+    .venv/bin/python scripts/check_pretrained.py [--preset default] [--alias ALIAS] [--data DIR]
+
+``--alias`` defaults to the preset's pretrained alias (``pretrained``, ``pretrained-smoke``, ...:
+``registry/aliases.py``), ``--data`` to the preset's dataset folder.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from lit_switch.data.store import load_split  # noqa: E402
 from lit_switch.data.trajectory import state_view  # noqa: E402
 from lit_switch.kitchen.tasks import TARGET_TASKS  # noqa: E402
 from lit_switch.pipelines.generate import output_dir  # noqa: E402
+from lit_switch.registry.aliases import pretrained_alias  # noqa: E402
 from lit_switch.registry.load import load_component  # noqa: E402
 
 H = 10
@@ -142,10 +146,14 @@ def check_task(task: str, demos, models, mean_action: torch.Tensor, view: str) -
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--alias", default="pretrained")
-    ap.add_argument("--data", default=str(output_dir(load_config([]))), help="dataset folder (default: the default preset's)")
+    ap.add_argument("--preset", default="default", help="the preset whose models and data are checked")
+    ap.add_argument("--alias", default=None, help="registry alias (default: the preset's pretrained alias)")
+    ap.add_argument("--data", default=None, help="dataset folder (default: the preset's)")
     args = ap.parse_args()
-    models = {c: load_component(c, alias=args.alias) for c in ("skill_vae", "distance", "gcbc", "bc", "classifier")}
+    cfg = load_config([f"preset={args.preset}"])
+    args.alias = args.alias or pretrained_alias(cfg)
+    args.data = args.data or str(output_dir(cfg))
+    models = {c: load_component(c, alias=args.alias, cfg=cfg) for c in ("skill_vae", "distance", "gcbc", "bc", "classifier")}
     view = models["gcbc"].hparams.get("state_view", "positions")
     targets = {task: load_split(args.data, "targets", task=task) for task in TARGET_TASKS}
     fails = [f for task, demos in targets.items() for f in check_api(task, demos[0], models, view)]

@@ -41,7 +41,8 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     vs = versions(cfg)
     for comp in ("skill_vae", "distance", "gcbc", "bc"):
         v = vs[(comp, 2)]
-        assert v["aliases"] == ["task1-1demo-s0"]
+        assert v["aliases"] == ["task1-1demo-s0-smoke"] and v["preset"] == "smoke"
+        assert v["finetuned_from"] == f"models:/lit-switch-{comp}/1"
         assert v["tags"]["finetuned_from"] == f"models:/lit-switch-{comp}/1"
         assert len(v["tags"]["demo_fingerprint"]) == 16 and v["tags"]["task"] == "task1"
     assert ("classifier", 2) not in vs                     # the paper keeps the classifier
@@ -118,7 +119,7 @@ def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflo
 def test_a_sequence_outside_the_paper_is_recorded_finetuned_and_evaluated(pretrained, fake_dataset):
     out = finetune(pretrained("task=[microwave,'bottom burner','top burner','slide cabinet']",
                               "agents=[replay,gcbc,switch_cls]", "finetune.components=[gcbc]"))
-    assert out["alias"] == "MW-BB-TB-SC-1demo-s0"
+    assert out["alias"] == "MW-BB-TB-SC-1demo-s0-smoke"
     assert out["evaluation"]["tasks"] == ["microwave", "bottom burner", "top burner", "slide cabinet"]
     assert list((fake_dataset / "targets-cache").glob("MW-BB-TB-SC-*.npz"))      # the expert's demo, cached
     res = evaluate(pretrained("task=MW-BB-TB-SC", "agents=[gcbc]", "seeds=1"))   # same task, other spelling
@@ -126,14 +127,18 @@ def test_a_sequence_outside_the_paper_is_recorded_finetuned_and_evaluated(pretra
 
 
 def test_readme_pull_snippet_runs_as_printed(pretrained, mlflow_store, tmp_path):
-    """The README's plain-MLflow snippet, verbatim, in a fresh shell at a project root (cwd)."""
+    """The README's plain-MLflow snippet, verbatim, in a fresh shell at a project root (cwd).
+
+    The README names the default preset's alias; the smoke fine-tuning here registers
+    @task1-1demo-s0-smoke, so its version is promoted to @task1-1demo-s0 first, as a user would."""
     import os
     import re
     import subprocess
     import sys
     from pathlib import Path
 
-    finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false"))
+    out = finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false"))
+    client(pretrained()).set_registered_model_alias("lit-switch-gcbc", "task1-1demo-s0", str(out["components"][0]["version"]))
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     block = next(b for b in re.findall(r"```bash\n(.*?)```", readme, re.S) if "MLFLOW_TRACKING_URI" in b)
     env = {k: v for k, v in os.environ.items() if not k.startswith("MLFLOW_TRACKING")}

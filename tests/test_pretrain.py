@@ -25,7 +25,7 @@ out = {}
 torch.manual_seed(0)
 s, g = torch.randn(4, 30), torch.randn(4, 30)
 def load(c):
-    return mlflow.pytorch.load_model(f"models:/lit-switch-{c}@pretrained", map_location="cpu")
+    return mlflow.pytorch.load_model(f"models:/lit-switch-{c}@pretrained-smoke", map_location="cpu")
 vae = load("skill_vae")
 mu, _ = vae.encode(torch.randn(4, 11, 30), torch.randn(4, 10, 9))
 out["skill_vae"] = [list(mu.shape), list(vae.decode(s, vae.infer_z(s, g, sample=False)).shape),
@@ -63,12 +63,13 @@ def test_smoke_pretrain_registers_all_five_loadable_in_a_fresh_python(mlflow_sto
     assert [(r["component"], r["version"], r["skipped"]) for r in res] == [(c, 1, False) for c in ALL]
     rows = list_versions(cfg, ALL)
     assert [(r["component"], r["name"], r["version"], r["aliases"]) for r in rows] == [
-        (c, f"lit-switch-{c}", 1, ["pretrained"]) for c in ALL]
+        (c, f"lit-switch-{c}", 1, ["pretrained-smoke"]) for c in ALL]  # the smoke preset's own alias
     fp = json.loads((fake_dataset / "manifest.json").read_text())["fingerprint"]
     c = client(cfg)
     for r, row in zip(res, rows, strict=True):
         assert row["run_id"] == r["run_id"]
         assert row["tags"]["dataset_fingerprint"] == fp and row["tags"]["dataset_split"] == "subtask_local"
+        assert row["preset"] == "smoke" and row["finetuned_from"] is None
         run = c.get_run(r["run_id"])
         assert run.info.status == "FINISHED" and run.data.tags["component"] == r["component"]
         assert run.data.params[f"cfg.{r['component']}.max_steps"] == "20"
@@ -88,14 +89,14 @@ def test_smoke_pretrain_registers_all_five_loadable_in_a_fresh_python(mlflow_sto
     assert got["skill_vae"] == [[4, 10], [4, 9], [4]]
     assert got["distance"] == [[4]] and got["gcbc"] == [[4, 9]] and got["bc"] == [[4, 9]]
     assert got["classifier"] == [[4]]
-    vae = mlflow.pytorch.load_model("models:/lit-switch-gcbc@pretrained")
+    vae = mlflow.pytorch.load_model("models:/lit-switch-gcbc@pretrained-smoke")
     assert got["mean"] == vae.state_mean.tolist() and any(m != 0.0 for m in got["mean"])
 
     # a plain re-run trains again: a new version takes the alias, the old one stays
     again = P.pretrain(_cfg(smoke_cfg, fake_dataset, "components=[gcbc]"))
     assert again[0]["version"] == 2 and again[0]["run_id"] != res[2]["run_id"]
     gcbc = [r for r in list_versions(cfg, ALL) if r["component"] == "gcbc"]
-    assert [(r["version"], r["aliases"]) for r in gcbc] == [(1, []), (2, ["pretrained"])]
+    assert [(r["version"], r["aliases"]) for r in gcbc] == [(1, []), (2, ["pretrained-smoke"])]
 
 
 def test_ideal_dataset_of_a_task(mlflow_store, smoke_cfg, fake_dataset):
@@ -105,7 +106,36 @@ def test_ideal_dataset_of_a_task(mlflow_store, smoke_cfg, fake_dataset):
     assert (tags["dataset_split"], tags["task"]) == ("ideal", "task1")
     assert int(tags["episodes"]) == man["splits"]["ideal-task1"]["episodes"] < man["splits"]["play"]["episodes"]
     aliases = client(smoke_cfg()).get_registered_model("lit-switch-bc").aliases
-    assert {k: int(v) for k, v in aliases.items()} == {"pretrained-ideal-task1": 1}  # @pretrained untouched
+    assert {k: int(v) for k, v in aliases.items()} == {"pretrained-smoke-ideal-task1": 1}  # @pretrained untouched
+
+
+def test_smoke_pretrain_leaves_the_default_pretrained_alias_where_it_was(mlflow_store, smoke_cfg, fake_dataset):
+    """Issue 8: `lit-switch pretrain experiment=smoke` after `make all` must not move @pretrained."""
+    import torch
+
+    from lit_switch.cli import main
+    from lit_switch.components import BC
+    from lit_switch.config import load_config
+    from lit_switch.registry.load import load_component
+    from lit_switch.registry.log import log_and_register
+    from lit_switch.registry.store import experiment_id
+
+    default = load_config()                                   # a default-preset version, as make all leaves it
+    c = client(default)
+    run = c.create_run(experiment_id(default, str(default.registry.experiment))).info.run_id
+    torch.manual_seed(0)
+    assert log_and_register(default, BC(30), "bc", run, {}) == 1
+    assert main(["pretrain", "experiment=smoke", f"out={fake_dataset}", "components=[bc]",
+                 "trainer.progress_bar=false"]) == 0
+    rows = list_versions(default, ("bc",))
+    assert [(r["version"], r["aliases"], r["preset"]) for r in rows] == [
+        (1, ["pretrained"], "default"), (2, ["pretrained-smoke"], "smoke")]
+    def first(m):
+        return next(m.parameters())
+
+    got = load_component("bc", cfg=default)                   # what every later @pretrained load gets
+    assert torch.equal(first(got), first(load_component("models:/lit-switch-bc/1")))
+    assert not torch.equal(first(got), first(load_component("bc", cfg=smoke_cfg())))   # @pretrained-smoke: v2
 
 
 class _FailAt(L.Callback):

@@ -76,18 +76,21 @@ def test_register_alias_list_and_load(mlflow_store, smoke_cfg, tmp_path):
     assert registered_name(cfg, "gcbc") == rows[0]["name"] == "lit-switch-gcbc"
     assert len(list(mlflow_store.rglob("MLmodel"))) == 3  # artifacts stay inside the test's store
 
-    got = load_component("gcbc", cfg=cfg)  # the alias: version 2
+    got = load_component("gcbc", alias="pretrained", cfg=cfg)  # the alias: version 2
     want = _net(2)
     assert torch.equal(got[0].weight, want[0].weight)
     assert torch.equal(got.state_mean, torch.tensor([1.0, 2.0, 3.0]))
     assert not got.training and not any(p.requires_grad for p in got.parameters())
     old = load_component("models:/lit-switch-gcbc/1", cfg=cfg)
     assert torch.equal(old[0].weight, _net(1)[0].weight)
-    assert (pull("bc", tmp_path / "pulled", cfg=cfg) / "MLmodel").is_file()
+    assert (pull("bc", tmp_path / "pulled", alias="pretrained", cfg=cfg) / "MLmodel").is_file()
+    assert rows[0]["preset"] == "smoke" and rows[0]["finetuned_from"] is None  # preset: cfg's, by default
 
 
 def test_load_missing_model_is_a_user_error(mlflow_store, smoke_cfg):
     with pytest.raises(UserError, match="lit-switch pretrain"):
+        load_component("gcbc", cfg=smoke_cfg())
+    with pytest.raises(UserError, match=r"models:/lit-switch-gcbc@pretrained-smoke \("):  # the preset's alias
         load_component("gcbc", cfg=smoke_cfg())
 
 
@@ -101,9 +104,10 @@ def test_models_list_cli(mlflow_store, smoke_cfg, capsys):
     assert main(["models", "list", "--json"]) == 0
     assert json.loads(capsys.readouterr().out.strip().splitlines()[-1]) == [
         {"component": "classifier", "name": "lit-switch-classifier", "version": 1,
-         "aliases": ["pretrained"], "uri": "models:/lit-switch-classifier/1"}]
+         "aliases": ["pretrained"], "preset": "smoke", "finetuned_from": None,
+         "uri": "models:/lit-switch-classifier/1"}]
     assert main(["models", "list"]) == 0
     table = capsys.readouterr().out.splitlines()
-    assert table[0].split() == ["component", "name", "version", "aliases", "uri"]
-    assert table[1].split() == ["classifier", "lit-switch-classifier", "1", "pretrained",
+    assert table[0].split() == ["component", "name", "version", "aliases", "preset", "finetuned_from", "uri"]
+    assert table[1].split() == ["classifier", "lit-switch-classifier", "1", "pretrained", "smoke", "-",
                                 "models:/lit-switch-classifier/1"]

@@ -2,7 +2,7 @@
 
 Per role (``agents.build``): an explicit ``evaluate.models.<role>`` URI wins; else the
 fine-tuned alias ``<task>-<N>demo-s<seed>`` (``finetuned_alias``) where that component has it,
-else the source alias (``pretrained``; ``pretrained-ideal-<task>`` with dataset=ideal).
+else the source alias (``pretrained_alias``: ``pretrained``, ``pretrained-smoke``, ``pretrained-ideal-<task>``, ...).
 ``skills`` is the fine-tuned skill VAE unless ``finetune_skills=false``; ``scan_oldvae`` is
 always the source version; ``scan_vae`` the fine-tuned one.
 """

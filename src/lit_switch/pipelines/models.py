@@ -7,11 +7,20 @@ import json
 from lit_switch.config import load_config
 from lit_switch.registry.listing import list_versions
 
-KEYS = ("component", "name", "version", "aliases", "uri")
+KEYS = ("component", "name", "version", "aliases", "preset", "finetuned_from", "uri")
+
+
+def _table(rows: list[tuple[str, ...]]) -> None:
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    for row in rows:
+        print("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
 
 
 def list_models(as_json: bool = False) -> list[dict]:
-    """Print every registered version; with ``as_json`` the last line is a JSON list of {KEYS}."""
+    """Print every registered version: its aliases, preset and what it was fine-tuned from.
+
+    With ``as_json`` the last line is a JSON list of {KEYS} (``preset`` / ``finetuned_from`` null where unknown).
+    """
     cfg = load_config()
     rows = [{k: r[k] for k in KEYS} for r in list_versions(cfg, tuple(cfg.components))]
     if as_json:
@@ -20,9 +29,6 @@ def list_models(as_json: bool = False) -> list[dict]:
     if not rows:
         print("no registered models: run `lit-switch pretrain` (make pretrain)")
         return rows
-    table = [("component", "name", "version", "aliases", "uri")]
-    table += [(r["component"], r["name"], str(r["version"]), ",".join(r["aliases"]) or "-", r["uri"]) for r in rows]
-    widths = [max(len(row[i]) for row in table) for i in range(len(KEYS))]
-    for row in table:
-        print("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
+    _table([KEYS] + [(r["component"], r["name"], str(r["version"]), ",".join(r["aliases"]) or "-",
+                      r["preset"] or "-", r["finetuned_from"] or "-", r["uri"]) for r in rows])
     return rows

@@ -3,7 +3,7 @@
 Per component (issue 3, section 3): one MLflow run under ``registry.experiment`` holding the
 resolved config (params and ``config.yaml``), the dataset fingerprint (tags) and the curves;
 after a completed fit the module becomes a new version of ``<prefix><component>`` with alias
-``registry.alias``. ``resume=true`` continues an interrupted run (same run id, from its
+``pretrained_alias(cfg)`` (``pretrained`` for the default preset, ``pretrained-smoke``, ...). ``resume=true`` continues an interrupted run (same run id, from its
 ``last.ckpt``) and skips components whose run already became a version, so a rerun never
 duplicates versions. Under DDP every rank runs this function (Lightning re-launches the
 command); only global rank 0 writes state, runs or versions.
@@ -189,8 +189,8 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
 def pretrain(cfg: DictConfig) -> list[dict]:
     """Train ``cfg.components`` on ``cfg.dataset`` and register each; return one dict per component."""
     names = check(cfg)
-    if cfg.dataset == "ideal":  # never move @pretrained to a model of another dataset
-        cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
+    # the preset's and dataset's own alias: a smoke or ideal run never moves @pretrained
+    cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
     set_threads(cfg)
     trajs, data_tags = load_dataset(cfg)
     if not trajs:

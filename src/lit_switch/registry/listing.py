@@ -10,8 +10,10 @@ from lit_switch.registry.store import client
 def list_versions(cfg: DictConfig, components: tuple[str, ...] = ()) -> list[dict]:
     """Every version of every ``<prefix><component>`` registered model.
 
-    Each: ``{"component", "name", "version", "aliases", "uri", "run_id", "tags"}``, ordered by
-    ``components`` (then by name) and version. ``uri`` is ``models:/<name>/<version>``.
+    Each: ``{"component", "name", "version", "aliases", "preset", "finetuned_from", "uri", "run_id",
+    "tags"}``, ordered by ``components`` (then by name) and version. ``uri`` is
+    ``models:/<name>/<version>``; ``preset`` (the preset it was trained with) and
+    ``finetuned_from`` (the source version's URI) come from the version's tags, None if absent.
     """
     c = client(cfg)
     prefix = str(cfg.registry.prefix)
@@ -26,6 +28,8 @@ def list_versions(cfg: DictConfig, components: tuple[str, ...] = ()) -> list[dic
                 "name": rm.name,
                 "version": int(mv.version),
                 "aliases": sorted(aliases.get(str(mv.version), [])),
+                "preset": mv.tags.get("preset"),
+                "finetuned_from": mv.tags.get("finetuned_from"),
                 "uri": f"models:/{rm.name}/{mv.version}",
                 "run_id": mv.run_id,
                 "tags": dict(mv.tags),

@@ -2,7 +2,9 @@
 
 ``load_component("gcbc")`` is ``mlflow.pytorch.load_model("models:/lit-switch-gcbc@pretrained")``
 on this project's store: the pickled LightningModule with its methods (``act``, ``encode``, ...)
-and normalisation buffers, on the CPU, in eval mode, its parameters frozen (style note 7).
+and normalisation buffers, on the CPU, in eval mode, its parameters frozen (style note 7). The
+default alias is the config's pretrained alias (``pretrained``; ``pretrained-smoke`` for
+preset=smoke: ``registry/aliases.py``).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import torch
 from omegaconf import DictConfig
 
 from lit_switch.errors import UserError
+from lit_switch.registry.aliases import pretrained_alias
 from lit_switch.registry.store import ensure_store
 
 
@@ -41,7 +44,7 @@ def load_component(name_or_uri: str, alias: str | None = None, cfg: DictConfig |
 
     cfg = _config(cfg)
     ensure_store(cfg)
-    uri = model_uri(name_or_uri, alias or str(cfg.registry.alias), cfg)
+    uri = model_uri(name_or_uri, alias or pretrained_alias(cfg), cfg)
     try:
         model = mlflow.pytorch.load_model(uri, map_location="cpu")
     except MlflowException as e:
@@ -61,6 +64,6 @@ def pull(name_or_uri: str, dst: str | Path, alias: str | None = None,
 
     cfg = _config(cfg)
     ensure_store(cfg)
-    uri = model_uri(name_or_uri, alias or str(cfg.registry.alias), cfg)
+    uri = model_uri(name_or_uri, alias or pretrained_alias(cfg), cfg)
     Path(dst).mkdir(parents=True, exist_ok=True)
     return Path(mlflow.artifacts.download_artifacts(artifact_uri=uri, dst_path=str(dst)))

@@ -74,7 +74,7 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
     """Log ``module`` into run ``run_id``, register it, alias it ``cfg.registry.alias``; return the version.
 
     ``tags`` (dataset fingerprint/path/split/task, preset, seed, ...) go on the model version and
-    the run. Called only after a completed fit, so a failed run never leaves a version behind;
+    the run; ``preset`` defaults to ``cfg.preset``, so every version says which preset it came from. Called only after a completed fit, so a failed run never leaves a version behind;
     a module with a non-finite parameter or buffer raises UserError before anything is logged.
     """
     check_finite(module, component)
@@ -93,7 +93,7 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
                                     pip_requirements=pip_requirements(), await_registration_for=0)
     c = client(cfg)
     ver = int(info.registered_model_version)
-    tags = {**tags, "component": component, "run_id": run_id}
+    tags = {"preset": str(cfg.preset), **tags, "component": component, "run_id": run_id}  # models list shows it
     commit = git_commit()
     if commit:
         tags["git_commit"] = commit
