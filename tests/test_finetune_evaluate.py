@@ -138,7 +138,7 @@ def test_readme_pull_snippet_runs_as_printed(pretrained, mlflow_store, tmp_path)
     from pathlib import Path
 
     out = finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false"))
-    client(pretrained()).set_registered_model_alias("lit-switch-gcbc", "task1-1demo-s0", str(out["components"][0]["version"]))
+    assert main(["models", "promote", "gcbc", str(out["components"][0]["version"]), "task1-1demo-s0"]) == 0
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     block = next(b for b in re.findall(r"```bash\n(.*?)```", readme, re.S) if "MLFLOW_TRACKING_URI" in b)
     env = {k: v for k, v in os.environ.items() if not k.startswith("MLFLOW_TRACKING")}

@@ -111,3 +111,54 @@ def test_models_list_cli(mlflow_store, smoke_cfg, capsys):
     assert table[0].split() == ["component", "name", "version", "aliases", "preset", "finetuned_from", "uri"]
     assert table[1].split() == ["classifier", "lit-switch-classifier", "1", "pretrained", "smoke", "-",
                                 "models:/lit-switch-classifier/1"]
+
+
+def _last_error(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("lit-switch: error: "), err  # one line, no traceback
+    return err[0]
+
+
+def test_models_list_shows_preset_and_what_a_version_was_finetuned_from(mlflow_store, smoke_cfg, capsys):
+    from lit_switch.cli import main
+
+    cfg = smoke_cfg()
+    log_and_register(cfg, _net(1), "gcbc", _run(cfg), {})
+    ft = smoke_cfg("registry.alias=task1-1demo-s0-smoke")
+    log_and_register(ft, _net(2), "gcbc", _run(cfg), {"finetuned_from": "models:/lit-switch-gcbc/1"})
+    assert main(["models", "list", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [(r["version"], r["aliases"], r["preset"], r["finetuned_from"]) for r in rows] == [
+        (1, ["pretrained"], "smoke", None), (2, ["task1-1demo-s0-smoke"], "smoke", "models:/lit-switch-gcbc/1")]
+    assert main(["models", "list"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[2].split()[3:6] == ["task1-1demo-s0-smoke", "smoke", "models:/lit-switch-gcbc/1"]
+
+
+def test_promote_moves_an_alias_and_refuses_unknown_names_on_one_line(mlflow_store, smoke_cfg, capsys):
+    from lit_switch.cli import main
+
+    cfg = smoke_cfg()
+    for seed in (1, 2):
+        log_and_register(cfg, _net(seed), "gcbc", _run(cfg), {})   # @pretrained on version 2
+
+    def aliases():
+        return {r["version"]: r["aliases"] for r in list_versions(cfg, ("gcbc",))}
+
+    assert main(["models", "promote", "gcbc", "1", "pretrained"]) == 0
+    assert capsys.readouterr().out.strip() == "lit-switch-gcbc @pretrained -> version 1 (was version 2)"
+    assert main(["models", "promote", "lit-switch-gcbc", "2", "best"]) == 0   # the full name works too
+    assert capsys.readouterr().out.strip() == "lit-switch-gcbc @best -> version 2 (was unset)"
+    assert aliases() == {1: ["pretrained"], 2: ["best"]}
+    assert torch.equal(load_component("gcbc", alias="pretrained", cfg=cfg)[0].weight, _net(1)[0].weight)
+
+    for argv, words in ((["oven", "1", "x"], "no registered model lit-switch-oven (registered: gcbc)"),
+                        (["gcbc", "9", "x"], "lit-switch-gcbc has no version 9 (versions: 1, 2)"),
+                        (["gcbc", "one", "x"], "is not a number"),
+                        (["gcbc", "1", "a/b"], "bad alias 'a/b'"),
+                        (["gcbc", "1", "latest"], "reserved")):
+        assert main(["models", "promote", *argv]) == 2
+        line = _last_error(capsys)
+        assert words in line, line
+    assert aliases() == {1: ["pretrained"], 2: ["best"]}             # nothing moved
+    assert "models list" in line or "pick another alias" in line

@@ -53,8 +53,16 @@ def _parser() -> argparse.ArgumentParser:
 
     mo = sub.add_parser("models", help="the model registry")
     msub = mo.add_subparsers(dest="action", required=True)
-    ml = msub.add_parser("list", help="registered versions")
+    ml = msub.add_parser("list", help="registered versions: aliases, preset, fine-tuned from")
     ml.add_argument("--json", action="store_true")
+    mp = msub.add_parser("promote", help="move an alias to a version: models promote gcbc 3 pretrained")
+    mp.add_argument("name", help="component (gcbc) or registered name (lit-switch-gcbc)")
+    mp.add_argument("version")
+    mp.add_argument("alias")
+    mpl = msub.add_parser("pull", help="copy a version to a folder (MLflow model + weights-only form)")
+    mpl.add_argument("model", help="NAME@ALIAS (gcbc@pretrained) or NAME/VERSION (gcbc/3)")
+    mpl.add_argument("--to", required=True, metavar="DIR", help="the folder to write (missing or empty)")
+    mpl.add_argument("--json", action="store_true", help="print model.json as the last line")
     return p
 
 
@@ -109,10 +117,15 @@ def _run(args) -> int:
 
         evaluate(load_config(args.overrides), as_json=args.json)
         return 0
-    if args.cmd == "models" and args.action == "list":
-        from lit_switch.pipelines.models import list_models
+    if args.cmd == "models":
+        from lit_switch.pipelines import models
 
-        list_models(as_json=args.json)
+        if args.action == "list":
+            models.list_models(as_json=args.json)
+        elif args.action == "promote":
+            models.promote_model(args.name, args.version, args.alias)
+        elif args.action == "pull":
+            models.pull_model(args.model, args.to, as_json=args.json)
         return 0
     raise UserError(f"unknown command {args.cmd}")
 

@@ -3,6 +3,8 @@
 Per role (``agents.build``): an explicit ``evaluate.models.<role>`` URI wins; else the
 fine-tuned alias ``<task>-<N>demo-s<seed>`` (``finetuned_alias``) where that component has it,
 else the source alias (``pretrained_alias``: ``pretrained``, ``pretrained-smoke``, ``pretrained-ideal-<task>``, ...).
+An explicit ``evaluate.models.<role>`` may also be a folder written by ``lit-switch models pull``
+(its weights-only form is loaded: nothing is unpickled).
 ``skills`` is the fine-tuned skill VAE unless ``finetune_skills=false``; ``scan_oldvae`` is
 always the source version; ``scan_vae`` the fine-tuned one.
 """
@@ -19,6 +21,7 @@ from lit_switch.errors import UserError
 from lit_switch.registry.aliases import finetuned_alias, pretrained_alias
 from lit_switch.registry.load import load_component
 from lit_switch.registry.log import registered_name
+from lit_switch.registry.pull import load_pulled, pulled_info, require_pulled
 from lit_switch.registry.store import client
 
 CLASS_OF = {"skill_vae": "SkillVAE", "distance": "Distance", "gcbc": "GCBC", "bc": "BC", "classifier": "Classifier"}
@@ -57,6 +60,8 @@ def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
     for role in roles:
         explicit = cfg.evaluate.models.get(role)
         if explicit:
+            if ":/" not in str(explicit):
+                require_pulled(str(explicit))  # a pulled folder: checked before any data is made
             out[role] = str(explicit)
             continue
         comp = ROLE_COMPONENT[role]
@@ -77,12 +82,16 @@ def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
 
 
 def load_models(cfg: DictConfig, uris: dict[str, str]) -> dict[str, torch.nn.Module]:
-    """Load each role's module (frozen, eval mode), refusing a version of the wrong component."""
+    """Load each role's module (frozen, eval mode), refusing a version of the wrong component.
+
+    A value without ``:/`` is a pulled folder: its weights-only form is loaded (``load_pulled``).
+    """
     cache: dict[str, torch.nn.Module] = {}
     out = {}
     for role, uri in uris.items():
         if uri not in cache:
-            cache[uri] = load_component(uri, cfg=cfg)
+            local = ":/" not in uri
+            cache[uri] = load_pulled(uri, ROLE_COMPONENT[role]) if local else load_component(uri, cfg=cfg)
         m = cache[uri]
         want = CLASS_OF[ROLE_COMPONENT[role]]
         if type(m).__name__ != want:
@@ -106,7 +115,9 @@ def offline_windows(trajs, horizon: int, n: int, seed: int, view: str) -> tuple[
 
 
 def is_finetuned(cfg: DictConfig, uri: str) -> bool:
-    """Whether a ``models:/<name>/<version>`` version was fine-tuned (has a ``finetuned_from`` tag)."""
+    """Whether a ``models:/<name>/<version>`` version (or a pulled folder) was fine-tuned (has a ``finetuned_from`` tag)."""
+    if ":/" not in uri:
+        return "finetuned_from" in pulled_info(uri).get("tags", {})
     name, _, ver = uri[len("models:/"):].partition("/")
     if not uri.startswith("models:/") or not ver.isdigit():
         return False

@@ -4,7 +4,9 @@
 on this project's store: the pickled LightningModule with its methods (``act``, ``encode``, ...)
 and normalisation buffers, on the CPU, in eval mode, its parameters frozen (style note 7). The
 default alias is the config's pretrained alias (``pretrained``; ``pretrained-smoke`` for
-preset=smoke: ``registry/aliases.py``).
+preset=smoke: ``registry/aliases.py``). A folder written by ``lit-switch models pull`` loads
+from its weights-only form instead (``registry/pull.py``): no store, nothing unpickled.
+Unpickling a registered version runs code named by the pickle: load from trusted stores only.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from omegaconf import DictConfig
 
 from lit_switch.errors import UserError
 from lit_switch.registry.aliases import pretrained_alias
+from lit_switch.registry.lookup import full_name
 from lit_switch.registry.store import ensure_store
 
 
@@ -23,9 +26,7 @@ def model_uri(name_or_uri: str, alias: str, cfg: DictConfig) -> str:
     """``models:/...`` and ``runs:/...`` URIs pass through; a component or registered name gets ``@alias``."""
     if ":/" in name_or_uri:
         return name_or_uri
-    prefix = str(cfg.registry.prefix)
-    name = name_or_uri if name_or_uri.startswith(prefix) else f"{prefix}{name_or_uri}"
-    return f"models:/{name}@{alias}"
+    return f"models:/{full_name(cfg, name_or_uri)}@{alias}"
 
 
 def _config(cfg: DictConfig | None) -> DictConfig:
@@ -38,10 +39,14 @@ def _config(cfg: DictConfig | None) -> DictConfig:
 
 def load_component(name_or_uri: str, alias: str | None = None, cfg: DictConfig | None = None,
                    freeze: bool = True) -> torch.nn.Module:
-    """The registered module ``name_or_uri`` (e.g. ``"gcbc"`` or ``"models:/lit-switch-gcbc/3"``)."""
+    """The registered module ``name_or_uri`` (``"gcbc"``, ``"models:/lit-switch-gcbc/3"``, or a pulled folder)."""
     import mlflow.pytorch
     from mlflow.exceptions import MlflowException
 
+    from lit_switch.registry.pull import is_pulled, load_pulled
+
+    if ":/" not in name_or_uri and is_pulled(name_or_uri):
+        return load_pulled(name_or_uri, freeze=freeze)
     cfg = _config(cfg)
     ensure_store(cfg)
     uri = model_uri(name_or_uri, alias or pretrained_alias(cfg), cfg)
@@ -59,7 +64,10 @@ def load_component(name_or_uri: str, alias: str | None = None, cfg: DictConfig |
 
 def pull(name_or_uri: str, dst: str | Path, alias: str | None = None,
          cfg: DictConfig | None = None) -> Path:
-    """Download a registered version's files (MLmodel, pickled model, requirements) to ``dst``."""
+    """Download a registered version's MLflow files (MLmodel, pickled model, requirements) to ``dst``.
+
+    ``lit-switch models pull`` (``registry/pull.py``) adds the weights-only form and model.json.
+    """
     import mlflow.artifacts
 
     cfg = _config(cfg)
