@@ -5,6 +5,10 @@ store raises in 3.18, so the default is ``sqlite:///<root>/mlruns/mlflow.db`` wi
 ``<root>/mlruns`` beside it; ``MLFLOW_TRACKING_URI`` points everything at a server or another
 database instead. Two processes creating a fresh DB at once crash one of them, so the DB is
 created here once, under a file lock, before any training (or DDP rank) touches it.
+
+A shared server (``MLFLOW_TRACKING_URI=http://host:5000``, ``docs/registry.md``) keeps runs,
+registry and artifacts (proxied by the server); only checkpoints stay local, in ``mlruns_dir``.
+An unreachable server is a one-line error at once (MLflow itself retries for minutes).
 """
 
 from __future__ import annotations
@@ -12,13 +16,18 @@ from __future__ import annotations
 import fcntl
 import os
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from omegaconf import DictConfig
 
 from lit_switch.config import project_root
+from lit_switch.errors import UserError
 
 SQLITE_PREFIX = "sqlite:///"
 DB_NAME = "mlflow.db"
+HTTP_PREFIXES = ("http://", "https://")
+HEALTH_TIMEOUT_S = 5.0
+_reached: set[str] = set()  # servers that answered, once per process
 
 os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
 os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
@@ -68,8 +77,31 @@ def checkpoints_dir(cfg: DictConfig) -> Path:
     return local_dir(cfg) / "checkpoints"
 
 
+def check_server(uri: str) -> None:
+    """UserError unless the tracking server ``uri`` answers ``/health`` (any HTTP reply counts:
+    an auth error is the server's to report); checked once per process and URI."""
+    import urllib.error
+    import urllib.request
+
+    if uri in _reached:
+        return
+    parts = urlsplit(uri)
+    shown = f"{parts.scheme}://{parts.hostname}{f':{parts.port}' if parts.port else ''}"  # no credentials
+    try:
+        with urllib.request.urlopen(f"{shown}{parts.path.rstrip('/')}/health", timeout=HEALTH_TIMEOUT_S):
+            pass
+    except urllib.error.HTTPError:
+        pass  # it answered
+    except (urllib.error.URLError, OSError, ValueError) as e:
+        reason = getattr(e, "reason", None) or e
+        raise UserError(f"cannot reach the tracking server {shown} ({reason}): start it (mlflow server ...) "
+                        "or unset MLFLOW_TRACKING_URI to use the local store") from None
+    _reached.add(uri)
+
+
 def ensure_store(cfg: DictConfig) -> str:
-    """Create and migrate a missing SQLite DB once, serially; set the MLflow URIs; return the tracking URI."""
+    """Create and migrate a missing SQLite DB once, serially (or check a server answers); set the
+    MLflow URIs; return the tracking URI."""
     import mlflow
 
     uri = tracking_uri(cfg)
@@ -82,6 +114,8 @@ def ensure_store(cfg: DictConfig) -> str:
                 from mlflow.tracking import MlflowClient
 
                 MlflowClient(uri).search_experiments(max_results=1)  # creates and migrates
+    if uri.startswith(HTTP_PREFIXES):
+        check_server(uri)
     mlflow.set_tracking_uri(uri)
     mlflow.set_registry_uri(registry_uri(cfg))
     return uri
