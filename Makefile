@@ -73,7 +73,7 @@ bench: $(STAMP) ## benchmarks (last line of each: one JSON object)
 	$(BIN)/python bench/rollout_throughput.py
 
 ui: $(STAMP) ## MLflow UI on http://127.0.0.1:5000 over mlruns/
-	$(BIN)/mlflow server --backend-store-uri sqlite:///mlruns/mlflow.db --default-artifact-root ./mlruns --host 127.0.0.1 --port 5000 --workers 1
+	$(BIN)/lit-switch ui --port $(or $(PORT),5000)
 
 clean: ## remove the venv and caches (keeps data/ and mlruns/)
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -6,27 +6,13 @@ local store. An unreachable server is a one-line error at once."""
 from __future__ import annotations
 
 import json
-import os
-import signal
-import socket
-import subprocess
-import sys
 import time
-import urllib.request
-from pathlib import Path
 
 import pytest
 import torch
 
 from lit_switch.cli import main
-
-MLFLOW = Path(sys.executable).parent / "mlflow"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from lit_switch.registry.ui import free_port, server_command, start, stop
 
 
 @pytest.fixture
@@ -34,32 +20,11 @@ def shared_server(tmp_path):
     """``http://127.0.0.1:<port>`` of a fresh ``mlflow server``; stopped (its process group) after the test."""
     root = tmp_path / "server"
     root.mkdir()
-    port = free_port()
-    cmd = [str(MLFLOW), "server", "--backend-store-uri", f"sqlite:///{root / 'mlflow.db'}",
-           "--artifacts-destination", str(root / "artifacts"), "--host", "127.0.0.1", "--port", str(port),
-           "--workers", "1"]
-    log = open(root / "server.log", "w")
-    proc = subprocess.Popen(cmd, cwd=root, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    url = f"http://127.0.0.1:{port}"
+    proc, url = start(server_command(root, free_port(), artifacts="proxy"), root / "server.log")
     try:
-        deadline = time.monotonic() + 180
-        while True:
-            try:
-                with urllib.request.urlopen(f"{url}/health", timeout=2):
-                    break
-            except OSError:
-                if proc.poll() is not None or time.monotonic() > deadline:
-                    pytest.fail(f"mlflow server did not start: {(root / 'server.log').read_text()[-2000:]}")
-                time.sleep(1)
         yield url, root
     finally:
-        os.killpg(proc.pid, signal.SIGTERM)  # the server and its worker
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        log.close()
+        stop(proc)
 
 
 @pytest.mark.slow

@@ -60,6 +60,9 @@ def _parser() -> argparse.ArgumentParser:
     evl.add_argument("overrides", nargs="*")
     evl.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
+    ui = sub.add_parser("ui", help="the MLflow UI over the project's store on http://127.0.0.1:PORT (Ctrl-C stops it)")
+    ui.add_argument("--port", type=int, default=5000)
+
     pa = sub.add_parser("paper", help="the paper's tables and figures from our runs -> docs/results.md (reuses finished jobs)")
     pa.add_argument("overrides", nargs="*")
 
@@ -129,6 +132,18 @@ def _run(args) -> int:
 
         evaluate(load_config(args.overrides), as_json=args.json)
         return 0
+    if args.cmd == "ui":
+        from lit_switch.config import load_config
+        from lit_switch.registry.store import _sqlite_path, ensure_store, tracking_uri
+        from lit_switch.registry.ui import server_command
+
+        cfg = load_config()
+        db = _sqlite_path(ensure_store(cfg))
+        if db is None:
+            raise UserError(f"MLFLOW_TRACKING_URI points at a server ({tracking_uri(cfg).split('@')[-1]}): open that server's own UI")
+        store = db.parent
+        print(f"MLflow UI on http://127.0.0.1:{args.port} over {store} (Ctrl-C stops it)", file=sys.stderr)
+        os.execv(server_command(store, args.port)[0], server_command(store, args.port))
     if args.cmd == "paper":
         from lit_switch.pipelines.paper import paper
 
