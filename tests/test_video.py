@@ -1,5 +1,6 @@
 """Rollout videos: frames rendered from the kept states with their caption, an MP4 and a still
-logged to the evaluation run with video=1, and nothing kept when video=0 (the default)."""
+logged to the evaluation run with video=1, and nothing kept when video=0 (the default); the
+training curves and the success chart logged as images."""
 
 from __future__ import annotations
 
@@ -20,12 +21,18 @@ def test_caption_names_step_policy_and_subtasks_done():
     assert caption(0, [], "skill") == "step 0  policy skill  done: -"
 
 
-def test_episodes_keep_no_states_unless_asked(pretrained):
-    cfg = pretrained("agents=[replay]", "demos=0")
+def test_no_video_by_default_but_curves_and_the_success_chart_are_logged_as_images(pretrained):
     from lit_switch.pipelines.evaluate import evaluate
+    from lit_switch.registry.store import client
 
+    cfg = pretrained("agents=[replay,gcbc]", "demos=0")
     res = evaluate(cfg)
+    c = client(cfg)
     assert "videos" not in res
+    assert {a.path for a in c.list_artifacts(res["run_id"], "evaluation")} >= {"evaluation/success.png"}
+    assert not c.list_artifacts(res["run_id"], "evaluation/videos")
+    pre = c.search_runs([c.get_experiment_by_name("lit-switch-pretrain").experiment_id], "tags.component = 'gcbc'")
+    assert "curves.png" in {a.path for a in c.list_artifacts(pre[0].info.run_id)}
 
 
 @needs_gl

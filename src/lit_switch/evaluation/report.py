@@ -61,6 +61,9 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
                     tags=[RunTag(k, str(v)) for k, v in tags.items()] if not own else [])
         c.log_dict(run_id, {k: v for k, v in result.items() if k != "run_id"}, "evaluation/results.json")
         c.log_text(run_id, table, "evaluation/table.md")
+        from lit_switch.pipelines.curves import log_success_chart
+
+        log_success_chart(c, run_id, result)
         if cfg.evaluate.traces:
             c.log_text(run_id, json.dumps(episodes), "evaluation/episodes.json")
     except BaseException:

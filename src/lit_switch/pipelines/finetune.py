@@ -34,6 +34,7 @@ from lit_switch.data.targets import demo_fingerprint, target_demos
 from lit_switch.errors import UserError
 from lit_switch.evaluation.assemble import aliases, source_alias
 from lit_switch.kitchen.tasks import resolve_task
+from lit_switch.pipelines.curves import log_curves
 from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
 from lit_switch.registry.aliases import finetuned_alias
 from lit_switch.registry.load import load_component
@@ -118,6 +119,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     trainer.fit(module, datamodule=dm)
     fit_s = time.perf_counter() - t0
     c.log_metric(run_id, "time/fit_s", fit_s)
+    log_curves(c, run_id)
     print(f"{comp}: fine-tuned {trainer.global_step} steps in {fit_s:.1f} s from {source_uri}; registered "
           f"{registered_name(cfg, comp)} version {reg.version} @{alias}", file=sys.stderr)
     return {"component": comp, "version": reg.version, "steps": int(trainer.global_step), "fit_s": round(fit_s, 1),

@@ -23,6 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from lit_switch.config import to_container
 from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS
+from lit_switch.pipelines.curves import log_curves
 from lit_switch.pipelines.trainer import (
     LAST_CKPT,
     RegisterOnFitEnd,
@@ -178,6 +179,7 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
     version = reg.version
     if rank0:
         client(cfg).log_metric(run_id, "time/fit_s", fit_s)
+        log_curves(client(cfg), run_id)
         state_path.write_text(json.dumps({"run_id": run_id, "component": name, "key": key, "version": version}))
         how = "resumed" if ckpt_path else "trained"
         print(f"{name}: {how} {trainer.global_step} steps in {fit_s:.1f} s; registered "
