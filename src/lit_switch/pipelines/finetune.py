@@ -102,7 +102,8 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     trajs, mix = (demos, None) if comp in DEMO_ONLY else (offline, demos)
     dm = comps.datamodule_for(comp, sub, trajs, demos=mix)
     tracking = ensure_store(cfg)
-    ctags = {**tags, "component": comp, "finetuned_from": source_uri, "mlflow.parentRunId": parent}
+    ctags = {**tags, "component": comp, "finetuned_from": source_uri, "mlflow.parentRunId": parent,
+             "kind": "finetune-component"}
     logger = make_logger(sub, tracking, None, run_name=f"{comp}-{alias}", tags=ctags)
     run_id = logger.run_id
     c = client(cfg)

@@ -153,7 +153,7 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
     tracking = ensure_store(cfg)
     if rank0:
         experiment_id(cfg, str(cfg.registry.experiment))  # created with artifacts beside the DB
-    tags = {**data_tags, "component": name, "run_key": key}
+    tags = {**data_tags, "component": name, "run_key": key, "kind": "pretrain"}
     fresh = run_id is None
     logger = make_logger(cfg, tracking, run_id, run_name=f"{name}-{cfg.preset}", tags=tags)
     if rank0:
