@@ -12,7 +12,7 @@ export MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR := false
 export PYTHONWARNINGS := ignore
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all data stats expert-eval pretrain finetune evaluate paper test test-slow lint bench ui clean
+.PHONY: help venv all data stats expert-eval pretrain finetune evaluate paper walkthrough test test-slow lint bench ui clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-12s %s\n", $$1, $$2}'
@@ -57,6 +57,9 @@ paper: $(STAMP) ## the paper's Tables 1-5, Figures 4-5 and our extra studies -> 
 	$(BIN)/lit-switch data generate preset=$(PRESET) $(ARGS)
 	$(BIN)/lit-switch pretrain preset=$(PRESET) resume=true $(ARGS)
 	$(BIN)/lit-switch paper preset=$(PRESET) $(ARGS)
+
+walkthrough: $(STAMP) ## a newcomer's walk: every README command as printed on a fresh clone, timed (ARGS="--skip 'make all'")
+	$(BIN)/python scripts/walkthrough.py $(ARGS)
 
 test: $(STAMP) ## the default test run (slow tests excluded)
 	$(BIN)/pytest -q

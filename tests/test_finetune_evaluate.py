@@ -128,7 +128,8 @@ def test_readme_pull_snippet_runs_as_printed(pretrained, mlflow_store, tmp_path)
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     block = next(b for b in re.findall(r"```bash\n(.*?)```", readme, re.S) if "MLFLOW_TRACKING_URI" in b)
     env = {k: v for k, v in os.environ.items() if not k.startswith("MLFLOW_TRACKING")}
-    env["PATH"] = f"{Path(sys.executable).parent}:{env['PATH']}"      # `python` is the venv's
+    (tmp_path / ".venv/bin").mkdir(parents=True)                       # the project's venv, as `make` builds it
+    (tmp_path / ".venv/bin/activate").write_text(f'export PATH="{Path(sys.executable).parent}:$PATH"\n')
     out = subprocess.run(["bash", "-c", block], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "GCBC" in out.stdout
