@@ -75,14 +75,20 @@ def test_observation_width_of_neither_layout(tmp_path, capsys):
     assert "width (61,)" in run(capsys, "data", "stats", str(p))
 
 
-def test_empty_split_after_cropping(tmp_path, capsys):
+def test_empty_split_after_cropping(tmp_path):
+    """Training's read of subtask_local refuses a file whose demos complete nothing (``data stats``
+    describes it: tests/test_robustness_data.py)."""
+    from lit_switch.data.store import load_split
+    from lit_switch.errors import UserError
+
     p = tmp_path / "idle.hdf5"
     with h5py.File(p, "w") as f:   # demos that never bring a subtask within 0.3 of its goal
         f["observations"] = np.zeros((40, 60), np.float32)
         f["actions"] = np.zeros((40, 9), np.float32)
         f["terminals"] = np.eye(40, dtype=np.float32)[[19, 39]].sum(0)
-    msg = run(capsys, "data", "stats", str(p))
-    assert "subtask_local" in msg and "is empty" in msg and "no demo reached" in msg
+    assert len(load_split(p, "play")) == 2
+    with pytest.raises(UserError, match="subtask_local of .* is empty: no demo completes a subtask"):
+        load_split(p, "subtask_local")
 
 
 def test_missing_path(tmp_path, capsys):

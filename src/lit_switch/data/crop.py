@@ -58,10 +58,13 @@ def crops_of(traj: Trajectory, parent: int) -> list[Trajectory]:
     return out
 
 
-def subtask_local(play: list[Trajectory], source: str = "the dataset") -> list[Trajectory]:
-    """All crops of all demos; an empty result is a UserError (nothing to learn skills from)."""
+def subtask_local(play: list[Trajectory], source: str = "the dataset", allow_empty: bool = False) -> list[Trajectory]:
+    """All crops of all demos; an empty result is a UserError (nothing to learn skills from)
+    unless ``allow_empty`` (``data stats`` describes random play as it is: 0 crops)."""
     out = [c for i, tr in enumerate(play) for c in crops_of(tr, i)]
-    if not out:
-        raise UserError(f"subtask_local of {source} is empty: no demo reached a subtask's reward "
-                        "(goal within 0.3); check that the file holds kitchen demos that complete subtasks")
+    if not out and not allow_empty:
+        raise UserError(f"subtask_local of {source} is empty: no demo completes a subtask (no object reaches "
+                        "its goal within 0.3, e.g. random play), so there is nothing to pretrain on; use a "
+                        "dataset whose demos complete subtasks (D4RL kitchen-complete/partial/mixed or "
+                        "`lit-switch data generate`; `lit-switch data stats FILE` shows the counts)")
     return out

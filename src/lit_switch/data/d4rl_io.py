@@ -20,6 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from lit_switch.data.finite import require_finite
 from lit_switch.data.minari_io import first_completions, open_hdf5
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
@@ -98,5 +99,8 @@ def read_d4rl(path: str | Path) -> list[Trajectory]:
     if not (len(obs) == len(actions) == len(ends)):
         raise UserError(f"{path} has {len(obs)} observations, {len(actions)} actions and {len(ends)} "
                         "terminals: the arrays must have one row each per step; re-download it")
+    fix = "re-download it (or drop the demos holding those rows)"
+    require_finite(obs, str(path), "observations", fix)
+    require_finite(actions, str(path), "actions", fix)
     return [to_trajectory(obs[a:b], actions[a:b], str(path), i)
             for i, (a, b) in enumerate(demo_bounds(ends)) if b - a >= 2]

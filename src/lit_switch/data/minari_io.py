@@ -21,6 +21,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from lit_switch.data.finite import require_finite
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.kitchen.env import ACTION_DIM, OBJECT_QPOS, OBS_DIM
@@ -160,6 +161,9 @@ def read_minari(ref: str | Path) -> list[Trajectory]:
             if obs.ndim != 2 or obs.shape[1] != OBS_DIM:
                 raise UserError(f"{path}:{name} has observations of shape {obs.shape}: expected "
                                 f"(T+1, {OBS_DIM}) (the FrankaKitchen-v1 layout); use a kitchen dataset")
+            fix = "regenerate or re-download it"
+            require_finite(obs, f"{path}:{name}", "observations/observation", fix)
+            require_finite(actions, f"{path}:{name}", "actions", fix)
             infos = g.get("infos")
             if infos is not None and "completions" in infos:
                 completions = infos["completions"][()].astype(bool)

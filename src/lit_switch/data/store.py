@@ -21,6 +21,7 @@ import numpy as np
 
 from lit_switch.data.crop import subtask_local
 from lit_switch.data.d4rl_io import is_d4rl, read_d4rl
+from lit_switch.data.finite import require_finite
 from lit_switch.data.minari_io import dataset_id, read_minari, resolve_minari
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
@@ -73,6 +74,8 @@ def load_cache(file: Path, indices: list[int] | None = None) -> list[Trajectory]
     except (OSError, ValueError, KeyError) as e:
         raise UserError(f"cache {file} is corrupt ({str(e).splitlines()[0]}): delete its dataset folder "
                         "and generate it again") from None
+    for key in ("observations", "actions"):
+        require_finite(arrays[key], str(file), key, f"delete {Path(file).parent.parent} and generate it again")
     lengths = arrays["lengths"]
     act_start = np.concatenate([[0], np.cumsum(lengths)])
     obs_start = act_start + np.arange(len(act_start))
@@ -125,6 +128,11 @@ def _kind(path: str | Path) -> tuple[str, Path]:
     except UserError:
         raise UserError(f"no dataset at {path}: give a generated folder, a D4RL .hdf5 file or a Minari "
                         "dataset id/folder (check the path or MINARI_DATASETS_PATH)") from None
+
+
+def is_generated(path: str | Path) -> bool:
+    """True for a folder written by ``lit-switch data generate`` (it has a manifest)."""
+    return _kind(path)[0] == "generated"
 
 
 def available_splits(path: str | Path) -> list[str]:

@@ -4,16 +4,26 @@ from __future__ import annotations
 
 import json
 
+from lit_switch.data.crop import subtask_local
 from lit_switch.data.stats import crop_stats, split_stats
-from lit_switch.data.store import available_splits, load_split
+from lit_switch.data.store import available_splits, is_generated, load_split
 
 
 def dataset_stats(path: str) -> dict:
-    """{split: statistics} for every split of ``path`` (subtask_local gains its crop figures)."""
+    """{split: statistics} for every split of ``path`` (subtask_local gains its crop figures).
+
+    For a D4RL or Minari file the crops are cut from the play demos read once, and a file in
+    which no demo completes a subtask (random play) is described with 0 crops; only training
+    refuses it (``load_split(..., "subtask_local")``).
+    """
     out = {}
     cache = {}
+    generated = is_generated(path)
     for split in available_splits(path):
-        trajs = load_split(path, split)
+        if split == "subtask_local" and not generated and "play" in cache:
+            trajs = subtask_local(cache["play"], str(path), allow_empty=True)
+        else:
+            trajs = load_split(path, split)
         cache[split] = trajs
         out[split] = split_stats(trajs)
         if split == "subtask_local" and "play" in cache:
