@@ -134,6 +134,42 @@ def _run(args) -> int:
     raise UserError(f"unknown command {args.cmd}")
 
 
+def _fault(e: BaseException) -> int:
+    """A non-UserError exception: its fault's one-line fix if known, else type and first line (exit 1)."""
+    from lit_switch.faults import fault_message
+
+    msg = fault_message(e)
+    if msg is None:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        msg = f"{type(e).__name__}: {first} (rerun with --debug for the traceback)"
+    print(f"lit-switch: error: {msg}", file=sys.stderr)
+    return 1
+
+
+def _guarded(args, debug: bool) -> int:
+    """``_run(args)`` with SIGINT / SIGTERM unwinding the stack (``lit_switch.signals``) and every error one line."""
+    from lit_switch.signals import unwinding
+
+    with unwinding() as caught:
+        try:
+            return _run(args)
+        except UserError as e:
+            if debug:
+                raise
+            print(f"lit-switch: error: {e}", file=sys.stderr)
+            return 2
+        except (KeyboardInterrupt, SystemExit) as e:  # Lightning turns Ctrl-C in a fit into sys.exit(1)
+            code = caught.exit_code(e)
+            if code is None:
+                raise
+            print(f"lit-switch: {caught.message()}", file=sys.stderr)
+            return code
+        except Exception as e:  # a bug or a fault (disk full, store locked): one line unless --debug
+            if debug:
+                raise
+            return _fault(e)
+
+
 def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore")
     argv, verbose, debug = split_flags(list(sys.argv[1:] if argv is None else argv))
@@ -141,22 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     from lit_switch.terminal import configure
 
     configure(verbose)
-    try:
-        return _run(args)
-    except UserError as e:
-        if debug:
-            raise
-        print(f"lit-switch: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("lit-switch: interrupted", file=sys.stderr)
-        return 130
-    except Exception as e:  # a bug or a fault (disk full, store locked): one line unless --debug
-        if debug:
-            raise
-        first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-        print(f"lit-switch: error: {type(e).__name__}: {first} (rerun with --debug for the traceback)", file=sys.stderr)
-        return 1
+    return _guarded(args, debug)
 
 
 if __name__ == "__main__":

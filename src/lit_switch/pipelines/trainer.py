@@ -21,6 +21,7 @@ from lightning.pytorch.loggers import MLFlowLogger
 from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.errors import UserError
+from lit_switch.signals import deferred
 
 LAST_CKPT = "last.ckpt"
 
@@ -29,7 +30,8 @@ class RegisterOnFitEnd(Callback):
     """Calls ``register(module)`` on global rank 0 once a fit has completed.
 
     ``on_fit_end`` runs only after a fit that finished (max_steps reached or stopped by a
-    callback); an exception or Ctrl-C skips it, so a failed fit registers nothing. Logging the
+    callback); an exception or Ctrl-C skips it, so a failed fit registers nothing (a signal during
+    the registration itself is held back until the version is whole). Logging the
     model with the logger's run id here (not inside ``mlflow.start_run``) keeps the run open
     until Lightning finalises it (``shared/notes/mlflow-lightning.md``).
     """
@@ -40,7 +42,8 @@ class RegisterOnFitEnd(Callback):
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if trainer.is_global_zero and not trainer.interrupted:
-            self.version = self.register(pl_module)
+            with deferred():  # a Ctrl-C / SIGTERM now lands after the version is whole (tags, alias)
+                self.version = self.register(pl_module)
 
 
 class StopOnNonFinite(Callback):
