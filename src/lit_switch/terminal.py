@@ -31,6 +31,8 @@ def configure(is_verbose: bool) -> None:
         return
     for name in QUIET_LOGGERS:
         logging.getLogger(name).setLevel(logging.WARNING)
+    # its ERROR traceback of a locked / read-only SQLite store: the CLI's one line says it (faults.py)
+    logging.getLogger("mlflow.store.db.utils").setLevel(logging.CRITICAL)
     silence_notices()
     try:  # MLflow prints this one with its own eprint, outside logging
         import mlflow.tracking._model_registry.fluent as fluent

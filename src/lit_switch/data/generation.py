@@ -299,8 +299,9 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
                      recorder: Callable | None = None) -> tuple[Path, bool]:
     """Record and write every split to ``out``; (out, False) if it was already there.
 
-    Built in a hidden temp folder next to ``out`` and moved into place with one os.replace,
-    the manifest written last inside it: an interrupted run leaves only ``.<name>.partial-*``.
+    Built in a hidden temp folder next to ``out`` (made before recording, so an unwritable
+    place fails at once) and moved into place with one os.replace, the manifest written last
+    inside it; an interrupted or failed run removes the temp folder and leaves nothing.
     """
     out = Path(out).resolve()
     fp = fingerprint(spec)
@@ -312,19 +313,20 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
         raise UserError(f"seed={seed!r}: use an integer in 0..999999999")
     groups = plan_groups(seed, spec["play"]["demos"], spec["play"]["sets"], spec["targets"]["demos"],
                          spec["play"]["chains"])
-    got, used = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
-                              recorder=recorder, arm_std=spec["reset"]["arm_std"])
-    play = [tr for g in groups if g.stream == PLAY_STREAM for tr in got[g.name]]
-    splits: dict[str, list[Trajectory]] = {"play": play, "subtask_local": subtask_local(play, "play")}
-    for g in groups:
-        if g.stream == TARGET_STREAM:
-            splits[g.name] = got[g.name]
+    # the partial folder first: an unwritable or full out= fails now, not after hours of recording
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; the dataset should read like any folder
     try:
+        got, used = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
+                                  recorder=recorder, arm_std=spec["reset"]["arm_std"])
+        play = [tr for g in groups if g.stream == PLAY_STREAM for tr in got[g.name]]
+        splits: dict[str, list[Trajectory]] = {"play": play, "subtask_local": subtask_local(play, "play")}
+        for g in groups:
+            if g.stream == TARGET_STREAM:
+                splits[g.name] = got[g.name]
         (tmp / "cache").mkdir()
         manifest_splits: dict[str, dict] = {}
         for name, trajs in splits.items():
