@@ -7,6 +7,8 @@
   checkpoints land beside the DB (``lit_switch.registry.store.local_dir``).
 - ``smoke_cfg(*overrides)``: the resolved ``preset=smoke`` config with the progress bar off.
 - ``fake_dataset`` (session): a small generated-format dataset made with ``fake_recorder``.
+- ``registered``: gcbc, distance and bc @pretrained in ``mlflow_store`` (2 steps each, a few
+  seconds): enough to fine-tune gcbc and to evaluate the replay, bc and gcbc agents.
 """
 
 from __future__ import annotations
@@ -116,3 +118,14 @@ def fake_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out, _ = generate_dataset(tmp_path_factory.mktemp("data") / "fake", spec, workers=1,
                               preset="fake", recorder=fake_recorder)
     return out
+
+
+@pytest.fixture
+def registered(mlflow_store: Path, smoke_cfg, fake_dataset: Path) -> DictConfig:
+    """gcbc, distance and bc @pretrained, 2 steps each; returns the config that made them."""
+    from lit_switch.pipelines.pretrain import pretrain
+
+    cfg = smoke_cfg(f"out={fake_dataset}", "components=[gcbc,distance,bc]", "gcbc.max_steps=2",
+                    "distance.max_steps=2", "bc.max_steps=2")
+    pretrain(cfg)
+    return cfg

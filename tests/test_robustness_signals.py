@@ -84,14 +84,6 @@ def test_pretrain_signalled_is_failed_then_resumes_from_its_checkpoint(sig, mlfl
     assert [r.info.status for r in runs(component="gcbc")] == ["FINISHED"]
 
 
-@pytest.fixture
-def registered(mlflow_store, smoke_cfg, fake_dataset):
-    """gcbc and distance @pretrained (2 steps each): what fine-tuning gcbc and the gcbc agent need."""
-    cfg = smoke_cfg(f"out={fake_dataset}", "components=[gcbc,distance]", "gcbc.max_steps=2", "distance.max_steps=2")
-    P.pretrain(cfg)
-    return cfg
-
-
 def test_finetune_signalled_marks_both_runs_failed_and_registers_nothing(registered, fake_dataset, tmp_path):
     before = list_versions(registered)
     interrupt(tmp_path, signal.SIGTERM, "finetune", "preset=smoke", f"out={fake_dataset}", "task=task1", "demos=1",

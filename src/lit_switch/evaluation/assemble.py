@@ -92,7 +92,17 @@ def load_models(cfg: DictConfig, uris: dict[str, str]) -> dict[str, torch.nn.Mod
     views = {str(m.hparams.state_view) for m in out.values()}
     if len(views) > 1:
         raise UserError(f"the models were trained on different state views {sorted(views)}: use versions of one data.state_view")
+    for role, m in out.items():
+        check_view(m, uris[role], cfg)
     return out
+
+
+def check_view(module: torch.nn.Module, uri: str, cfg: DictConfig) -> None:
+    """UserError when ``module`` was trained on another state view than ``data.state_view``."""
+    have, want = str(module.hparams.state_view), str(cfg.data.state_view)
+    if have != want:
+        raise UserError(f"{uri} was trained on data.state_view={have}, but this run sets data.state_view={want}: "
+                        f"drop the override, or pretrain (and fine-tune) with data.state_view={want}")
 
 
 def offline_windows(trajs, horizon: int, n: int, seed: int, view: str) -> tuple[torch.Tensor, torch.Tensor]:

@@ -32,7 +32,7 @@ from lit_switch.data import samplers as S
 from lit_switch.data.datamodule import FlatBuffer
 from lit_switch.data.targets import demo_fingerprint, target_demos
 from lit_switch.errors import UserError
-from lit_switch.evaluation.assemble import aliases, source_alias
+from lit_switch.evaluation.assemble import aliases, check_view, source_alias
 from lit_switch.kitchen.tasks import resolve_task
 from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
 from lit_switch.registry.aliases import finetuned_alias
@@ -95,6 +95,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
 
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     module = load_component(source_uri, cfg=cfg, freeze=False)
+    check_view(module, source_uri, cfg)
     module.train()
     for p in module.parameters():
         p.requires_grad_(True)
@@ -142,15 +143,19 @@ def prepare(cfg: DictConfig):
 
 def finetune(cfg: DictConfig) -> dict:
     """Fine-tune ``finetune.components`` on the first ``demos`` demos of ``task``; evaluate if asked."""
-    from lit_switch.evaluation.callback import EvaluationCallback
+    from lit_switch.agents.build import check_agents
+    from lit_switch.evaluation.callback import EvaluationCallback, check_settings
 
     set_threads(cfg)
-    name, tasks, offline, data_tags, demos = prepare(cfg)
-    n = int(cfg.demos)
     comps = [str(c) for c in cfg.finetune.components]
     bad = [c for c in comps if c not in FINETUNABLE]
     if bad:
         raise UserError(f"unknown component(s) {bad} in finetune.components: use {', '.join(FINETUNABLE)}")
+    if cfg.finetune.evaluate:  # typos fail before data is read, demos recorded or the store touched
+        check_agents(cfg.agents)
+        check_settings(cfg)
+    name, tasks, offline, data_tags, demos = prepare(cfg)
+    n = int(cfg.demos)
     used = demos[:n] if n else []
     fp = demo_fingerprint(used) if used else ""
     alias, src = finetuned_alias(cfg, name), source_alias(cfg, name)
