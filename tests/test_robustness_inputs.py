@@ -48,8 +48,8 @@ EVAL = ("evaluate", "preset=smoke", "task=task1", "demos=0", "agents=[gcbc]", "s
     ("evaluate.models.gcbc=models:/lit-switch-nope/1", "cannot load models:/lit-switch-nope/1"),
     ("evaluate.models.gcbc=models:/lit-switch-gcbc/99", "cannot load models:/lit-switch-gcbc/99"),
     ("evaluate.models.gcbc=models:/lit-switch-gcbc@nope", "cannot load models:/lit-switch-gcbc@nope"),
-    ("registry.alias=nope", "lit-switch-gcbc has no version @nope (for gcbc)"),
-    ("registry.prefix=other-", "other-gcbc has no version @pretrained"),
+    ("registry.alias=nope", "lit-switch-gcbc has no version @nope-smoke (for gcbc)"),  # a preset qualifies the alias
+    ("registry.prefix=other-", "other-gcbc has no version @pretrained-smoke"),
     ("evaluate.models.gcbc=models:/lit-switch-bc/1", "models:/lit-switch-bc/1 is a BC, not a GCBC (gcbc)"),
     ("data.state_view=full", "models:/lit-switch-gcbc/1 was trained on data.state_view=positions, but this run "
                              "sets data.state_view=full"),
@@ -59,7 +59,7 @@ def test_models_that_do_not_exist_or_fit_are_refused_before_any_episode(bad, wor
     assert words in msg, msg
     assert "lit-switch models list" in msg or "data.state_view" in msg or "point evaluate.models" in msg
     runs = mlflow.search_runs(search_all_experiments=True, output_format="list")
-    assert [r.data.tags.get("kind") for r in runs if r.data.tags.get("kind")] == []   # no evaluation run
+    assert [r for r in runs if r.data.tags.get("kind") == "evaluation"] == []   # no evaluation run
 
 
 @pytest.mark.parametrize("bad, words", [
