@@ -23,6 +23,14 @@ from omegaconf import DictConfig
 DB = "mlflow.db"
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """The Lightning warnings ``pipelines/trainer.py`` silences (pytest resets filters set at import)."""
+    from lit_switch.pipelines.trainer import QUIET_WARNINGS
+
+    for message in QUIET_WARNINGS:
+        config.addinivalue_line("filterwarnings", f"ignore:{message}")
+
+
 @pytest.fixture(autouse=True)
 def _quiet_mlflow(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MLFLOW_DISABLE_TELEMETRY", "true")

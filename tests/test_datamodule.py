@@ -131,6 +131,14 @@ def test_determinism_per_seed():
     assert not torch.equal(a["state"], c["state"])
 
 
+def test_a_chunk_is_the_batches_drawn_one_by_one():
+    one, chunked = dm_for("gcbc", batches_per_epoch=7), dm_for("gcbc", batches_per_epoch=7, steps_per_call=3)
+    batches, chunks = list(one.train_dataloader()), list(chunked.train_dataloader())
+    assert [len(c) for c in chunks] == [3, 3, 1] and len(chunked.train_dataloader()) == 3
+    flat = [b for c in chunks for b in c]
+    assert all(torch.equal(a[k], b[k]) for a, b in zip(batches, flat, strict=True) for k in a)
+
+
 def test_bad_input_is_a_user_error():
     with pytest.raises(UserError, match="unknown component"):
         dm_for("vae")

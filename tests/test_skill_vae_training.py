@@ -25,6 +25,7 @@ from lit_switch.config import load_config
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.pipelines import pretrain as P
+from lit_switch.pipelines.step_callbacks import GradClip
 from lit_switch.pipelines.trainer import StopOnNonFinite, build_trainer
 from lit_switch.registry import store
 from lit_switch.registry.listing import list_versions
@@ -77,9 +78,12 @@ def test_default_config_uses_adam_and_clipping(tmp_path):
     cfg = load_config([])
     assert cfg.skill_vae.optimizer == "adam" and cfg.skill_vae.grad_clip > 0
     trainer = build_trainer(cfg, "skill_vae", tmp_path, logger=False)
-    assert trainer.gradient_clip_val == cfg.skill_vae.grad_clip and trainer.gradient_clip_algorithm == "norm"
+    # total-norm clipping by the GradClip callback (Lightning's gradient_clip_val refuses manual
+    # optimisation; tests/test_chunked_training.py: the same weights as gradient_clip_val gave)
+    assert [c.max_norm for c in trainer.callbacks if isinstance(c, GradClip)] == [cfg.skill_vae.grad_clip]
     assert any(isinstance(c, StopOnNonFinite) for c in trainer.callbacks)
-    assert build_trainer(load_config(["skill_vae.grad_clip=null"]), "skill_vae", tmp_path, logger=False).gradient_clip_val is None
+    unclipped = build_trainer(load_config(["skill_vae.grad_clip=null"]), "skill_vae", tmp_path, logger=False)
+    assert not any(isinstance(c, GradClip) for c in unclipped.callbacks)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

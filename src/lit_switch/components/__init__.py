@@ -1,8 +1,9 @@
 """One LightningModule per learned part, and the two functions the pipelines call.
 
 ``datamodule_for(name, cfg, trajectories)`` builds the component's ``KitchenDataModule``
-from ``cfg[name]`` (batch size, horizons, demo share, ...), ``cfg.seed`` and
-``cfg.data.state_view``; ``build_component(name, cfg, dm)`` builds the module from the
+from ``cfg[name]`` (batch size, horizons, demo share, ...), ``cfg.seed``,
+``cfg.data.state_view`` and the chunk size ``chunking.steps_per_call(cfg, name)`` (the one
+``pipelines.trainer.build_trainer`` assumes); ``build_component(name, cfg, dm)`` builds the module from the
 ``cfg[name]`` keys its constructor names, with the dims and normaliser of the datamodule.
 """
 
@@ -14,6 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.components.base import Component
 from lit_switch.components.bc import BC
+from lit_switch.components.chunking import steps_per_call
 from lit_switch.components.classifier import Classifier
 from lit_switch.components.distance import Distance
 from lit_switch.components.gcbc import GCBC
@@ -74,6 +76,7 @@ def datamodule_for(name: str, cfg: DictConfig, trajectories: list[Trajectory], d
         demos=demos,
         demo_share=s["demo_share"],
         batches_per_epoch=s["batches_per_epoch"],
+        steps_per_call=steps_per_call(cfg, name),
         val_batches=s["val_batches"],
         num_workers=s["num_workers"],
         fake_states=cfg.classifier.fake_states,

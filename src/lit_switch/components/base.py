@@ -15,6 +15,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from lit_switch.components.chunking import advance_log_step, run_chunk
 from lit_switch.data.normalization import Normalizer
 
 
@@ -33,7 +34,8 @@ class Component(L.LightningModule):
     Subclasses call ``super().__init__(state_dim, state_mean, state_std)`` then
     ``self.save_hyperparameters(ignore=["state_mean", "state_std"])`` and implement
     ``_shared_step(batch, stage) -> (loss, metrics)``; metrics are logged as
-    ``{stage}/{name}`` (``train/loss``, ``val/loss``, ...).
+    ``{stage}/{name}`` (``train/loss``, ``val/loss``, ...). Optimisation is manual, in chunks of
+    batches (``components.chunking``); gradient clipping is the trainer's ``GradClip`` callback.
     """
 
     # Table 7: Adam for GCBC / BC / classifier / distance; the skill VAE too by default
@@ -72,11 +74,22 @@ class Component(L.LightningModule):
             batch_size=batch_size,
         )
 
-    def training_step(self, batch: dict[str, Tensor], batch_idx: int) -> Tensor:
-        loss, metrics = self._shared_step(batch, "train")
-        # train/* metrics reach the logger only every trainer.log_every_n_steps; logging them
+    @property
+    def automatic_optimization(self) -> bool:
+        """Always False: ``training_step`` runs its own optimiser steps, one per batch of a chunk
+        (``components.chunking``). A property, so a module pickled before chunking trains the same way."""
+        return False
+
+    def training_step(self, chunk: dict[str, Tensor] | list[dict[str, Tensor]], batch_idx: int) -> Tensor | None:
+        """One optimiser step per batch of ``chunk`` (a batch, or a list of ``steps_per_call`` batches)."""
+        batches = [chunk] if isinstance(chunk, dict) else chunk
+        done, loss, metrics, batch = run_chunk(self, batches)
+        if not done:
+            return None
+        advance_log_step(self, done)
+        # train/* reach the logger only every trainer.log_every_n_steps (a chunk end); logging them
         # on the other steps is pure per-step overhead (about 1 ms of Lightning bookkeeping).
-        if self._trainer is None or self.trainer._logger_connector.should_update_logs:
+        if self.trainer._logger_connector.should_update_logs:
             self._log_metrics({"loss": loss, **metrics}, "train", len(next(iter(batch.values()))))
         return loss
 

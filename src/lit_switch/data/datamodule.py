@@ -4,8 +4,10 @@ Everything heavy is done once in ``__init__``: the split by episode, the flat ar
 torch tensors), the window table, the normaliser. A batch is then a handful of numpy index
 draws (``samplers``) and one tensor gather per field: no per-sample Python loop. The loaders
 yield whole batches (``batch_size=None``) from an ``IterableDataset`` of
-``batches_per_epoch`` batches; the validation loader replays the same ``val_batches``
-batches every time, so ``val/*`` curves are comparable across epochs.
+``batches_per_epoch`` batches, grouped into chunks of ``steps_per_call`` batches (one
+Lightning training step runs one optimiser step per batch of a chunk: ``components.chunking``);
+the validation loader replays the same ``val_batches`` batches every time, so ``val/*`` curves
+are comparable across epochs.
 """
 
 from __future__ import annotations
@@ -52,32 +54,41 @@ class FlatBuffer:
 class _BatchStream(IterableDataset):
     """n_batches batches from make_batch(rng) per pass; pass e seeded by (seed, rank, worker, e).
 
+    ``chunk`` > 1 yields lists of up to ``chunk`` consecutive batches (the last one of a pass
+    shorter if ``chunk`` does not divide n_batches), drawn from the same generator in the same
+    order as one by one; ``chunk`` = 1 yields the batches themselves.
+
     Training streams number their passes from ``first_pass`` (the trainer's epoch when the
     loader is built, so a resumed run draws the batches of the epoch it resumes at); every DDP
     rank and loader worker gets its own stream. Validation streams (``replay``) draw the same
     batches every pass.
     """
 
-    def __init__(self, make_batch: Callable[[np.random.Generator], dict], n_batches: int, seed: int, replay: bool, first_pass: int = 0):
+    def __init__(self, make_batch: Callable[[np.random.Generator], dict], n_batches: int, seed: int, replay: bool,
+                 first_pass: int = 0, chunk: int = 1):
         self.make_batch = make_batch
         self.n_batches = n_batches
+        self.chunk = chunk
         self.seed = seed
         self.replay = replay
         self.next_pass = first_pass
 
     def __len__(self) -> int:
-        return self.n_batches
+        return -(-self.n_batches // self.chunk)  # items (batches or chunks) per pass
 
-    def __iter__(self) -> Iterator[dict]:
+    def __iter__(self) -> Iterator[dict | list[dict]]:
         info = get_worker_info()
         worker = 0 if info is None else info.id
-        n = self.n_batches if info is None else len(range(worker, self.n_batches, info.num_workers))
+        items = range(len(self)) if info is None else range(worker, len(self), info.num_workers)
         rank = torch.distributed.get_rank() if torch.distributed.is_available() and torch.distributed.is_initialized() else 0
         epoch = 0 if self.replay else self.next_pass
         self.next_pass += 1  # in the worker process with persistent workers, else in this one
         rng = np.random.default_rng([self.seed, rank, worker, epoch])
-        for _ in range(n):
-            yield self.make_batch(rng)
+        for i in items:
+            if self.chunk == 1:
+                yield self.make_batch(rng)
+            else:
+                yield [self.make_batch(rng) for _ in range(min(self.chunk, self.n_batches - i * self.chunk))]
 
 
 class KitchenDataModule(L.LightningDataModule):
@@ -96,7 +107,9 @@ class KitchenDataModule(L.LightningDataModule):
         demos: target demonstrations mixed into every training batch (fine-tuning), or None.
         demo_share: share of each training batch from ``demos`` (paper C.2: 0.02 for GCBC);
             validation batches stay offline-only.
-        batches_per_epoch: length of a training epoch, in batches.
+        batches_per_epoch: length of a training epoch, in batches (= optimiser steps).
+        steps_per_call: batches per Lightning training step (a chunk; ``components.chunking``);
+            recorded in checkpoints, and a resume with another value is refused.
         val_batches: validation batches (the same ones every epoch).
         num_workers: DataLoader worker processes (0: batches built in the training process,
             which is fast enough: see bench/training_throughput.py).
@@ -124,6 +137,7 @@ class KitchenDataModule(L.LightningDataModule):
         demos: list[Trajectory] | None = None,
         demo_share: float = 0.0,
         batches_per_epoch: int = 1000,
+        steps_per_call: int = 1,
         val_batches: int = 10,
         num_workers: int = 0,
         fake_states: str = "uniform",
@@ -133,8 +147,9 @@ class KitchenDataModule(L.LightningDataModule):
         super().__init__()
         if component not in COMPONENT_BATCHES:
             raise UserError(f"unknown component {component!r}: use one of {', '.join(COMPONENT_BATCHES)}")
-        if batch_size < 1 or batches_per_epoch < 1:
-            raise UserError(f"batch_size={batch_size} and batches_per_epoch={batches_per_epoch} must be >= 1")
+        if batch_size < 1 or batches_per_epoch < 1 or steps_per_call < 1:
+            raise UserError(f"batch_size={batch_size}, batches_per_epoch={batches_per_epoch} and "
+                            f"steps_per_call={steps_per_call} must be >= 1")
         if not trajectories:
             raise UserError("no trajectories for the datamodule: check the dataset path and the task filter")
         if fake_states not in S.FAKE_DISTRIBUTIONS:
@@ -152,6 +167,7 @@ class KitchenDataModule(L.LightningDataModule):
         self.gcbc_horizon = (int(gcbc_horizon[0]), int(gcbc_horizon[1]))
         self.classifier_horizon = (int(classifier_horizon[0]), int(classifier_horizon[1]))
         self.batches_per_epoch = batches_per_epoch
+        self.steps_per_call = steps_per_call
         self.val_batches = val_batches
         self.num_workers = num_workers
         self.fake_distribution = fake_states
@@ -230,9 +246,22 @@ class KitchenDataModule(L.LightningDataModule):
     def train_dataloader(self) -> DataLoader:
         trainer = getattr(self, "trainer", None)
         first = trainer.current_epoch if trainer is not None else 0
-        return self._loader(_BatchStream(self.train_batch, self.batches_per_epoch, self.seed, replay=False, first_pass=first))
+        return self._loader(_BatchStream(self.train_batch, self.batches_per_epoch, self.seed, replay=False, first_pass=first,
+                                         chunk=self.steps_per_call))
 
     def val_dataloader(self) -> DataLoader | list:
         if self.val is None or self.val_batches == 0:
             return []
         return self._loader(_BatchStream(self.val_batch, self.val_batches, self.seed + 1, replay=True))
+
+    def state_dict(self) -> dict:
+        """Saved in every checkpoint: Lightning's batch counters there count chunks of this size."""
+        return {"steps_per_call": self.steps_per_call}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Refuse to resume a checkpoint written with another chunk size (its batch counters would be misread)."""
+        k = int(state.get("steps_per_call", 1))
+        if k != self.steps_per_call:
+            raise UserError(f"the checkpoint was written with {k} optimiser steps per training step, this run uses "
+                            f"{self.steps_per_call}: resume with the settings of the interrupted run "
+                            "(trainer.steps_per_call, log_every_n_steps, checkpoint_every_n_steps, batches_per_epoch)")

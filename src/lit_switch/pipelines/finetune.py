@@ -71,9 +71,12 @@ def component_cfg(cfg: DictConfig, comp: str, demos) -> DictConfig:
 def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data_fp: str) -> str:
     """What makes two fine-tunings the same: source, demo, offline data, every setting of the fit, seed."""
     sub = component_cfg(cfg, comp, None) if comp not in DEMO_ONLY else cfg
+    # steps_per_call changes how Lightning groups the steps, not the fit (tests/test_chunked_training.py),
+    # so it is left out: versions fine-tuned before it existed stay reusable
+    trainer = {k: v for k, v in to_container(cfg.trainer).items() if k != "steps_per_call"}
     blob = {"component": comp, "source": source_uri, "demo": demo_fp, "data": data_fp,
             "finetune": to_container(cfg.finetune[comp]), "section": to_container(sub[comp]),
-            "view": str(cfg.data.state_view), "trainer": to_container(cfg.trainer), "seed": int(cfg.seed),
+            "view": str(cfg.data.state_view), "trainer": trainer, "seed": int(cfg.seed),
             "demos": int(cfg.demos)}
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:12]
 

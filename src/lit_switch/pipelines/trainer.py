@@ -5,12 +5,16 @@ num_nodes scale a fit out (``trainer.strategy=ddp trainer.devices=2``) with no c
 Checkpoints go to ``<mlruns>/checkpoints/<key>/`` (``default_root_dir`` too, else Lightning
 writes into the project's top level). Every fit stops with a UserError at the first
 non-finite training loss (``StopOnNonFinite``), so a diverged module is never registered;
-``<component>.grad_clip`` clips the gradient norm where a section sets it.
+``<component>.grad_clip`` clips the gradient norm where a section sets it (``GradClip``). The
+components optimise manually in chunks of ``trainer.steps_per_call`` steps per training batch
+(``components.chunking``); every count here (max_steps, checkpoint, logging and validation
+intervals, the progress bar) is in optimiser steps.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,9 +24,19 @@ from lightning.pytorch.callbacks import Callback, ModelCheckpoint
 from lightning.pytorch.loggers import MLFlowLogger
 from omegaconf import DictConfig, OmegaConf
 
+from lit_switch.components.chunking import steps_per_call
 from lit_switch.errors import UserError
+from lit_switch.pipelines.step_callbacks import GradClip, StepProgressBar
 
 LAST_CKPT = "last.ckpt"
+
+# Two Lightning warnings that chunked manual optimisation makes wrong (components.chunking):
+# - at every step checkpoint, that it holds the weights after that step's update: so did the
+#   checkpoints of automatic optimisation (saved in on_train_batch_end too), as resume expects;
+# - that an epoch has fewer training batches than log_every_n_steps: it compares chunks with steps.
+QUIET_WARNINGS = ("Using ModelCheckpoint with manual optimization", "The number of training batches")
+for _message in QUIET_WARNINGS:
+    warnings.filterwarnings("ignore", message=_message)
 
 
 class RegisterOnFitEnd(Callback):
@@ -46,8 +60,10 @@ class RegisterOnFitEnd(Callback):
 class StopOnNonFinite(Callback):
     """Raises ``UserError`` naming ``component`` and the step at the first non-finite training loss.
 
-    Checked after every optimiser step (``outputs["loss"]``, one scalar comparison); under DDP
-    the decision is reduced over the ranks (any), so every rank raises together. Lightning
+    Checked after every training batch (``outputs["loss"]``, one scalar comparison); a chunk of
+    several optimiser steps ends at its first non-finite loss and returns it
+    (``chunking.run_chunk``), so the step named is still the first bad one. Under DDP the
+    decision is reduced over the ranks (any), so every rank raises together. Lightning
     re-raises it out of ``trainer.fit`` after marking the logger's run FAILED, and
     ``on_fit_end`` never runs, so ``RegisterOnFitEnd`` registers nothing.
     """
@@ -94,7 +110,10 @@ def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
     """The Trainer for ``component``: its ``max_steps`` / ``max_epochs`` / ``grad_clip``, checkpoints in ``ckpt_dir``.
 
     ``StopOnNonFinite(component)`` is always added before ``callbacks``: a diverged fit raises
-    before any later callback (e.g. ``RegisterOnFitEnd``) sees it.
+    before any later callback (e.g. ``RegisterOnFitEnd``) sees it; ``GradClip`` comes after
+    them. Counts are optimiser steps: Lightning counts chunks of ``steps_per_call(cfg,
+    component)`` batches, which divides every step interval, so only an integer
+    ``val_check_interval`` (a count of training batches to Lightning) is converted.
     """
     t = cfg.trainer
     section = cfg[component] if component in cfg else OmegaConf.create({})
@@ -106,17 +125,19 @@ def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
                            every_n_train_steps=int(t.checkpoint_every_n_steps))
     kwargs = {}
     if t.val_check_interval is not None:
-        kwargs["val_check_interval"] = t.val_check_interval
+        val = t.val_check_interval
+        kwargs["val_check_interval"] = val // steps_per_call(cfg, component) if isinstance(val, int) else val
         kwargs["check_val_every_n_epoch"] = None
     if t.limit_val_batches is not None:
         kwargs["limit_val_batches"] = t.limit_val_batches
+    extra: list[Callback] = [StepProgressBar()] if t.progress_bar else []
     clip = section.get("grad_clip", None)
     if clip is not None and float(clip) > 0:  # total gradient norm over all parameters
-        kwargs["gradient_clip_val"] = float(clip)
-        kwargs["gradient_clip_algorithm"] = "norm"
+        extra.append(GradClip(float(clip)))
     return L.Trainer(
         accelerator=t.accelerator, devices=t.devices, strategy=t.strategy, num_nodes=t.num_nodes,
         precision=t.precision, max_steps=max_steps, max_epochs=max_epochs,
         log_every_n_steps=int(t.log_every_n_steps), enable_progress_bar=bool(t.progress_bar),
         enable_model_summary=False, deterministic=bool(t.deterministic),
-        default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ckpt, StopOnNonFinite(component), *callbacks], **kwargs)
+        default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ckpt, StopOnNonFinite(component), *callbacks, *extra],
+        **kwargs)
