@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from lit_switch.data import samplers as S
 from lit_switch.data.datamodule import KitchenDataModule
 from lit_switch.data.normalization import Normalizer
 from lit_switch.data.trajectory import Trajectory, state_view
@@ -129,6 +130,24 @@ def test_determinism_per_seed():
     c = next(iter(dm_for("classifier", seed=1).train_dataloader()))
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert not torch.equal(a["state"], c["state"])
+
+
+def test_batches_are_the_buffer_rows_torch_indexing_picks():
+    """``sample`` gathers in numpy: the same batches as the torch indexing it replaced."""
+    dm, rng, twin = dm_for("classifier"), np.random.default_rng(3), np.random.default_rng(3)
+    batch, buf = dm.train_batch(rng), dm.train
+    ix = S.classifier_batch(buf.table, dm.classifier_horizon, 32, buf.n_rows, twin)
+    n_fs = int(ix.fake_state.sum())
+    fakes = torch.from_numpy(S.fake_states(dm.fake_params, dm.fake_distribution, n_fs + int(ix.fake_goal.sum()), twin))
+    state, goal = buf.states[torch.from_numpy(ix.state)], buf.states[torch.from_numpy(ix.goal)]
+    state[torch.from_numpy(ix.fake_state)] = fakes[:n_fs]
+    goal[torch.from_numpy(ix.fake_goal)] = fakes[n_fs:]
+    assert torch.equal(batch["state"], state) and torch.equal(batch["goal"], goal)
+    dm = dm_for("skill_vae")
+    s_rows, a_rows = S.skill_windows(dm.train.table, 10, 32, np.random.default_rng(4))
+    batch = dm.train_batch(np.random.default_rng(4))
+    assert torch.equal(batch["states"], dm.train.states[torch.from_numpy(s_rows)])
+    assert torch.equal(batch["actions"], dm.train.actions[torch.from_numpy(a_rows)])
 
 
 def test_a_chunk_is_the_batches_drawn_one_by_one():

@@ -91,6 +91,11 @@ class _BatchStream(IterableDataset):
                 yield [self.make_batch(rng) for _ in range(min(self.chunk, self.n_batches - i * self.chunk))]
 
 
+def _rows(table: np.ndarray, rows: np.ndarray) -> torch.Tensor:
+    """``table[rows]`` (rows of any shape) as a new tensor."""
+    return torch.from_numpy(table[rows])
+
+
 class KitchenDataModule(L.LightningDataModule):
     """Batches of one component from a list of trajectories.
 
@@ -202,30 +207,34 @@ class KitchenDataModule(L.LightningDataModule):
     # --- batches ------------------------------------------------------------------------
 
     def sample(self, buf: FlatBuffer, n: int, rng: np.random.Generator) -> dict[str, torch.Tensor]:
-        """One batch of n rows of this component from one buffer (see ``data.batches``)."""
+        """One batch of n rows of this component from one buffer (see ``data.batches``).
+
+        Rows are gathered in numpy (``_rows``): the values torch indexing gives, at about a third
+        of its fixed cost per call, which is most of a small batch's cost (the sampler runs
+        inside every training step).
+        """
         c = self.component
+        states, actions = buf.states.numpy(), buf.actions.numpy()
         if c == "skill_vae":
             s_rows, a_rows = S.skill_windows(buf.table, self.horizon, n, rng)
-            return {"states": buf.states[torch.from_numpy(s_rows)], "actions": buf.actions[torch.from_numpy(a_rows)]}
+            return {"states": _rows(states, s_rows), "actions": _rows(actions, a_rows)}
         if c == "distance":
             a, p = S.contrastive_pairs(buf.table, buf.row_end, self.horizon, n, rng)
-            return {"anchor": buf.states[torch.from_numpy(a)], "positive": buf.states[torch.from_numpy(p)]}
+            return {"anchor": _rows(states, a), "positive": _rows(states, p)}
         if c == "gcbc":
             t, g = S.relabel_windows(buf.table, self.gcbc_horizon, n, rng)
-            t_ = torch.from_numpy(t)
-            return {"state": buf.states[t_], "goal": buf.states[torch.from_numpy(g)], "action": buf.actions[t_]}
+            return {"state": _rows(states, t), "goal": _rows(states, g), "action": _rows(actions, t)}
         if c == "bc":
-            t_ = torch.from_numpy(S.bc_pairs(buf.table, n, rng))
-            return {"state": buf.states[t_], "action": buf.actions[t_]}
+            t = S.bc_pairs(buf.table, n, rng)
+            return {"state": _rows(states, t), "action": _rows(actions, t)}
         ix = S.classifier_batch(buf.table, self.classifier_horizon, n, buf.n_rows, rng)
-        state = buf.states[torch.from_numpy(ix.state)]
-        goal = buf.states[torch.from_numpy(ix.goal)]
-        n_fake = int(ix.fake_state.sum() + ix.fake_goal.sum())
-        fakes = torch.from_numpy(S.fake_states(self.fake_params, self.fake_distribution, n_fake, rng))
+        state, goal = states[ix.state], states[ix.goal]
         n_fs = int(ix.fake_state.sum())
-        state[torch.from_numpy(ix.fake_state)] = fakes[:n_fs]
-        goal[torch.from_numpy(ix.fake_goal)] = fakes[n_fs:]
-        return {"state": state, "goal": goal, "label": torch.from_numpy(ix.label), "kind": torch.from_numpy(ix.kind)}
+        fakes = S.fake_states(self.fake_params, self.fake_distribution, n_fs + int(ix.fake_goal.sum()), rng)
+        state[ix.fake_state] = fakes[:n_fs]
+        goal[ix.fake_goal] = fakes[n_fs:]
+        return {"state": torch.from_numpy(state), "goal": torch.from_numpy(goal),
+                "label": torch.from_numpy(ix.label), "kind": torch.from_numpy(ix.kind)}
 
     def train_batch(self, rng: np.random.Generator) -> dict[str, torch.Tensor]:
         """A training batch: batch_size - n_demo offline rows, then n_demo demo rows."""
