@@ -4,22 +4,31 @@ For each of the five components, on the same data, net, optimiser and batch size
 
 - lightning: ``datamodule_for`` + ``build_component`` + the Trainer of ``lit-switch pretrain``
   (``pipelines.trainer.build_trainer``: checkpoint callback, MLFlowLogger into a temporary
-  SQLite store, logging every ``trainer.log_every_n_steps``; progress bar off), batches drawn
-  by the DataModule's sampler on the fly;
-- bare: a plain loop ``loss = module._shared_step(batch); zero_grad; backward; step`` over
-  batches drawn beforehand and held in memory (no sampling, logging or callbacks).
+  SQLite store, logging every ``trainer.log_every_n_steps``, the component's gradient clipping;
+  progress bar off), batches drawn by the DataModule's sampler on the fly, ``trainer.steps_per_call``
+  optimiser steps per Lightning training step (``components.chunking``);
+- bare: a plain loop ``loss = module._shared_step(batch); zero_grad; backward; [clip]; step``
+  over batches drawn beforehand and held in memory (no sampling, logging or callbacks): the
+  baseline of the target;
+- bare_sampled: the same loop drawing its batches from the DataModule's train loader a chunk at
+  a time, as the Lightning side does: ``ratio_vs_sampled`` is Lightning's own overhead, the
+  rest of the gap to ``bare`` is sampling on the fly.
 
-Both are timed over the same number of optimiser steps after ``--warmup`` steps, in
-alternating blocks of ``--block`` steps (the bare loop runs between two Lightning blocks, from
-a callback) so that both see the same machine load, by process CPU time
-(``time.process_time``) and by wall time. Also timed: the sampler alone
+Each side trains its own copy of the net from the same init on the same batch sequence (the
+DataModule's), so all stay in the same numerical regime (see ``bare_loops``).
+
+All are timed over the same number of optimiser steps after ``--warmup`` steps, in
+alternating blocks of ``--block`` steps (the bare loops run between two Lightning blocks, from
+a callback; warmup, block and steps are rounded up to whole chunks) so that all see the same
+machine load, by process CPU time (``time.process_time``) and by wall time. Also timed: the sampler alone
 (``dm.train_batch`` batches/s) against the rate Lightning consumes batches (target >= 10x),
 and the peak resident memory (``resource.getrusage``). Prints a table and, as the LAST line, one
 JSON object: name, value (Lightning samples/s, all components together), baseline (bare
 samples/s), ratio, target (0.9), per-component ratios, sampler ratios, peak_rss_mib, and the
 default preset's training time extrapolated from the measured Lightning rates.
 
-    .venv/bin/python bench/training_throughput.py [--steps 300] [--data data/default] [--threads 2]
+    .venv/bin/python bench/training_throughput.py [--steps 400] [--data data/default] [--threads 2] \
+        [trainer.steps_per_call=1]
 
 Data: ``--data`` (a generated folder, D4RL or Minari file; its subtask_local split), else
 ``data/default`` if present, else a synthetic buffer of the default data's size.
@@ -28,6 +37,7 @@ Data: ``--data`` (a generated folder, D4RL or Minari file; its subtask_local spl
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import resource
@@ -77,43 +87,45 @@ def load_data(path: str | None) -> tuple[list[Trajectory], str]:
 
 class PairedTimer(L.Callback):
     """Times the Lightning fit in blocks of ``block`` steps and runs, between blocks, ``block``
-    steps of the bare loop on its own copy of the net, timed apart: both sides see the same
-    machine load (other processes on a shared 2-core machine swing timings by 10x)."""
+    steps of each bare side (``sides``: name -> run(n steps)) on its own copy of the net, timed
+    apart: all sides see the same machine load (other processes on a shared 2-core machine
+    swing timings by 10x)."""
 
-    def __init__(self, bare_step, warmup: int, block: int) -> None:
-        self.bare_step = bare_step
+    def __init__(self, sides: dict, warmup: int, block: int) -> None:
+        self.sides = sides
         self.warmup, self.block = warmup, block
         self.mark: tuple[float, float] | None = None
-        self.lightning = [0.0, 0.0]  # cpu, wall
-        self.bare = [0.0, 0.0]
+        self.times = {k: [0.0, 0.0] for k in ("lightning", *sides)}  # cpu, wall
         self.steps = 0
 
     def _now(self) -> tuple[float, float]:
         return time.process_time(), time.perf_counter()
 
-    def _close_block(self) -> None:
+    def _add(self, side: str, since: tuple[float, float]) -> None:
         now = self._now()
-        self.lightning[0] += now[0] - self.mark[0]
-        self.lightning[1] += now[1] - self.mark[1]
-        self.steps += self.block
+        self.times[side][0] += now[0] - since[0]
+        self.times[side][1] += now[1] - since[1]
 
     def on_train_batch_start(self, trainer, *args) -> None:
         step = trainer.global_step
         if step < self.warmup or (step - self.warmup) % self.block:
             return
         if self.mark is not None:
-            self._close_block()
-        t0 = self._now()
-        for _ in range(self.block):
-            self.bare_step()
-        t1 = self._now()
-        self.bare[0] += t1[0] - t0[0]
-        self.bare[1] += t1[1] - t0[1]
+            self._add("lightning", self.mark)
+            self.steps += self.block
+        else:  # the warm-up steps, untimed: every side then trains on the same batches as Lightning
+            for run in self.sides.values():
+                run(self.warmup)
+        for side, run in self.sides.items():
+            t0 = self._now()
+            run(self.block)
+            self._add(side, t0)
         self.mark = self._now()
 
     def on_train_end(self, trainer, *args) -> None:
         if self.mark is not None and (trainer.global_step - self.warmup) % self.block == 0:
-            self._close_block()
+            self._add("lightning", self.mark)
+            self.steps += self.block
 
 
 def _optimizer(module: L.LightningModule) -> torch.optim.Optimizer:
@@ -125,30 +137,67 @@ def _optimizer(module: L.LightningModule) -> torch.optim.Optimizer:
     return opt
 
 
-def bare_loop(name: str, cfg, dm, n_batches: int = 50):
-    """One step of the bare PyTorch loop: same net class, init seed, optimiser and batch size;
-    batches drawn beforehand and held in memory."""
-    L.seed_everything(0, verbose=False)
-    model = build_component(name, cfg, dm)
-    model.train()
-    opt = _optimizer(model)
-    rng = np.random.default_rng(0)
-    batches = [dm.train_batch(rng) for _ in range(n_batches)]
+def _batch_stream(dm):
+    """The DataModule's own training batches, one by one, pass after pass (the Lightning side's sequence)."""
+    loader = dm.train_dataloader()
+    while True:
+        for item in loader:
+            yield from ([item] if isinstance(item, dict) else item)
+
+
+def bare_loops(name: str, cfg, dm, n_steps: int) -> dict:
+    """The bare PyTorch loop (same net class, init seed, optimiser, batch size and gradient
+    clipping) as run(n steps), twice, each on its own copy of the net fed the Lightning side's
+    batch sequence (so all three copies train alike: distance slows down 4x once its gradients
+    go denormal, earlier on a few batches cycled): ``bare`` on the ``n_steps`` batches drawn
+    beforehand and held in memory, ``bare_sampled`` drawing them from the DataModule's train
+    loader a chunk at a time, as the Lightning side does (what sampling on the fly costs)."""
+    clip = cfg[name].get("grad_clip", None)
+
+    def make_step():
+        L.seed_everything(0, verbose=False)
+        model = build_component(name, cfg, dm)
+        model.train()
+        opt = _optimizer(model)
+
+        def step(batch) -> None:
+            loss, _ = model._shared_step(batch, "train")
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            if clip:
+                torch.nn.utils.clip_grad_norm_(model.parameters(), float(clip))
+            opt.step()
+
+        return step
+
+    held = list(itertools.islice(_batch_stream(dm), n_steps))
+    fly = _batch_stream(dm)
+    step_held, step_fly = make_step(), make_step()
     i = [0]
 
-    def step() -> None:
-        loss, _ = model._shared_step(batches[i[0] % n_batches], "train")
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-        i[0] += 1
+    def bare(n: int) -> None:
+        for _ in range(n):
+            step_held(held[i[0] % len(held)])
+            i[0] += 1
 
-    return step
+    def bare_sampled(n: int) -> None:
+        for _ in range(n):
+            step_fly(next(fly))
+
+    return {"bare": bare, "bare_sampled": bare_sampled}
+
+
+def _whole(n: int, k: int) -> int:
+    return -(-n // k) * k
 
 
 def run_pair(name: str, cfg, dm, steps: int, warmup: int, block: int, store: Path) -> dict:
-    """The Lightning fit of ``name`` with the bare loop interleaved in blocks (PairedTimer)."""
-    timer = PairedTimer(bare_loop(name, cfg, dm), warmup, block)
+    """The Lightning fit of ``name`` with the bare loop interleaved in blocks (PairedTimer);
+    block boundaries on chunk boundaries (``dm.steps_per_call``)."""
+    k = dm.steps_per_call
+    warmup, block = _whole(warmup, k), _whole(block, k)
+    steps = _whole(steps, block)
+    timer = PairedTimer(bare_loops(name, cfg, dm, warmup + steps), warmup, block)
     L.seed_everything(0, verbose=False)
     model = build_component(name, cfg, dm)
     cfg[name].max_steps = warmup + steps
@@ -156,9 +205,10 @@ def run_pair(name: str, cfg, dm, steps: int, warmup: int, block: int, store: Pat
     trainer = build_trainer(cfg, name, store / "ckpt" / name, logger, [timer])
     trainer.fit(model, datamodule=dm)
     bs, n = dm.batch_size, timer.steps
-    (lc, lw), (bc, bw) = timer.lightning, timer.bare
+    (lc, lw), (bc, bw), (sc, _) = timer.times["lightning"], timer.times["bare"], timer.times["bare_sampled"]
     return {"steps": n, "batch_size": bs, "lightning_sps": bs * n / lc, "bare_sps": bs * n / bc,
-            "lightning_sps_wall": bs * n / lw, "bare_sps_wall": bs * n / bw, "steps_per_s": n / lc}
+            "bare_sampled_sps": bs * n / sc, "lightning_sps_wall": bs * n / lw, "bare_sps_wall": bs * n / bw,
+            "steps_per_s": n / lc, "steps_per_call": k}
 
 
 def run_sampler(dm, n: int) -> float:
@@ -173,7 +223,7 @@ def run_sampler(dm, n: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=200, help="timed optimiser steps per side")
+    ap.add_argument("--steps", type=int, default=400, help="timed optimiser steps per side")
     ap.add_argument("--warmup", type=int, default=20, help="untimed steps first")
     ap.add_argument("--block", type=int, default=20, help="steps per timed block (the sides alternate)")
     ap.add_argument("--data", default=None, help="dataset (default: data/default, else synthetic)")
@@ -202,7 +252,9 @@ def main() -> None:
             rows[name] = {"lightning_sps": round(r["lightning_sps"], 1), "bare_sps": round(r["bare_sps"], 1),
                           "ratio": round(r["lightning_sps"] / r["bare_sps"], 3),
                           "ratio_wall": round(r["lightning_sps_wall"] / r["bare_sps_wall"], 3),
-                          "batch_size": r["batch_size"], "steps": r["steps"],
+                          "bare_sampled_sps": round(r["bare_sampled_sps"], 1),
+                          "ratio_vs_sampled": round(r["lightning_sps"] / r["bare_sampled_sps"], 3),
+                          "batch_size": r["batch_size"], "steps": r["steps"], "steps_per_call": r["steps_per_call"],
                           "sampler_batches_s": round(sampler, 1),
                           "consumed_batches_s": round(r["steps_per_s"], 1),
                           "sampler_ratio": round(sampler / r["steps_per_s"], 1),
@@ -211,8 +263,9 @@ def main() -> None:
             total["n"] += n
             total["l"] += n / r["lightning_sps"]
             total["b"] += n / r["bare_sps"]
-            print(f"{name:10s} lightning {rows[name]['lightning_sps']:9.1f} samples/s  bare {rows[name]['bare_sps']:9.1f}"
-                  f"  ratio {rows[name]['ratio']:.3f} (wall {rows[name]['ratio_wall']:.3f})"
+            print(f"{name:10s} k={r['steps_per_call']:<3d} lightning {rows[name]['lightning_sps']:9.1f} samples/s  bare {rows[name]['bare_sps']:9.1f}"
+                  f"  ratio {rows[name]['ratio']:.3f} (wall {rows[name]['ratio_wall']:.3f};"
+                  f" vs bare+sampler {rows[name]['ratio_vs_sampled']:.3f})"
                   f"  sampler {sampler:8.1f} batches/s = {rows[name]['sampler_ratio']:.1f}x consumption", flush=True)
     value, baseline = total["n"] / total["l"], total["n"] / total["b"]
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -220,10 +273,12 @@ def main() -> None:
            "ratio": round(value / baseline, 3), "target": TARGET, "unit": "samples/s (CPU time)",
            "min_ratio": min(r["ratio"] for r in rows.values()),
            "ratios": {k: r["ratio"] for k, r in rows.items()},
+           "ratios_vs_sampled": {k: r["ratio_vs_sampled"] for k, r in rows.items()},
            "sampler_ratios": {k: r["sampler_ratio"] for k, r in rows.items()}, "sampler_target": SAMPLER_TARGET,
            "components": rows,
            "default_preset_train_min": round(sum(r["default_preset_min"] for r in rows.values()), 1),
            "peak_rss_mib": round(peak, 1), "threads": threads, "steps": args.steps,
+           "steps_per_call": int(cfg.trainer.steps_per_call),
            "data": source, "episodes": len(trajs)}
     print(json.dumps(out))
 

@@ -9,12 +9,13 @@ trainer:
   num_threads: 1              # torch.set_num_threads per process; 1 measured 10x faster than 2 on a busy 2-core machine
                               # (docs/training.md); 0 = torch's default (DDP divides the cores itself)
   log_every_n_steps: 50       # how often train/* metrics reach MLflow
-  steps_per_call: 10          # optimiser steps per Lightning training step (a chunk of batches, manual optimisation):
+  steps_per_call: 50          # optimiser steps per Lightning training step (a chunk of batches, manual optimisation):
                               # Lightning's per-batch bookkeeping is paid once per chunk; same batches, order and
                               # weights as 1 (tests/test_chunked_training.py). Reduced to a divisor of log_every_n_steps,
                               # checkpoint_every_n_steps, batches_per_epoch and an int val_check_interval, so all
-                              # counts stay in optimiser steps. 1 = one step per Lightning step. Chosen by
-                              # bench/training_throughput.py (docs/benchmarks.md)
+                              # counts stay in optimiser steps (default preset 50, smoke 5). 1 = one step per
+                              # Lightning step. 50 measured best of 1/10/25/50 (bench/training_throughput.py,
+                              # docs/benchmarks.md); 50 is the largest divisor of log_every_n_steps=50
   progress_bar: true          # Lightning's progress bar on the terminal
   checkpoint_every_n_steps: 500  # a resumable last.ckpt this often (under <mlruns>/checkpoints/)
   val_check_interval: null    # steps between validations; null = Lightning's default (each epoch)

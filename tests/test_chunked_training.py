@@ -191,7 +191,7 @@ def test_a_resume_with_another_chunk_size_is_refused(tmp_path):
 
 
 def test_steps_per_call_divides_every_cadence():
-    assert steps_per_call(load_config(["preset=default"]), "gcbc") == 10  # log 50, checkpoint 500, epoch 1000
+    assert steps_per_call(load_config(["preset=default"]), "gcbc") == 50  # log 50, checkpoint 500, epoch 1000
     assert steps_per_call(load_config(["preset=smoke"]), "gcbc") == 5     # log 5, checkpoint 10, epoch 10
     assert steps_per_call(load_config(["trainer.steps_per_call=25", "trainer.log_every_n_steps=0"]), "bc") == 25
     assert steps_per_call(load_config(["trainer.steps_per_call=25", "trainer.val_check_interval=30"]), "bc") == 5
