@@ -4,8 +4,8 @@
 SIGINT / SIGTERM handling) after patching, so that tests/test_robustness_signals.py can send a
 signal at a known point instead of after a guessed sleep:
 
-- every fit (pretrain, finetune) sleeps 0.05 s per step and touches MARKER at step 12: the
-  step-10 checkpoint is then complete on disk;
+- every fit (pretrain, finetune) sleeps 0.05 s per optimiser step and touches MARKER once past
+  step 12: the step-10 checkpoint is then complete on disk;
 - data generation records with conftest's ``fake_recorder`` (no MuJoCo) and, when it has
   written its first split into the ``.partial-*`` folder, touches MARKER and sleeps;
 - evaluation touches MARKER after the first agent's episodes and sleeps.
@@ -37,9 +37,15 @@ def mark_and_wait() -> None:
 
 
 class Slow(Callback):
+    """0.05 s per optimiser step; marks once past step 12 (a chunk of steps_per_call may jump over 12)."""
+
     def on_train_batch_end(self, trainer, *args) -> None:
-        time.sleep(0.05)
-        if trainer.global_step == 12:
+        if MARKER.exists():  # signalled any moment now: stay inside the fit, even on a busy machine
+            time.sleep(2.0)
+            return
+        time.sleep(0.05 * max(1, trainer.global_step - getattr(self, "last", 0)))
+        self.last = trainer.global_step
+        if trainer.global_step >= 12:
             MARKER.touch()
 
 
