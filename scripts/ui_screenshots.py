@@ -38,7 +38,7 @@ def comparison_url(url: str) -> str | None:
     exp = json.load(urllib.request.urlopen(f"{url}/api/2.0/mlflow/experiments/get-by-name?{q}", timeout=30))
     eid = exp["experiment"]["experiment_id"]
     runs = api(url, "runs/search", {"experiment_ids": [eid], "max_results": 200,
-                                    "filter": "tags.kind = 'finetune' and tags.demos = '1' and attributes.status = 'FINISHED'",
+                                    "filter": "tags.demos = '1' and tags.agents LIKE '%switch_%' and attributes.status = 'FINISHED'",
                                     "order_by": ["attributes.start_time DESC"]}).get("runs", [])
     newest: dict[str, str] = {}
     for r in runs:
@@ -78,12 +78,13 @@ def shoot(url: str, out: Path) -> list[Path]:
             page.wait_for_timeout(6000)
             tidy(page)
             full = "compare" in name
-            if full:  # the metrics table is below the (empty until chosen) plots: fold them away
-                try:
-                    page.get_by_text("Visualizations", exact=True).first.click(timeout=2000)
-                    page.wait_for_timeout(500)
-                except Exception:
-                    pass
+            if full:  # the metrics table is below the plots, run details and params: fold those away
+                for section in ("Visualizations", "Run details", "Parameters"):
+                    try:
+                        page.get_by_text(section, exact=True).first.click(timeout=2000)
+                        page.wait_for_timeout(500)
+                    except Exception:
+                        pass
             page.screenshot(path=str(out / name), full_page=full)
             made.append(out / name)
             print(f"wrote {out / name} ({link})")

@@ -46,6 +46,7 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     run = client(cfg).get_run(out["run_id"])             # the result lands in the fine-tuning run
     assert "gcbc.success_rate" in run.data.metrics and run.info.status == "FINISHED"
     assert run.data.tags["model.skills"] == "models:/lit-switch-skill_vae/2"
+    assert run.data.tags["kind"] == "finetune"           # the evaluation does not relabel its host run (UI filters)
     arts = {a.path for a in client(cfg).list_artifacts(out["run_id"], "evaluation")}
     assert {"evaluation/results.json", "evaluation/table.md", "evaluation/episodes.json"} <= arts
 

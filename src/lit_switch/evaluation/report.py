@@ -58,7 +58,7 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
     metrics = [Metric(f"{a}.{k}", float(m[k]), 0, 0) for a, m in result["agents"].items() for k in METRICS]
     try:
         c.log_batch(run_id, metrics=metrics, params=[Param(k, str(v)) for k, v in params.items()],
-                    tags=[RunTag(k, str(v)) for k, v in tags.items()] if not own else [])
+                    tags=[RunTag(k, str(v)) for k, v in tags.items() if k != "kind"] if not own else [])  # a fine-tuning run stays kind=finetune
         c.log_dict(run_id, {k: v for k, v in result.items() if k != "run_id"}, "evaluation/results.json")
         c.log_text(run_id, table, "evaluation/table.md")
         from lit_switch.pipelines.curves import log_success_chart
