@@ -23,3 +23,6 @@ bc:
   max_steps: 2000000           # as GCBC
 classifier:
   max_steps: 200000            # 200k steps (Table 7)
+# make paper PRESET=paper: every cell over 5 fine-tuning seeds (the spread across them is reported)
+paper:
+  seeds: [0, 1, 2, 3, 4]
