@@ -17,7 +17,8 @@ paper:
   unseen: [MW-BB-TB-SC, MW-SC-BB-K, SC-LS-K-MW]  # in no play demo: a canonical set play lacks, and two
                              # non-canonical orders (transitions play never shows) the expert performs
   sensitivity:
-    task: task2              # fixed before any result was seen (the paper's best Switch task)
+    tasks: [task2, task4]    # task2 fixed before any result was seen (the paper's best Switch task); task4 added
+                             # after task2 showed no success at any setting: there the sweep can show an edge
     alpha_scales: [0.25, 0.5, 1.0, 2.0, 4.0]  # alpha = scale x the calibrated mean error (switch.auto_scale)
     cls_thresholds: [0.1, 0.3, 0.5, 0.7, 0.9]
   lookup:

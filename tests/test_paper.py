@@ -20,7 +20,7 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
     cfg = load_config()
     jobs = plan(cfg)
     by = Counter(j.group for j in jobs)
-    assert by == {"main": 5, "frozen": 5, "table1": 6 + 3 + 9, "unseen": 3, "sensitivity": 11}
+    assert by == {"main": 5, "frozen": 5, "table1": 6 + 3 + 9, "unseen": 3, "sensitivity": 2 * 11}
     assert len({j.key("w") for j in jobs}) == len(jobs)
     t1 = [j for j in jobs if j.group == "table1"]
     assert not any(j.labels.get("dataset") == "subtask_local" and j.labels.get("demos") == 1 for j in t1)  # = main's fist
@@ -72,7 +72,7 @@ def test_best_switch_is_the_highest_mean_success():
 TINY = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.gcbc.max_steps=5",
         "finetune.bc.max_steps=5", "seeds=2", "evaluate.max_steps=12", "evaluate.workers=1",
         "paper.tasks=[task1]", "paper.table1.tasks=[task1]", "paper.table1.demos=[0,1]", "paper.unseen=[]",
-        "paper.sensitivity.task=task1", "paper.sensitivity.alpha_scales=[1.0]",
+        "paper.sensitivity.tasks=[task1]", "paper.sensitivity.alpha_scales=[1.0]",
         "paper.sensitivity.cls_thresholds=[0.5]", "paper.agents=[replay,nn,gcbc,fist,switch_cls,switch_vae]")
 
 

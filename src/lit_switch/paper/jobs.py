@@ -94,16 +94,18 @@ def unseen_jobs(p: DictConfig) -> list[Job]:
 
 
 def sensitivity_jobs(p: DictConfig) -> list[Job]:
-    """alpha = scale x calibrated for both VAE switches; the classifier's threshold; first seed."""
+    """alpha = scale x calibrated for both VAE switches; the classifier's threshold; first seed; per task."""
     sp, s = p.sensitivity, int(p.seeds[0])
-    base = (f"task={sp.task}", "demos=1", f"seed={s}")
-    name = _task_name(sp.task)
-    jobs = [Job("sensitivity", "evaluate", (*base, "agents=[switch_oldvae,switch_vae]", f"switch.auto_scale={x}"),
-                {"task": name, "param": "alpha_scale", "value": float(x)}) for x in sp.alpha_scales]
-    jobs.append(Job("sensitivity", "evaluate", (*base, "agents=[switch_oldvae,switch_vae]", "switch.alpha_mode=fixed"),
-                    {"task": name, "param": "alpha_scale", "value": "paper"}))
-    jobs += [Job("sensitivity", "evaluate", (*base, "agents=[switch_cls]", f"switch.cls_threshold={x}"),
-                 {"task": name, "param": "cls_threshold", "value": float(x)}) for x in sp.cls_thresholds]
+    jobs = []
+    for task in sp.tasks:
+        base = (f"task={task}", "demos=1", f"seed={s}")
+        name = _task_name(task)
+        jobs += [Job("sensitivity", "evaluate", (*base, "agents=[switch_oldvae,switch_vae]", f"switch.auto_scale={x}"),
+                     {"task": name, "param": "alpha_scale", "value": float(x)}) for x in sp.alpha_scales]
+        jobs.append(Job("sensitivity", "evaluate", (*base, "agents=[switch_oldvae,switch_vae]", "switch.alpha_mode=fixed"),
+                        {"task": name, "param": "alpha_scale", "value": "paper"}))
+        jobs += [Job("sensitivity", "evaluate", (*base, "agents=[switch_cls]", f"switch.cls_threshold={x}"),
+                     {"task": name, "param": "cls_threshold", "value": float(x)}) for x in sp.cls_thresholds]
     return jobs
 
 

@@ -73,10 +73,10 @@ def agents_table(records, grp: str, tasks: list[str], agents: list[str]) -> list
     return rows + ["", f"Runs: {_runs(used)}."]
 
 
-def sensitivity_table(records) -> list[str]:
+def sensitivity_table(records, task: str) -> list[str]:
     out = []
     for param, agents in (("alpha_scale", ["switch_oldvae", "switch_vae"]), ("cls_threshold", ["switch_cls"])):
-        rs = [r for r in group(records, "sensitivity") if r.job.labels["param"] == param]
+        rs = [r for r in group(records, "sensitivity", task=task) if r.job.labels["param"] == param]
         if not rs:
             continue
         label = "alpha / calibrated" if param == "alpha_scale" else "classifier threshold"

@@ -50,7 +50,7 @@ def _check(cfg: DictConfig) -> None:
     p = cfg.paper
     check_agents(p.agents)
     check_agents(p.frozen_agents)
-    for t in [*p.tasks, *p.unseen, p.sensitivity.task]:
+    for t in [*p.tasks, *p.unseen, *p.sensitivity.tasks]:
         R.task_names([t])  # an unknown task fails here, before anything runs
     if not p.seeds:
         raise UserError("paper.seeds is empty: give at least one fine-tuning seed, e.g. paper.seeds=[0]")
@@ -137,10 +137,12 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
     L += ["## Unseen orders (not in the paper)", "",
           "Sequences in no play demo, each fine-tuned on one demo the scripted expert recorded "
           "(`targets-cache/`).", "", *R.agents_table(records, "unseen", R.task_names(p.unseen), list(p.agents)), ""]
-    L += [f"## Threshold sensitivity on {R.task_names([p.sensitivity.task])[0]} (not in the paper)", "",
+    L += ["## Threshold sensitivity (not in the paper)", "",
           "alpha = scale x the calibrated value (`switch.auto_scale`); `paper` = the paper's fixed alphas "
           f"({cfg.switch.alpha_vae:g} VAE, {cfg.switch.alpha_oldvae:g} OldVAE). CLS: skills when f(s, g) >= threshold.",
-          "", *R.sensitivity_table(records)]
+          ""]
+    for t in R.task_names(p.sensitivity.tasks):
+        L += [f"### {t}", "", *R.sensitivity_table(records, t)]
     lk = [r for r in records if r.job.group == "lookup"]
     if lk:
         agents = list(dict.fromkeys(a for r in lk for a in r.result["agents"]))
