@@ -79,10 +79,13 @@ def sensitivity_table(records, task: str) -> list[str]:
         rs = [r for r in group(records, "sensitivity", task=task) if r.job.labels["param"] == param]
         if not rs:
             continue
-        label = "alpha / calibrated" if param == "alpha_scale" else "classifier threshold"
-        out += [f"| {label} | " + " | ".join(f"{ref.LABELS[a]}" + (" alpha" if param == "alpha_scale" else "")
-                                             + f" | {ref.LABELS[a]}" for a in agents) + " |",
-                "|---" * (2 * len(agents) + 1) + "|"]
+        if param == "alpha_scale":
+            head = "| alpha / calibrated | " + " | ".join(f"{ref.LABELS[a]} alpha | {ref.LABELS[a]}" for a in agents)
+            ncol = 2 * len(agents) + 1
+        else:
+            head = "| classifier threshold | " + " | ".join(ref.LABELS[a] for a in agents)
+            ncol = len(agents) + 1
+        out += [head + " |", "|---" * ncol + "|"]
         for r in rs:
             vals = []
             for a in agents:
