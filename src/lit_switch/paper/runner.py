@@ -89,9 +89,10 @@ def run_job(base: list[str], job: Job, world: str) -> Record:
     if job.kind == "pretrain":
         from lit_switch.pipelines.pretrain import pretrain
 
-        t0 = time.perf_counter()
         out = pretrain(cfg)  # resume=true: a registered component is skipped
-        return Record(job, None, None, None, round(time.perf_counter() - t0, 1), all(r["skipped"] for r in out))
+        c = client(cfg)  # the fits' own times, also when skipped now (time/fit_s of each run)
+        fit = sum(c.get_run(r["run_id"]).data.metrics.get("time/fit_s", 0.0) for r in out)
+        return Record(job, out[0]["run_id"], None, None, round(fit, 1), all(r["skipped"] for r in out))
     key = job.key(world)
     run = find_run(cfg, key)
     if run is not None:
