@@ -93,7 +93,8 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
         f"{os.cpu_count()} CPU cores ({platform.machine()}).",
         f"- Jobs: {len(records)} ({len(ran)} run now, {len(records) - len(ran)} reused from earlier runs); "
         f"this invocation {wall_s / 60:.1f} min; the jobs' own wall times add up to {compute / 60:.1f} min "
-        "(pretraining on the subtask-local data, done before, not included).",
+        "(pretraining on the subtask-local data, done before, not included). A whole `make paper` on a fresh "
+        "clone, and what dominates it: [benchmarks.md](benchmarks.md#make-paper-on-the-default-preset).",
         f"- Protocol: one target demo per task (the first of the generated `targets-<task>` split); "
         f"{cfg.seeds} seeded evaluation episodes per agent from the evaluation seed stream (the paper's \"20 seeds\"), "
         f"fine-tuning seed(s) {seeds}"
