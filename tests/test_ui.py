@@ -51,3 +51,15 @@ def test_the_ui_serves_runs_metrics_and_registered_models(pretrained, mlflow_sto
     finally:
         stop(proc)
     assert proc.poll() is not None
+
+
+def test_lit_switch_ui_execs_the_one_server_command_over_the_store(mlflow_store, monkeypatch):
+    from lit_switch.cli import main
+    from lit_switch.registry import ui
+
+    seen = []
+    monkeypatch.setattr(ui.os, "execv", lambda path, argv: seen.append(argv))
+    assert main(["ui", "--port", "5123"]) == 0
+    (argv,) = seen
+    assert argv == server_command(mlflow_store, 5123)
+    assert "127.0.0.1" in argv and f"sqlite:///{mlflow_store.resolve() / 'mlflow.db'}" in argv

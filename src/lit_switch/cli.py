@@ -134,16 +134,10 @@ def _run(args) -> int:
         return 0
     if args.cmd == "ui":
         from lit_switch.config import load_config
-        from lit_switch.registry.store import _sqlite_path, ensure_store, tracking_uri
-        from lit_switch.registry.ui import server_command
+        from lit_switch.registry.ui import serve
 
-        cfg = load_config()
-        db = _sqlite_path(ensure_store(cfg))
-        if db is None:
-            raise UserError(f"MLFLOW_TRACKING_URI points at a server ({tracking_uri(cfg).split('@')[-1]}): open that server's own UI")
-        store = db.parent
-        print(f"MLflow UI on http://127.0.0.1:{args.port} over {store} (Ctrl-C stops it)", file=sys.stderr)
-        os.execv(server_command(store, args.port)[0], server_command(store, args.port))
+        serve(load_config(), args.port)  # replaces this process; returns only where execv is stubbed (tests)
+        return 0
     if args.cmd == "paper":
         from lit_switch.pipelines.paper import paper
 

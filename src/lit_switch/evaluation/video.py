@@ -10,6 +10,7 @@ MuJoCo renders with ``MUJOCO_GL=osmesa`` on a CPU (Debian's ``libosmesa6``; set 
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -20,14 +21,20 @@ CAMERA = {"distance": 2.2, "azimuth": 70.0, "elevation": -35.0, "lookat": (-0.2,
 FPS = 12  # the env acts at 12.5 Hz (frame_skip 40 x 2 ms)
 
 
+@functools.cache
+def _kitchen_model():
+    """FrankaKitchen-v1's MjModel, built once per process (the env stays alive: it owns the model)."""
+    from lit_switch.kitchen.env import make_env
+
+    env = make_env(["microwave"])
+    return env, env.unwrapped.model
+
+
 def _renderer(width: int, height: int):
     try:
         import mujoco
 
-        from lit_switch.kitchen.env import make_env
-
-        env = make_env(["microwave"])
-        model = env.unwrapped.model
+        _, model = _kitchen_model()
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as e:  # no GL backend: say which library to install
         raise UserError(f"cannot render offscreen ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}): "
@@ -35,7 +42,7 @@ def _renderer(width: int, height: int):
     cam = mujoco.MjvCamera()
     cam.distance, cam.azimuth, cam.elevation = CAMERA["distance"], CAMERA["azimuth"], CAMERA["elevation"]
     cam.lookat[:] = CAMERA["lookat"]
-    return env, model, mujoco.MjData(model), renderer, cam
+    return model, mujoco.MjData(model), renderer, cam
 
 
 def caption(step: int, done: list[str], policy: str) -> str:
@@ -47,7 +54,7 @@ def render_frames(positions: np.ndarray, episode: dict, width: int = 320, height
     import mujoco
     from PIL import Image, ImageDraw
 
-    env, model, data, renderer, cam = _renderer(width, height)
+    model, data, renderer, cam = _renderer(width, height)
     if positions.shape[1] != model.nq:
         raise UserError(f"video needs the positions view ({model.nq} values per state), got {positions.shape[1]}")
     policy = episode["trace"]["policy"]
@@ -66,7 +73,6 @@ def render_frames(positions: np.ndarray, episode: dict, width: int = 320, height
             frames.append(np.asarray(img))
     finally:
         renderer.close()
-        env.close()
     return np.stack(frames)
 
 

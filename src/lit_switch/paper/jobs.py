@@ -109,9 +109,14 @@ def sensitivity_jobs(p: DictConfig) -> list[Job]:
     return jobs
 
 
+def other_metric(metric: str) -> str:
+    """The look-up the comparison runs beside the configured one."""
+    return "learned" if str(metric) == "euclidean" else "euclidean"
+
+
 def lookup_jobs(p: DictConfig, cfg: DictConfig, best_switch: str) -> list[Job]:
     """The other retrieval metric for gcbc, fist and the best Switch variant, every task, first seed."""
-    other = "learned" if str(cfg.retrieval.metric) == "euclidean" else "euclidean"
+    other = other_metric(cfg.retrieval.metric)
     agents = [*p.lookup.agents, best_switch]
     s = int(p.seeds[0])
     return [Job("lookup", "evaluate", (f"task={t}", "demos=1", f"seed={s}", f"retrieval.metric={other}",

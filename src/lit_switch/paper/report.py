@@ -12,6 +12,7 @@ from collections import defaultdict
 from lit_switch.kitchen.tasks import resolve_task
 from lit_switch.paper import reference as ref
 from lit_switch.paper.cells import cell, paper_text
+from lit_switch.paper.jobs import other_metric
 from lit_switch.paper.zones import skill_shares
 
 
@@ -100,7 +101,7 @@ def sensitivity_table(records, task: str) -> list[str]:
 
 
 def lookup_table(records, tasks: list[str], agents: list[str], base_metric: str) -> list[str]:
-    other = "learned" if base_metric == "euclidean" else "euclidean"
+    other = other_metric(base_metric)
     rows = ["| task | " + " | ".join(f"{ref.LABELS[a]} {m}" for a in agents for m in (base_metric, other)) + " |",
             "|---" * (2 * len(agents) + 1) + "|"]
     used = []

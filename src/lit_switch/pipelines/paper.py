@@ -76,7 +76,7 @@ def figures(cfg: DictConfig, records, out: Path) -> list[Path]:
     return made
 
 
-def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[Path], out: Path) -> str:
+def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[Path]) -> str:
     p = cfg.paper
     tasks = R.task_names(p.tasks)
     t23, t45 = [t for t in tasks if t in ("task1", "task2", "task3")], [t for t in tasks if t in ("task4", "task5")]
@@ -178,7 +178,7 @@ def paper(overrides: list[str]) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     figs = figures(cfg, records, out)
     command = "lit-switch paper " + " ".join(base) if base else "make paper"
-    text = document(cfg, records, command, time.perf_counter() - t0, figs, out)
+    text = document(cfg, records, command, time.perf_counter() - t0, figs)
     tmp = out / "results.md.tmp"
     tmp.write_text(text)
     tmp.replace(out / "results.md")

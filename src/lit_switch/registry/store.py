@@ -55,19 +55,24 @@ def _sqlite_path(uri: str) -> Path | None:
     return Path(uri[len(SQLITE_PREFIX):]) if uri.startswith(SQLITE_PREFIX) else None
 
 
+def sqlite_db(cfg: DictConfig) -> Path | None:
+    """The SQLite file of the tracking store, None for a tracking server."""
+    return _sqlite_path(tracking_uri(cfg))
+
+
 def local_dir(cfg: DictConfig) -> Path:
     """The folder beside a SQLite store (artifacts, checkpoints), else ``mlruns_dir``.
 
     A test pointing ``MLFLOW_TRACKING_URI`` at ``sqlite:///<tmp>/mlflow.db`` thus keeps its
     artifacts and checkpoints in ``<tmp>`` too.
     """
-    db = _sqlite_path(tracking_uri(cfg))
+    db = sqlite_db(cfg)
     return db.parent.resolve() if db is not None else mlruns_dir(cfg)
 
 
 def artifact_location(cfg: DictConfig, experiment: str) -> str | None:
     """Artifact root of a new experiment: ``<store>/<experiment>`` beside a SQLite DB; None lets a server decide."""
-    if _sqlite_path(tracking_uri(cfg)) is None:
+    if sqlite_db(cfg) is None:
         return None
     return (local_dir(cfg) / experiment).as_uri()
 

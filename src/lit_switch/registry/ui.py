@@ -67,3 +67,17 @@ def stop(proc: subprocess.Popen) -> None:
         pass
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
+
+
+def serve(cfg, port: int) -> None:
+    """Replace this process with the UI over ``cfg``'s SQLite store (``lit-switch ui``; Ctrl-C stops it)."""
+    from lit_switch.errors import UserError
+    from lit_switch.registry.store import ensure_store, sqlite_db, tracking_uri
+
+    ensure_store(cfg)
+    db = sqlite_db(cfg)
+    if db is None:
+        raise UserError(f"MLFLOW_TRACKING_URI points at a server ({tracking_uri(cfg).split('@')[-1]}): open that server's own UI")
+    cmd = server_command(db.parent, port)
+    print(f"MLflow UI on http://127.0.0.1:{port} over {db.parent} (Ctrl-C stops it)", file=sys.stderr)
+    os.execv(cmd[0], cmd)
