@@ -89,7 +89,9 @@ def smoke_cfg() -> Callable[..., DictConfig]:
     from lit_switch.config import load_config
 
     def make(*overrides: str) -> DictConfig:
-        return load_config(["preset=smoke", "trainer.progress_bar=false", *overrides])
+        # workers=1: components one after another in the test process (tests/test_parallel_fit.py
+        # checks that the side-by-side fit gives the same weights)
+        return load_config(["preset=smoke", "trainer.progress_bar=false", "workers=1", *overrides])
 
     return make
 

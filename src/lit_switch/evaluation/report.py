@@ -18,8 +18,10 @@ METRICS = ("success_rate", "mean_reward", "ordered_success_rate", "mean_length",
 
 def format_table(result: dict) -> str:
     """Markdown table of ``result["agents"]``."""
-    head = (f"task {result['task']} ({', '.join(result['tasks'])}), {result['seeds']} seeded episodes per agent, "
-            f"arm_std {result['arm_std']}, retrieval {result['retrieval']}")
+    start = ("from the demo's first state" if result.get("start") == "demo" else "from perturbed resets")
+    head = (f"task {result['task']} ({', '.join(result['tasks'])}), {result['seeds']} seeded episodes per agent "
+            f"({result.get('stream', 'evaluation')} stream) {start}, arm noise {result['arm_std']}, "
+            f"retrieval {result['retrieval']}")
     rows = ["| agent | success [95% CI] | reward 0-4 [95% CI] | ordered | length | skill share |",
             "|---|---|---|---|---|---|"]
     for name, m in result["agents"].items():
@@ -51,6 +53,7 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
         run_id = c.create_run(exp, run_name=name, tags=tags).info.run_id
     params = {"eval.seeds": result["seeds"], "eval.task": result["task"], "eval.retrieval": result["retrieval"],
               "eval.arm_std": result["arm_std"], "eval.finetune_skills": result["finetune_skills"],
+              "eval.start": result.get("start", "reset"), "eval.stream": result.get("stream", "evaluation"),
               "eval.replan_every": cfg.fist.replan_every, "eval.sample_z": cfg.fist.sample_z,
               "eval.cls_threshold": cfg.switch.cls_threshold, "eval.alpha_mode": cfg.switch.alpha_mode}
     for k, v in result.get("alpha", {}).items():
@@ -61,7 +64,7 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
                     tags=[RunTag(k, str(v)) for k, v in tags.items() if k != "kind"] if not own else [])  # a fine-tuning run stays kind=finetune
         c.log_dict(run_id, {k: v for k, v in result.items() if k != "run_id"}, "evaluation/results.json")
         c.log_text(run_id, table, "evaluation/table.md")
-        from lit_switch.pipelines.curves import log_success_chart
+        from lit_switch.evaluation.charts import log_success_chart
 
         log_success_chart(c, run_id, result)
         if cfg.evaluate.traces:

@@ -33,8 +33,8 @@ from lit_switch.data.datamodule import FlatBuffer
 from lit_switch.data.targets import demo_fingerprint, target_demos
 from lit_switch.errors import UserError
 from lit_switch.evaluation.assemble import aliases, check_view, source_alias
+from lit_switch.evaluation.charts import log_curves
 from lit_switch.kitchen.tasks import resolve_task
-from lit_switch.pipelines.curves import log_curves
 from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
 from lit_switch.registry.aliases import finetuned_alias
 from lit_switch.registry.load import load_component

@@ -22,8 +22,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.config import to_container
 from lit_switch.errors import UserError
+from lit_switch.evaluation.charts import log_curves
 from lit_switch.kitchen.tasks import TARGET_TASKS
-from lit_switch.pipelines.curves import log_curves
 from lit_switch.pipelines.trainer import (
     LAST_CKPT,
     RegisterOnFitEnd,
@@ -189,7 +189,14 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
 
 
 def pretrain(cfg: DictConfig) -> list[dict]:
-    """Train ``cfg.components`` on ``cfg.dataset`` and register each; return one dict per component."""
+    """Train ``cfg.components`` on ``cfg.dataset`` and register each; return one dict per component.
+
+    With ``workers`` > 1 (0 = all cores) and more than one component, the components are fitted
+    side by side in that many processes (``pipelines.parallel_fit``): the same fits, seeds and
+    weights as one after another, in less wall time.
+    """
+    from lit_switch.pipelines.parallel_fit import fit_groups, plan_groups, run_groups
+
     names = check(cfg)
     # the preset's and dataset's own alias: a smoke or ideal run never moves @pretrained
     cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
@@ -198,7 +205,12 @@ def pretrain(cfg: DictConfig) -> list[dict]:
     if not trajs:
         raise UserError(f"dataset {data_tags['dataset_path']} has no {cfg.dataset} episodes: regenerate it (lit-switch data generate)")
     ensure_store(cfg)
-    results = [train_one(cfg, name, trajs, data_tags) for name in names]
+    groups = plan_groups(cfg, names)
+    if len(groups) > 1:
+        by_name = run_groups(cfg, groups)
+        results = [by_name[n] for n in names]
+    else:
+        results = fit_groups(cfg, names, trajs, data_tags)
     if global_rank(cfg) == 0:
         print(json.dumps(results))
     return results

@@ -1,0 +1,145 @@
+"""Fitting independent components side by side: one process per group, ``workers`` groups.
+
+The five components share nothing while they train (each reads the same offline data and
+writes its own MLflow run and version), so ``lit-switch pretrain`` splits them over ``workers``
+processes (0 = all cores), longest first onto the least loaded process (``COST_MS`` x steps):
+on 2 cores the skill VAE fits on one while the other four fit on the other. Each fit seeds
+itself (``train_one`` calls ``seed_everything(cfg.seed)``) and runs on ``trainer.num_threads``
+threads, so the weights are those of the sequential run (tests/test_parallel_fit.py).
+
+A failed fit in one process stops the others (SIGTERM: their runs are marked FAILED and keep
+their checkpoints, so ``resume=true`` continues them); Ctrl-C or SIGTERM to the parent is
+passed on the same way.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+
+from omegaconf import DictConfig, OmegaConf
+
+from lit_switch.errors import UserError
+
+# ms per optimiser step on one CPU thread, default batch sizes (docs/training.md): the plan's weights
+COST_MS = {"skill_vae": 48.0, "distance": 23.0, "gcbc": 8.0, "bc": 9.0, "classifier": 9.0}
+
+
+def worker_count(cfg: DictConfig) -> int:
+    n = int(cfg.workers)
+    return n if n > 0 else (os.cpu_count() or 1)
+
+
+def plan_groups(cfg: DictConfig, names: list[str]) -> list[list[str]]:
+    """Components per process (each group in the order of ``names``); one group = sequential.
+
+    Sequential under DDP (``trainer.devices`` > 1 or several nodes: Lightning launches the
+    processes itself), with ``workers=1``, or for a single component.
+    """
+    w = min(worker_count(cfg), len(names))
+    ddp = int(cfg.trainer.devices) > 1 or int(cfg.trainer.num_nodes) > 1 or "ddp" in str(cfg.trainer.strategy)
+    if w <= 1 or ddp:
+        return [list(names)]
+    cost = {n: COST_MS.get(n, 10.0) * int(cfg[n].max_steps) for n in names}
+    loads, groups = [0.0] * w, [[] for _ in range(w)]
+    for n in sorted(names, key=lambda n: -cost[n]):
+        i = loads.index(min(loads))
+        groups[i].append(n)
+        loads[i] += cost[n]
+    order = {n: i for i, n in enumerate(names)}
+    return [sorted(g, key=order.get) for g in groups if g]
+
+
+def fit_groups(cfg: DictConfig, names: list[str], trajs: list, data_tags: dict) -> list[dict]:
+    """Fit ``names`` one after another in this process."""
+    return list(fit_groups_iter(cfg, names, trajs, data_tags))
+
+
+def _child(cfg_yaml: str, names: list[str], conn) -> None:
+    """One process: load the data, fit its components, report each result (or the error) on ``conn``."""
+    from lit_switch.pipelines.pretrain import load_dataset
+    from lit_switch.pipelines.trainer import set_threads
+    from lit_switch.signals import unwinding
+    from lit_switch.terminal import configure, verbose
+
+    configure(verbose())
+    with unwinding():
+        try:
+            cfg = OmegaConf.create(cfg_yaml)
+            set_threads(cfg)
+            trajs, data_tags = load_dataset(cfg)
+            for res in fit_groups_iter(cfg, names, trajs, data_tags):
+                conn.send(("done", res))
+        except UserError as e:
+            conn.send(("user_error", str(e)))
+        except (KeyboardInterrupt, SystemExit):
+            conn.send(("interrupted", ""))
+        except BaseException as e:  # noqa: BLE001 - reported to the parent, which raises it
+            conn.send(("error", f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"))
+        finally:
+            conn.close()
+
+
+def fit_groups_iter(cfg: DictConfig, names: list[str], trajs: list, data_tags: dict):
+    """train_one's result of each of ``names``, as each fit ends."""
+    from lit_switch.pipelines.pretrain import train_one
+
+    for n in names:
+        yield train_one(cfg, n, trajs, data_tags)
+
+
+def run_groups(cfg: DictConfig, groups: list[list[str]]) -> dict[str, dict]:
+    """Fit every group in its own process; {component: train_one's result}."""
+    ctx = mp.get_context("forkserver")
+    cfg_yaml = OmegaConf.to_yaml(OmegaConf.merge(cfg, {"trainer": {"progress_bar": False}}))
+    procs, conns = [], []
+    print(f"pretraining in {len(groups)} processes: " + " | ".join(", ".join(g) for g in groups))
+    for g in groups:
+        parent, child = ctx.Pipe(duplex=False)
+        p = ctx.Process(target=_child, args=(cfg_yaml, g, child), daemon=False)
+        p.start()
+        child.close()
+        procs.append(p)
+        conns.append(parent)
+    results: dict[str, dict] = {}
+    failure: tuple[str, str] | None = None
+    try:
+        pending = list(conns)
+        while pending:
+            for c in mp.connection.wait(pending):
+                try:
+                    kind, payload = c.recv()
+                except EOFError:
+                    pending.remove(c)
+                    continue
+                if kind == "done":
+                    results[payload["component"]] = payload
+                elif failure is None:
+                    failure = (kind, payload)
+                    _stop(procs)
+        for p in procs:
+            p.join()
+    except BaseException:
+        _stop(procs)
+        for p in procs:
+            p.join(timeout=60)
+        raise
+    if failure is not None:
+        kind, msg = failure
+        if kind == "user_error":
+            raise UserError(msg)
+        if kind == "interrupted":
+            raise KeyboardInterrupt
+        raise RuntimeError(f"a pretraining process failed: {msg}")
+    missing = [n for g in groups for n in g if n not in results]
+    if missing:
+        raise RuntimeError(f"pretraining processes ended without fitting {', '.join(missing)} (exit codes "
+                           f"{[p.exitcode for p in procs]}): rerun with resume=true")
+    return results
+
+
+def _stop(procs) -> None:
+    for p in procs:
+        if p.is_alive():
+            os.kill(p.pid, signal.SIGTERM)
