@@ -6,7 +6,17 @@ data:
     sets: 24             # distinct 4-subtask sets covered (the original data has 24); the 5 targets always among them
     max_steps: 320       # recorded steps per demo (post-reward window of the last subtask); stored demos are cut after it
     chains: []           # extra 4-subtask sets that must be in play, e.g. ['MW-K-TB-LS'] or ['microwave,kettle,top burner,light switch']; the rest of `sets` is drawn from the seed
+    noise: 0.05          # std of the expert's AR(1) arm action noise while recording play (kitchen/expert/style.py)
+    labels: executed     # executed: the action sent to the env | intended: the expert's action before the noise (DART)
   targets:
     demos: 10            # held-out demos per target task (separate seed stream); one-shot uses the first
+    noise: 0.05          # the target demos' action noise (the demonstration a user would record)
+    labels: executed     # the target demos' actions: what the env executed (replay reproduces the demo from its start)
+  expert:
+    grasp: visible       # visible: the gripper closes on arrival at the handle, a function of the state | timer: the
+                         # earlier expert (closes after a standstill, counted in steps; a Markov policy stalls there)
+  crop:
+    windows: fitted      # fitted: subtask-local windows from the expert's phase log (data/crop.py) | table6: the paper's
+    coverage: 0.99       # fitted windows hold the approach-to-release of this share of the play demos
   state_view: positions  # positions: 30 = robot qpos (9) + object qpos (21), the original state without its goal block
                          # full: the 59-d FrankaKitchen-v1 observation (velocities included)

@@ -47,6 +47,10 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=1000, help="first episode seed")
     ev.add_argument("--arm-std", type=float, default=None,
                     help="std (rad) of the reset's arm-joint noise; default kitchen.reset.arm_std of configs/kitchen.yaml")
+    ev.add_argument("--noise", type=float, default=None,
+                    help="std of the expert's arm action noise; default data.play.noise of configs/data.yaml")
+    ev.add_argument("--grasp", choices=("visible", "timer"), default=None,
+                    help="when the gripper closes (kitchen/expert/style.py); default data.expert.grasp")
     ev.add_argument("--json", action="store_true")
 
     pre = sub.add_parser("pretrain", help="train and register the components: key=value overrides")
@@ -62,6 +66,10 @@ def _parser() -> argparse.ArgumentParser:
 
     ui = sub.add_parser("ui", help="the MLflow UI over the project's store on http://127.0.0.1:PORT (Ctrl-C stops it)")
     ui.add_argument("--port", type=int, default=5000)
+
+    pr = sub.add_parser("probe", help="closed-loop probe: each subtask from the demo's own state, per agent: task=task1 trials=10")
+    pr.add_argument("overrides", nargs="*")
+    pr.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
     pa = sub.add_parser("paper", help="the paper's tables and figures from our runs -> docs/results.md (reuses finished jobs)")
     pa.add_argument("overrides", nargs="*")
@@ -101,15 +109,15 @@ def _run(args) -> int:
         stats(args.path, as_json=args.json)
         return 0
     if args.cmd == "expert" and args.action == "eval":
+        from lit_switch.config import load_config
         from lit_switch.pipelines.expert_eval import expert_eval
 
-        arm_std = args.arm_std
-        if arm_std is None:
-            from lit_switch.config import load_config
-
-            arm_std = float(load_config().kitchen.reset.arm_std)
+        cfg = load_config()
+        arm_std = float(cfg.kitchen.reset.arm_std) if args.arm_std is None else args.arm_std
+        noise = float(cfg.data.play.noise) if args.noise is None else args.noise
+        grasp = str(cfg.data.expert.grasp) if args.grasp is None else args.grasp
         expert_eval(episodes=args.episodes, chains=args.chains, workers=args.workers,
-                    seed=args.seed, as_json=args.json, arm_std=arm_std)
+                    seed=args.seed, as_json=args.json, arm_std=arm_std, noise=noise, grasp=grasp)
         return 0
     if args.cmd == "pretrain":
         from lit_switch.config import load_config
@@ -131,6 +139,12 @@ def _run(args) -> int:
         from lit_switch.pipelines.evaluate import evaluate
 
         evaluate(load_config(args.overrides), as_json=args.json)
+        return 0
+    if args.cmd == "probe":
+        from lit_switch.config import load_config
+        from lit_switch.pipelines.probe import probe
+
+        probe(load_config(args.overrides), as_json=args.json)
         return 0
     if args.cmd == "ui":
         from lit_switch.config import load_config

@@ -30,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_switch.data.crop import play_end, subtask_local
+from lit_switch.data.crop import WINDOW_MODES, fit_windows, play_end, subtask_local
 from lit_switch.data.minari_io import dataset_id, write_minari
 from lit_switch.data.store import FORMAT, MANIFEST, fingerprint, read_manifest, save_cache
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.kitchen.reset import DEFAULT_ARM_STD
-from lit_switch.kitchen.tasks import TARGET_TASKS, canonical_chains, parse_sequence
+from lit_switch.kitchen.tasks import CROP_WINDOWS, TARGET_TASKS, canonical_chains, parse_sequence
 
 PLAY_STREAM, TARGET_STREAM = 0, 1
 MAX_ATTEMPTS = 10_000  # attempts per group fit below 10^4 (episode_seed layout)
@@ -95,9 +95,24 @@ class Group:
     count: int
 
 
+SIM_STATE_SPLITS = ("targets",)  # the demos agents imitate keep their MuJoCo states (probe, demo-centred starts)
+
+
 def record_to_trajectory(rec, split: str) -> Trajectory:
-    """An expert EpisodeRecord -> a Trajectory cut at ``play_end`` (docs/data.md)."""
+    """An expert EpisodeRecord -> a Trajectory cut at ``play_end`` (docs/data.md).
+
+    Target demos keep the recorded MuJoCo state of every step (``Trajectory.sim_state``: the
+    probe and the demo-centred evaluation start from it); play demos do not (about 0.2 MB a
+    demo that no learner reads). Every demo keeps the expert's phase steps in
+    ``meta["phases"]`` (subtask -> plan / approach / contact / end), which the fitted crop
+    windows are derived from (``data.crop``).
+    """
     T = len(rec.actions)
+    meta = {"seed": int(rec.seed), "split": split, "recorded_steps": T}
+    phases = (getattr(rec, "info", None) or {}).get("phases")
+    if phases:
+        meta["phases"] = {k: {p: int(v) for p, v in ph.items()} for k, ph in phases.items()}
+    sim = getattr(rec, "sim_state", None)
     tr = Trajectory(
         observations=np.asarray(rec.observations, dtype=np.float32),
         actions=np.asarray(rec.actions, dtype=np.float32),
@@ -105,9 +120,16 @@ def record_to_trajectory(rec, split: str) -> Trajectory:
         completions=np.asarray(rec.completions, dtype=bool),
         object_state=np.asarray(rec.object_state, dtype=np.float32),
         tasks=tuple(rec.tasks),
-        meta={"seed": int(rec.seed), "split": split, "recorded_steps": T},
+        meta=meta,
+        sim_state=np.asarray(sim, dtype=np.float64) if sim is not None and split in SIM_STATE_SPLITS else None,
     )
     return tr.slice(0, play_end(tr))
+
+
+def _style(d: dict):
+    from lit_switch.kitchen.expert.style import Style
+
+    return Style(**d)
 
 
 def _default_recorder():
@@ -119,13 +141,16 @@ def _default_recorder():
 def _attempt(job):
     """Worker: record one episode; a Trajectory if every listed subtask completed, else None.
 
-    ``job`` = (recorder, key, tasks, seed, max_steps, split[, arm_std]); without ``arm_std`` the
-    recorder's default (``DEFAULT_ARM_STD``).
+    ``job`` = (recorder, key, tasks, seed, max_steps, split[, arm_std[, style]]); without
+    ``arm_std`` the recorder's default (``DEFAULT_ARM_STD``); ``style`` a ``Style`` dict
+    (``kitchen.expert.style``) or None for the recorder's default.
     """
     recorder, key, tasks, seed, max_steps, split, *rest = job
     arm_std = float(rest[0]) if rest else DEFAULT_ARM_STD
+    style = rest[1] if len(rest) > 1 else None
     warnings.filterwarnings("ignore")  # gymnasium's passive checker warns on every env, per worker
-    rec = (recorder or _default_recorder())(tasks, seed, max_steps=max_steps, arm_std=arm_std)
+    kw = {} if style is None else {"style": _style(style)}
+    rec = (recorder or _default_recorder())(tasks, seed, max_steps=max_steps, arm_std=arm_std, **kw)
     if not rec.success:
         return key, None
     tr = record_to_trajectory(rec, split)
@@ -135,11 +160,14 @@ def _attempt(job):
 
 def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: int,
                   recorder: Callable | None = None, arm_std: float = DEFAULT_ARM_STD,
+                  styles: dict[int, dict] | None = None,
                   ) -> tuple[dict[str, list[Trajectory]], dict[str, int]]:
     """Record every group's ``count`` successful demos (first successes in attempt order).
 
-    ``recorder(tasks, seed, max_steps=..., arm_std=...)`` records one episode (default: the
-    expert's ``record_episode``); ``arm_std`` is the reset perturbation (``kitchen.reset``).
+    ``recorder(tasks, seed, max_steps=..., arm_std=...[, style=...])`` records one episode
+    (default: the expert's ``record_episode``); ``arm_std`` is the reset perturbation
+    (``kitchen.reset``); ``styles`` the expert's style per seed stream (play, targets), a
+    ``kitchen.expert.style.Style`` as a dict (None: the recorder's default).
 
     Returns the kept demos and the attempts used per group (attempts beyond the last kept
     success, recorded in the same round, are not counted).
@@ -181,7 +209,7 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
                 for a in range(next_attempt[g.name], next_attempt[g.name] + deficit):
                     split = "play" if g.stream == PLAY_STREAM else "targets"
                     jobs.append((recorder, (g.name, a), g.tasks, episode_seed(seed, g.stream, g.index, a),
-                                 max_steps, split, float(arm_std)))
+                                 max_steps, split, float(arm_std), (styles or {}).get(g.stream)))
                 next_attempt[g.name] += deficit
             if not jobs:
                 break
@@ -218,6 +246,17 @@ def plan_groups(seed: int, play_demos: int, n_sets: int, target_demos: int, chai
     return groups
 
 
+def crop_windows(play: list[Trajectory], crop: dict) -> tuple[dict, dict[str, int]]:
+    """The crop windows of ``crop['windows']`` ('fitted' from the play demos' phase log, or
+    'table6'), and the demos per subtask they were fitted on ({} for table6)."""
+    mode = crop.get("windows", "table6")
+    if mode not in WINDOW_MODES:
+        raise UserError(f"data.crop.windows={mode!r}: use one of {', '.join(WINDOW_MODES)}")
+    if mode == "table6":
+        return dict(CROP_WINDOWS), {}
+    return fit_windows(play, float(crop.get("coverage", 0.99)))
+
+
 def ideal_indices(play: list[Trajectory]) -> dict[str, list[int]]:
     """Per target task, the play demos whose subtask set is NOT the target's (paper Sec. 5)."""
     return {name: [i for i, tr in enumerate(play) if set(tr.tasks) != set(tasks)]
@@ -242,7 +281,9 @@ def expert_version() -> str:
 
 
 def dataset_spec(*, seed: int, play_demos: int, sets: int, max_steps: int, target_demos: int,
-                 chains=(), expert: str = "fake", arm_std: float = DEFAULT_ARM_STD) -> dict:
+                 chains=(), expert: str = "fake", arm_std: float = DEFAULT_ARM_STD,
+                 play_style: dict | None = None, target_style: dict | None = None,
+                 crop: dict | None = None) -> dict:
     """Everything that determines the arrays (what the fingerprint hashes).
 
     ``expert`` names the recorder's version (``expert_version()`` for the real one);
@@ -253,7 +294,9 @@ def dataset_spec(*, seed: int, play_demos: int, sets: int, max_steps: int, targe
     return {"format": FORMAT, "seed": seed, "play": {"demos": play_demos, "sets": sets,
             "max_steps": max_steps, "chains": [",".join(parse_sequence(c) if isinstance(c, str) else c)
                                                for c in chains]},
-            "targets": {"demos": target_demos}, "reset": {"arm_std": float(arm_std)}, "expert": expert}
+            "targets": {"demos": target_demos}, "reset": {"arm_std": float(arm_std)}, "expert": expert,
+            "style": {"play": play_style, "targets": target_style},
+            "crop": crop or {"windows": "table6", "coverage": 0.99}}
 
 
 def config_fingerprint(spec: dict) -> str:
@@ -320,10 +363,16 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
     os.umask(umask)
     os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; the dataset should read like any folder
     try:
+        style = spec.get("style") or {}
         got, used = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
-                                  recorder=recorder, arm_std=spec["reset"]["arm_std"])
+                                  recorder=recorder, arm_std=spec["reset"]["arm_std"],
+                                  styles={PLAY_STREAM: style.get("play"), TARGET_STREAM: style.get("targets")})
         play = [tr for g in groups if g.stream == PLAY_STREAM for tr in got[g.name]]
-        splits: dict[str, list[Trajectory]] = {"play": play, "subtask_local": subtask_local(play, "play")}
+        crop = dict(spec.get("crop") or {"windows": "table6", "coverage": 0.99})
+        windows, fitted_on = crop_windows(play, crop)
+        crop.update({"table": {s: list(w) for s, w in windows.items()}, "fitted_on": fitted_on})
+        splits: dict[str, list[Trajectory]] = {"play": play, "subtask_local": subtask_local(play, "play",
+                                                                                            windows=windows)}
         for g in groups:
             if g.stream == TARGET_STREAM:
                 splits[g.name] = got[g.name]
@@ -338,6 +387,7 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
             manifest_splits[f"ideal-{task}"] = {"of": "play", "indices": idx, "episodes": len(idx),
                                                 "steps": int(sum(len(play[i]) for i in idx))}
         manifest = {"fingerprint": fp, "config_fingerprint": config_fingerprint(spec), "preset": preset, "seed": seed, "spec": spec,
+                    "crop": crop,
                     "sets": [",".join(g.tasks) for g in groups if g.stream == PLAY_STREAM],
                     "splits": manifest_splits,
                     "attempts": {"play": sum(v for k, v in used.items() if k.startswith("play/")),

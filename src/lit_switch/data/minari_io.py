@@ -4,7 +4,8 @@ What we write mirrors the released ``D4RL/kitchen/*-v2`` datasets, so one reader
 each ``episode_{i}`` group holds ``observations/observation`` (T+1, 59), ``actions`` (T, 9),
 ``rewards``, ``terminations``, ``truncations`` (T,), and our extras in ``infos``:
 ``completions`` (T, 7) bool (SUBTASKS order, True at the reward step) and ``object_state``
-(T+1, 21) noise-free object qpos. The episode's subtasks and seed sit in group attributes
+(T+1, 21) noise-free object qpos, and for target demos ``sim_state`` (T+1, k), the MuJoCo
+state of every step (``kitchen.starts``). The episode's subtasks and seed sit in group attributes
 (``options/tasks`` as a comma-joined string, ``seed``), written through ``EpisodeBuffer.options``.
 
 Real Minari kitchen files have no per-step completions; there they are recovered from the
@@ -54,6 +55,8 @@ def write_minari(trajectories: list[Trajectory], root: Path, split: str, descrip
         for k, v in tr.meta.items():
             if isinstance(v, (int, float, str, np.integer, np.floating)) and not isinstance(v, bool):
                 options[k] = v
+            elif k == "phases":  # the expert's phase steps (the fitted crop windows), as JSON
+                options[k] = json.dumps(v, sort_keys=True)
         buffers.append(EpisodeBuffer(
             id=i,
             seed=int(tr.meta["seed"]) if "seed" in tr.meta else None,
@@ -64,7 +67,8 @@ def write_minari(trajectories: list[Trajectory], root: Path, split: str, descrip
             terminations=np.zeros(T, dtype=bool),
             truncations=done,
             infos={"completions": np.asarray(tr.completions, dtype=bool),
-                   "object_state": np.asarray(obj, dtype=np.float32)},
+                   "object_state": np.asarray(obj, dtype=np.float32),
+                   **({} if tr.sim_state is None else {"sim_state": np.asarray(tr.sim_state, dtype=np.float64)})},
         ))
     obs_space = gym.spaces.Dict(
         {"observation": gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float64)})
@@ -165,9 +169,12 @@ def read_minari(ref: str | Path) -> list[Trajectory]:
             require_finite(obs, f"{path}:{name}", "observations/observation", fix)
             require_finite(actions, f"{path}:{name}", "actions", fix)
             infos = g.get("infos")
+            sim_state = None
             if infos is not None and "completions" in infos:
                 completions = infos["completions"][()].astype(bool)
                 object_state = infos["object_state"][()].astype(np.float32)
+                if "sim_state" in infos and len(infos["sim_state"]) == len(obs):
+                    sim_state = infos["sim_state"][()].astype(np.float64)
             else:
                 object_state = obs[:, OBJECT_QPOS].astype(np.float32)
                 completions = first_completions(completions_from_object_qpos(object_state))
@@ -175,11 +182,14 @@ def read_minari(ref: str | Path) -> list[Trajectory]:
                     for k, v in g.attrs.items() if k.startswith("options/") and k != "options/tasks"}
             if "seed" in g.attrs:
                 meta["seed"] = int(g.attrs["seed"])
+            if isinstance(meta.get("phases"), (str, bytes)):
+                meta["phases"] = json.loads(meta["phases"])
             meta.setdefault("source", str(path))
             out.append(Trajectory(
                 observations=obs.astype(np.float32), actions=actions.astype(np.float32),
                 rewards=np.asarray(rewards, dtype=np.float32), completions=completions,
-                object_state=object_state, tasks=_decode_tasks(g.attrs, completions), meta=meta))
+                object_state=object_state, tasks=_decode_tasks(g.attrs, completions), meta=meta,
+                sim_state=sim_state))
     return out
 
 

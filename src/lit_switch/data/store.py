@@ -63,6 +63,8 @@ def save_cache(trajs: list[Trajectory], file: Path) -> None:
         tasks=np.array([",".join(t.tasks) for t in trajs]),
         has_velocities=np.array([t.has_velocities for t in trajs]),
         meta=np.array([json.dumps(t.meta, sort_keys=True) for t in trajs]),
+        **({"sim_state": np.concatenate([t.sim_state for t in trajs])}
+           if trajs and all(t.sim_state is not None for t in trajs) else {}),
     )
 
 
@@ -88,7 +90,8 @@ def load_cache(file: Path, indices: list[int] | None = None) -> list[Trajectory]
             rewards=arrays["rewards"][a:b], completions=arrays["completions"][a:b],
             object_state=arrays["object_state"][o : o + n + 1],
             tasks=tuple(t for t in str(arrays["tasks"][i]).split(",") if t),
-            has_velocities=bool(arrays["has_velocities"][i]), meta=json.loads(str(arrays["meta"][i]))))
+            has_velocities=bool(arrays["has_velocities"][i]), meta=json.loads(str(arrays["meta"][i])),
+            sim_state=arrays["sim_state"][o : o + n + 1] if "sim_state" in arrays else None))
     return out
 
 
@@ -193,3 +196,16 @@ def dataset_fingerprint(path: str | Path) -> str:
     with open(p, "rb") as f:
         h.update(f.read(16 << 20))
     return h.hexdigest()[:16]
+
+
+def crop_windows(path: str | Path) -> dict[str, tuple[int, int]]:
+    """The subtask crop windows of a dataset: a generated folder's own (its manifest's ``crop``
+    table: fitted or Table 6), Table 6 for a D4RL or Minari file."""
+    from lit_switch.kitchen.tasks import CROP_WINDOWS
+
+    kind, p = _kind(path)
+    if kind == "generated":
+        table = (read_manifest(p).get("crop") or {}).get("table")
+        if table:
+            return {s: (int(w[0]), int(w[1])) for s, w in table.items()}
+    return dict(CROP_WINDOWS)

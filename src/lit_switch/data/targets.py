@@ -71,8 +71,10 @@ def from_file(path: str, tasks: tuple[str, ...]) -> list[Trajectory]:
     return keep
 
 
-def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_steps: int, recorder=None) -> list[Trajectory]:
-    """The first ``n`` successful expert demos of ``tasks`` from the custom-target stream."""
+def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_steps: int, recorder=None,
+           style: dict | None = None) -> list[Trajectory]:
+    """The first ``n`` successful expert demos of ``tasks`` from the custom-target stream, recorded
+    with the expert's ``style`` (a ``kitchen.expert.style.Style`` dict; None: the recorder's default)."""
     from lit_switch.data.generation import attempt_budget, record_to_trajectory
 
     if recorder is None:
@@ -81,7 +83,12 @@ def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_ste
     attempts = min(attempt_budget(n), 1000)  # custom_target_seed holds 1000 attempts per sequence
     for a in range(attempts):
         s = custom_target_seed(seed, tasks, a)
-        rec = recorder(tasks, s, max_steps=max_steps, arm_std=arm_std)
+        if style is None:
+            rec = recorder(tasks, s, max_steps=max_steps, arm_std=arm_std)
+        else:
+            from lit_switch.kitchen.expert.style import Style
+
+            rec = recorder(tasks, s, max_steps=max_steps, arm_std=arm_std, style=Style(**style))
         if rec.success:
             tr = record_to_trajectory(rec, "targets")
             tr.meta["attempt"] = a
@@ -105,25 +112,33 @@ def target_demos(folder: Path, name: str, tasks: tuple[str, ...], n: int, *, dem
         if man is not None and split in man["splits"]:
             got, where = load_split(folder, split), f"{folder} split {split}"
         else:
+            style = ((man or {}).get("spec", {}).get("style") or {}).get("targets")
             got, where = cached_recording(Path(folder), tasks, n, seed=seed, arm_std=arm_std,
-                                          max_steps=max_steps, recorder=recorder)
+                                          max_steps=max_steps, recorder=recorder, style=style)
     if len(got) < n:
         raise UserError(f"demos={n} but {where} holds {len(got)} demo(s) of {short_name(tasks)}: use demos<={len(got)}")
     return got[:n]
 
 
 def cached_recording(folder: Path, tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float,
-                     max_steps: int, recorder=None) -> tuple[list[Trajectory], str]:
-    """Expert demos of ``tasks``, read from / written to ``<folder>/targets-cache``."""
+                     max_steps: int, recorder=None, style: dict | None = None) -> tuple[list[Trajectory], str]:
+    """Expert demos of ``tasks``, read from / written to ``<folder>/targets-cache`` (recorded with
+    the dataset's target-demo ``style``, so they are demos like its own targets splits)."""
     spec = {"tasks": list(tasks), "seed": int(seed), "arm_std": float(arm_std), "max_steps": int(max_steps),
             "recorder": "expert" if recorder is None else getattr(recorder, "__name__", "custom")}
+    if style is not None:
+        spec["style"] = style
+    if recorder is None:
+        from lit_switch.data.generation import expert_version
+
+        spec["expert"] = expert_version()  # a changed expert records new demos
     cache = folder / CACHE_DIR / f"{short_name(tasks)}-{fingerprint(spec)}.npz"
     if cache.is_file():
         got = load_cache(cache)
         if len(got) >= n:
             return got, str(cache)
     print(f"recording {n} expert demo(s) of {short_name(tasks)} (cached in {cache})", file=sys.stderr)
-    got = record(tasks, n, seed=seed, arm_std=arm_std, max_steps=max_steps, recorder=recorder)
+    got = record(tasks, n, seed=seed, arm_std=arm_std, max_steps=max_steps, recorder=recorder, style=style)
     cache.parent.mkdir(parents=True, exist_ok=True)
     tmp = cache.with_name(f"{cache.name}.{os.getpid()}.partial.npz")  # one per process (torchrun ranks)
     save_cache(got, tmp)

@@ -28,7 +28,8 @@ class Trajectory:
     object_state: np.ndarray | None   # (T+1, 21) noise-free object qpos, None where unknown
     tasks: tuple[str, ...]            # the subtasks the episode was asked to do, in order
     has_velocities: bool = True
-    meta: dict = field(default_factory=dict)  # e.g. seed, source, parent demo and crop offset
+    meta: dict = field(default_factory=dict)  # e.g. seed, source, parent demo and crop offset, expert phases
+    sim_state: np.ndarray | None = None  # (T+1, k) float64 MuJoCo state per observation (kitchen.starts), where recorded
 
     def __post_init__(self):
         T = len(self.actions)
@@ -36,6 +37,8 @@ class Trajectory:
             raise UserError(f"trajectory has observations {self.observations.shape} for {T} actions: expected ({T + 1}, {OBS_DIM})")
         if self.completions.shape != (T, len(SUBTASKS)):
             raise UserError(f"trajectory completions {self.completions.shape}: expected ({T}, {len(SUBTASKS)})")
+        if self.sim_state is not None and len(self.sim_state) != T + 1:
+            raise UserError(f"trajectory sim_state has {len(self.sim_state)} rows for {T} actions: expected {T + 1}")
 
     def __len__(self) -> int:
         return len(self.actions)
@@ -60,6 +63,7 @@ class Trajectory:
             tasks=self.tasks,
             has_velocities=self.has_velocities,
             meta={**self.meta, **meta},
+            sim_state=None if self.sim_state is None else self.sim_state[start : stop + 1],
         )
 
 

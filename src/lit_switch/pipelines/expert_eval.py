@@ -28,15 +28,17 @@ from lit_switch.kitchen.tasks import (
 )
 
 
-def _run_one(job: tuple[tuple[str, ...], int, float]) -> tuple[tuple[str, ...], int, dict]:
-    """Worker: one episode (tasks, seed, arm_std) -> (tasks, seed, summary)."""
+def _run_one(job: tuple) -> tuple[tuple[str, ...], int, dict]:
+    """Worker: one episode (tasks, seed, arm_std[, style dict]) -> (tasks, seed, summary)."""
     import warnings
 
     warnings.filterwarnings("ignore")
     from lit_switch.kitchen.expert import record_episode
+    from lit_switch.kitchen.expert.style import Style
 
-    tasks, seed, arm_std = job
-    rec = record_episode(tasks, seed, arm_std=arm_std)
+    tasks, seed, arm_std, *rest = job
+    style = Style(**rest[0]) if rest and rest[0] else None
+    rec = record_episode(tasks, seed, arm_std=arm_std, style=style)
     return tasks, seed, {"success": rec.success, "held": rec.held, "length": rec.length,
                          "reward_steps": rec.reward_steps}
 
@@ -79,8 +81,9 @@ def _fmt(x, spec: str) -> str:
 
 
 def _table(summary: dict, episodes: int, wall: float) -> str:
-    lines = [f"expert eval: {episodes} episodes per entry, reset arm_std {summary['arm_std']} rad, "
-             f"{wall:.1f} s wall", "",
+    style = summary.get("style") or {}
+    lines = [f"expert eval: {episodes} episodes per entry, reset arm_std {summary['arm_std']} rad, action noise "
+             f"{style.get('noise', 0.05)}, grasp {style.get('grasp', 'visible')}, {wall:.1f} s wall", "",
              f"{'subtask':<16}{'success':>9}{'steps to reward':>17}"]
     for task, s in summary["subtasks"].items():
         lines.append(f"{task:<16}{s['success_rate']:>9.2f}"
@@ -95,11 +98,15 @@ def _table(summary: dict, episodes: int, wall: float) -> str:
 
 
 def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
-                as_json: bool, arm_std: float | None = None) -> dict:
+                as_json: bool, arm_std: float | None = None, noise: float = 0.05, grasp: str = "visible") -> dict:
     """Evaluate the expert; print a table (and the JSON summary last); return the summary.
 
     ``arm_std``: the reset perturbation (rad); None = ``kitchen.reset.DEFAULT_ARM_STD``.
+    ``noise``, ``grasp``: the expert's action noise and grasp style (``kitchen.expert.style``).
     """
+    from lit_switch.kitchen.expert.style import Style
+
+    style = Style(noise=float(noise), grasp=str(grasp)).to_dict()
     if arm_std is None:
         from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 
@@ -112,8 +119,8 @@ def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
         raise UserError(f"--workers {workers}: give 0 (all cores) or a positive count")
     chain_list = parse_chains(chains)
     arm_std = float(arm_std)
-    jobs = [((t,), seed + i, arm_std) for t in SUBTASKS for i in range(episodes)]
-    jobs += [(c, seed + i, arm_std) for c in chain_list for i in range(episodes)]
+    jobs = [((t,), seed + i, arm_std, style) for t in SUBTASKS for i in range(episodes)]
+    jobs += [(c, seed + i, arm_std, style) for c in chain_list for i in range(episodes)]
     n_workers = workers or os.cpu_count() or 1
     results: dict = {}
     t0 = time.time()
@@ -134,7 +141,7 @@ def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
     bar.close()
     wall = time.time() - t0
     ordered = {k: [r for _, r in sorted(v, key=lambda x: x[0])] for k, v in results.items()}
-    summary = {"arm_std": arm_std, **_summaries(ordered, list(SUBTASKS), chain_list)}
+    summary = {"arm_std": arm_std, "style": style, **_summaries(ordered, list(SUBTASKS), chain_list)}
     print(_table(summary, episodes, wall))
     if as_json:
         print(json.dumps(summary))

@@ -25,6 +25,14 @@ def workers(cfg: DictConfig) -> int:
     return n if n > 0 else (os.cpu_count() or 1)
 
 
+def style_of(cfg: DictConfig, stream: str) -> dict:
+    """The expert's style (``kitchen.expert.style.Style``) for ``play`` or ``targets``, as a dict."""
+    from lit_switch.kitchen.expert.style import Style
+
+    d = cfg.data
+    return Style(noise=float(d[stream].noise), labels=str(d[stream].labels), grasp=str(d.expert.grasp)).to_dict()
+
+
 def generate(cfg: DictConfig, recorder=None) -> Path:
     """Generate the dataset of ``cfg`` (play, subtask_local, ideal-*, targets-*); return its folder."""
     d = cfg.data
@@ -32,6 +40,8 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
                         max_steps=int(d.play.max_steps), target_demos=int(d.targets.demos),
                         chains=list(OmegaConf.to_container(d.play.chains)),
                         arm_std=float(cfg.kitchen.reset.arm_std),
+                        play_style=style_of(cfg, "play"), target_style=style_of(cfg, "targets"),
+                        crop={"windows": str(d.crop.windows), "coverage": float(d.crop.coverage)},
                         expert=expert_version() if recorder is None else getattr(recorder, "__name__", "custom"))
     out, made = generate_dataset(output_dir(cfg), spec, workers=workers(cfg), preset=str(cfg.preset),
                                  recorder=recorder)

@@ -92,6 +92,8 @@ class ToolController:
         self.lo = np.maximum(bounds[:, 0], rng_model[:, 0]) + LIMIT_MARGIN
         self.hi = np.minimum(bounds[:, 1], rng_model[:, 1]) - LIMIT_MARGIN
         self.kp = self.model.actuator_gainprm[:7, 0].copy()
+        self.last_intended: np.ndarray | None = None  # the latest action before its noise
+        self.last_action: np.ndarray | None = None  # the latest action as returned (noise included)
         self._jacp = np.zeros((3, self.model.nv))
         self._jacr = np.zeros((3, self.model.nv))
 
@@ -166,12 +168,14 @@ class ToolController:
         room = (np.sign(u[moving]) - f[moving]) / u[moving]
         s = float(min(1.0, np.min(np.maximum(room, 0.0)))) if moving.any() else 1.0
         arm = s * u + f
+        action = np.empty(9)
+        action[7:] = grip
+        action[:7] = arm
+        self.last_intended = np.clip(action, -1.0, 1.0)  # the noise-free action (DART labels)
         if self.noise > 0.0:
             rho = self.noise_corr
             eps = self.rng.standard_normal(7)
             self._noise_state = rho * self._noise_state + np.sqrt(1.0 - rho**2) * eps
-            arm = arm + self.noise * self._noise_state
-        action = np.empty(9)
-        action[:7] = arm
-        action[7:] = grip
-        return np.clip(action, -1.0, 1.0)
+            action[:7] = arm + self.noise * self._noise_state
+        self.last_action = np.clip(action, -1.0, 1.0)
+        return self.last_action.copy()

@@ -22,6 +22,7 @@ EXTRA_RANGE: dict[str, tuple[int, int]] = {
     "microwave": (4, 7),  # the door springs back ~0.1 rad after release
 }
 SPEED_RANGE = (0.8, 1.2)
+CLOSE_WITHIN = 0.012  # grasp="visible": the gripper closes once the hand is this close to the grasp point
 KETTLE_GOAL = np.array([-0.23, 0.75, 1.62])  # kettle body goal (kitchen_env.py)
 R_MICROWAVE = rot_z(0.3) @ R_FWD  # approach along the microwave door normal
 R_KETTLE = rot_y(-np.pi / 2) @ R_FWD  # fingers vertical; +pi/2 runs joint 7 past its limit
@@ -51,12 +52,28 @@ def _retreat_ax() -> Move:
                 role="retreat")
 
 
+def _approach(gp: np.ndarray, rot: np.ndarray, tol: float, vmax: float, grasp: str, **kw) -> Move:
+    """The final approach to a grasp point; with grasp="visible" it closes on arrival."""
+    close = CLOSE_WITHIN if grasp == "visible" else None
+    return Move(gp, rot, OPEN, tol, vmax, role="approach", close_within=close, **kw)
+
+
+def _close(rot: np.ndarray, grasp: str, timer_steps: int = 2) -> Grip:
+    """Hold while the fingers close: one step when they closed on the way in (visible)."""
+    return Grip(CLOSED, 1 if grasp == "visible" else timer_steps, rot)
+
+
+def _open(rot: np.ndarray | None, grasp: str) -> Grip:
+    """Release: the fingers open within one step (two held steps in the timer expert)."""
+    return Grip(OPEN, 1 if grasp == "visible" else 2, rot)
+
+
 def _extra(task: str, rng: np.random.Generator) -> int:
     lo, hi = EXTRA_RANGE.get(task, (0, 0))
     return int(rng.integers(lo, hi + 1))
 
 
-def light_switch(sim, rng: np.random.Generator, sp: float) -> Plan:
+def light_switch(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
     s = _site(sim, "light_site")
     dz = rng.uniform(-0.01, 0.01)
     pre = s + np.array([0.06, -0.12, 0.0]) + _u(rng, 0.01)
@@ -69,7 +86,7 @@ def light_switch(sim, rng: np.random.Generator, sp: float) -> Plan:
     return Plan("light switch", segs, _extra("light switch", rng), pre, R_FWD, CLOSED)
 
 
-def slide_cabinet(sim, rng: np.random.Generator, sp: float) -> Plan:
+def slide_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
     s = _site(sim, "slide_site")
     dz = rng.uniform(-0.08, -0.02)
     pre = s + np.array([-0.05, -0.12, dz]) + _u(rng, 0.01)
@@ -90,7 +107,7 @@ def _door(sim, joint: str, grasp: np.ndarray, end: float, lead: float, vmax: flo
                      float(sim.data.qpos[qadr]), end, lead, vmax, rot)
 
 
-def microwave(sim, rng: np.random.Generator, sp: float) -> Plan:
+def microwave(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
     n = R_MICROWAVE[:, 2]  # door normal (-0.296, 0.955, 0)
     hp = _site(sim, "microhandle_site") + np.array([0.0, 0.0, rng.uniform(-0.04, 0.04)])
     gp = hp + 0.01 * n  # 1 cm past the handle centre: short of it slips off
@@ -98,56 +115,56 @@ def microwave(sim, rng: np.random.Generator, sp: float) -> Plan:
     end = -rng.uniform(0.70, 0.85)
     segs = [
         _pre(pre, R_MICROWAVE, OPEN, sp, jitter=0.015),
-        Move(gp, R_MICROWAVE, OPEN, 0.01, 0.03 * sp, role="approach"),
-        Grip(CLOSED, 2, R_MICROWAVE),
+        _approach(gp, R_MICROWAVE, 0.01, 0.03 * sp, grasp),
+        _close(R_MICROWAVE, grasp),
         # Gripper yaw fixed: following the door drives joint 6 into its bound.
         _door(sim, "microwave", gp, end, 0.12, 0.03 * sp, R_MICROWAVE),
-        Grip(OPEN, 2, R_MICROWAVE),
+        _open(R_MICROWAVE, grasp),
         _retreat_ax(),
     ]
     return Plan("microwave", segs, _extra("microwave", rng), pre, R_MICROWAVE, OPEN)
 
 
-def hinge_cabinet(sim, rng: np.random.Generator, sp: float) -> Plan:
+def hinge_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
     hp = _site(sim, "hinge_site2") + np.array([0.0, 0.0, -0.05 + rng.uniform(-0.04, 0.04)])
     gp = hp + np.array([0.0, 0.01, 0.0])
     pre = hp + np.array([0.0, -0.12, 0.0]) + _u(rng, 0.015)
     segs = [
         _pre(pre, R_FWD, OPEN, sp, jitter=0.015),
-        Move(gp, R_FWD, OPEN, 0.012, 0.035 * sp, role="approach"),
-        Grip(CLOSED, 2, R_FWD),
+        _approach(gp, R_FWD, 0.012, 0.035 * sp, grasp),
+        _close(R_FWD, grasp),
         _door(sim, "right_hinge_cabinet", gp, 1.5, 0.20, 0.035 * sp, R_FWD),
-        Grip(OPEN, 2, R_FWD),
+        _open(R_FWD, grasp),
         _retreat_ax(),
     ]
     return Plan("hinge cabinet", segs, _extra("hinge cabinet", rng), pre, R_FWD, OPEN)
 
 
-def _burner(task: str, site: str, sim, rng: np.random.Generator, sp: float) -> Plan:
+def _burner(task: str, site: str, sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
     s = _site(sim, site)
     gp = s + np.array([0.0, -0.025, 0.0])  # pinch the 2.8 cm lever box
     pre = s + np.array([0.0, -0.13, 0.0]) + _u(rng, 0.01)
     segs = [
         _pre(pre, R_FWD, OPEN, sp),
-        Move(gp, R_FWD, OPEN, 0.008, 0.03 * sp, role="approach"),
-        Grip(CLOSED, 2, R_FWD),
+        _approach(gp, R_FWD, 0.008, 0.03 * sp, grasp),
+        _close(R_FWD, grasp),
         # The knob slips: it passes its threshold at ~1.1 rad of tool roll.
         RollTrack(gp, R_FWD),
-        Grip(OPEN, 2),
+        _open(None, grasp),
         _retreat_y(OPEN, tol=0.02),
     ]
     return Plan(task, segs, _extra(task, rng), pre, R_FWD, OPEN)
 
 
-def bottom_burner(sim, rng: np.random.Generator, sp: float) -> Plan:
-    return _burner("bottom burner", "knob2_site", sim, rng, sp)
+def bottom_burner(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+    return _burner("bottom burner", "knob2_site", sim, rng, sp, grasp)
 
 
-def top_burner(sim, rng: np.random.Generator, sp: float) -> Plan:
-    return _burner("top burner", "knob4_site", sim, rng, sp)
+def top_burner(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+    return _burner("top burner", "knob4_site", sim, rng, sp, grasp)
 
 
-def kettle(sim, rng: np.random.Generator, sp: float) -> Plan:
+def kettle(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
     s = _site(sim, "kettle_site")
     off = s - sim.data.qpos[23:26]  # handle site relative to the kettle body
     dx = rng.uniform(-0.02, 0.02)
@@ -160,12 +177,12 @@ def kettle(sim, rng: np.random.Generator, sp: float) -> Plan:
     carry = 0.03 * min(sp, 1.0)  # slower only while holding
     segs = [
         _pre(pre, R_KETTLE, OPEN, sp, tol=0.015),
-        Move(gp, R_KETTLE, OPEN, 0.008, 0.03 * sp, max_steps=30, role="approach"),
-        Grip(CLOSED, 3, R_KETTLE),
+        _approach(gp, R_KETTLE, 0.008, 0.03 * sp, grasp, max_steps=30),
+        _close(R_KETTLE, grasp, timer_steps=3),
         Move(gp + lift, R_KETTLE, CLOSED, 0.015, carry, role="lift"),
         Move(hg + lift, R_KETTLE, CLOSED, 0.02, carry, role="carry"),
         Move(hg, R_KETTLE, CLOSED, 0.01, 0.02, role="lower"),
-        Grip(OPEN, 2, R_KETTLE),
+        _open(R_KETTLE, grasp),
         Move(hg + [0.0, -0.12, 0.02], R_KETTLE, OPEN, 0.03, 0.05, role="retreat"),
     ]
     return Plan("kettle", segs, 0, pre, R_KETTLE, OPEN)
@@ -182,9 +199,12 @@ BUILDERS = {
 }
 
 
-def build_plan(task: str, sim, rng: np.random.Generator) -> Plan:
-    """The plan of ``task`` from the current scene, with its own speed factor sp ~ U(0.8, 1.2)."""
+def build_plan(task: str, sim, rng: np.random.Generator, grasp: str = "visible") -> Plan:
+    """The plan of ``task`` from the current scene, with its own speed factor sp ~ U(0.8, 1.2).
+
+    ``grasp``: "visible" (close on arrival) or "timer" (the earlier expert); see ``style.Style``.
+    """
     sp = float(rng.uniform(*SPEED_RANGE))
-    plan = BUILDERS[task](sim, rng, sp)
+    plan = BUILDERS[task](sim, rng, sp, grasp)
     plan.info["speed"] = sp
     return plan

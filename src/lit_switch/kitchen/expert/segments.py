@@ -14,7 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
-from lit_switch.kitchen.expert.controller import ToolController
+from lit_switch.kitchen.expert.controller import CLOSED, ToolController
 
 STALL_GAIN = 0.0015  # the last errors must beat the earlier best by 1.5 mm, or the move stalls
 ROT_ERR_WEIGHT = 0.05  # metres per unit of Frobenius rotation error in the stall signal
@@ -26,6 +26,7 @@ class Runner(Protocol):
 
     ctrl: ToolController
     rng: np.random.Generator
+    t: int  # env steps taken so far in the episode
 
     def step(self, action: np.ndarray) -> None: ...
 
@@ -49,6 +50,7 @@ class Move:
     role: str = ""
     jitter: float = 0.0  # pre-points: the jitter half-width a retry redraws
     relative: str | None = None  # "world"/"tool": target is an offset from the start pose
+    close_within: float | None = None  # close the gripper once within this distance (and keep moving in)
 
 
 @dataclass
@@ -143,6 +145,7 @@ def run_move(seg: Move, runner: Runner, task: str | None = None, extra: int = 0)
     if seg.relative is not None:
         p0, r0 = ctrl.tool_pose()
         target = p0 + (r0 @ seg.target if seg.relative == "tool" else seg.target)
+    grip = seg.grip
     for k in range(seg.max_steps + 1):
         p, r = ctrl.tool_pose()
         err = float(np.linalg.norm(target - p))
@@ -156,7 +159,9 @@ def run_move(seg: Move, runner: Runner, task: str | None = None, extra: int = 0)
             return "stall", err
         if k == seg.max_steps:
             break
-        runner.step(ctrl.cartesian_action(target, seg.rot, seg.grip, seg.vmax, seg.wmax))
+        if seg.close_within is not None and err < seg.close_within:
+            grip = CLOSED  # the state shows why: the hand is at the handle (grasp="visible")
+        runner.step(ctrl.cartesian_action(target, seg.rot, grip, seg.vmax, seg.wmax))
     return "timeout", err
 
 
@@ -217,9 +222,13 @@ def run_roll(seg: RollTrack, runner: Runner, task: str | None = None, extra: int
     return "timeout"
 
 
-def run_plan(plan: Plan, runner: Runner) -> list[tuple[str, str]]:
-    """Execute a plan; returns the (role or type, status) of each executed segment."""
-    log: list[tuple[str, str]] = []
+def run_plan(plan: Plan, runner: Runner) -> list[tuple[str, str, int, int]]:
+    """Execute a plan; returns (role or type, status, first step, end step) per executed segment.
+
+    The steps are the episode's env-step counter ``runner.t`` before and after the segment, so a
+    recording knows where each phase (approach, grip, door, roll, ...) lay in time.
+    """
+    log: list[tuple[str, str, int, int]] = []
     rewarded = False
     retried = False
     i = 0
@@ -229,9 +238,10 @@ def run_plan(plan: Plan, runner: Runner) -> list[tuple[str, str]]:
         if getattr(seg, "work", False) and rewarded:
             i += 1  # completion-triggered release: skip the remaining work
             continue
+        t0 = runner.t
         if isinstance(seg, Move):
             status, err = run_move(seg, runner, plan.task, plan.extra)
-            log.append((seg.role or "move", status))
+            log.append((seg.role or "move", status, t0, runner.t))
             blocked = seg.role == "approach" and status == "stall" and err > BLOCKED
             # (Aborting a grasp that is still blocked after this retry was tried and made
             # chains worse: the grasp usually catches the knob anyway; see docs/expert.md.)
@@ -243,13 +253,13 @@ def run_plan(plan: Plan, runner: Runner) -> list[tuple[str, str]]:
                 continue  # approach again
         elif isinstance(seg, Grip):
             status = run_grip(seg, runner)
-            log.append(("grip", status))
+            log.append(("grip", status, t0, runner.t))
         elif isinstance(seg, DoorTrack):
             status = run_door(seg, runner, plan.task, plan.extra)
-            log.append(("door", status))
+            log.append(("door", status, t0, runner.t))
         else:
             status = run_roll(seg, runner, plan.task, plan.extra)
-            log.append(("roll", status))
+            log.append(("roll", status, t0, runner.t))
         if status == "reward" or (getattr(seg, "work", False) and runner.done(plan.task)):
             rewarded = True
         i += 1

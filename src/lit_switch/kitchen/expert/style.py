@@ -1,0 +1,47 @@
+"""How the scripted expert acts and what a recording keeps: the knobs a dataset is made with.
+
+- ``noise``: std of the AR(1) noise on the 7 arm entries of every action the env executes.
+- ``labels``: the action stored at each visited state. ``executed`` is what the env received
+  (noise included: what a recording of a teleoperator gives); ``intended`` is the expert's own
+  action before the noise (DART, Laskey et al. 2017): the states come from the noisy run, the
+  label is the correction the expert meant to make there, so a cloned policy learns to come
+  back to the path instead of copying the noise. With AR(1) noise an executed label also
+  carries the noise that pushed the state off the path (E[noise_t | s_t] != 0 when the noise is
+  correlated), which teaches a cloned policy to drift further.
+- ``grasp``: when the gripper closes. ``visible`` closes while the hand moves in, once it is
+  within ``CLOSE_WITHIN`` of the grasp point, and holds one step: the close is a function of the
+  state (hand-to-handle distance, fingers), so a Markov policy can reproduce it. ``timer``
+  is the earlier expert: the approach converges to a few mm, then two or three steps of
+  "close" at a standstill (the kettle: three), which a policy of the state cannot tell from the
+  "open" steps just before them (it stalls at the handle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from lit_switch.errors import UserError
+
+LABELS = ("executed", "intended")
+GRASPS = ("visible", "timer")
+
+
+@dataclass(frozen=True)
+class Style:
+    noise: float = 0.05
+    labels: str = "executed"
+    grasp: str = "visible"
+
+    def __post_init__(self):
+        if not 0.0 <= float(self.noise) <= 0.5:
+            raise UserError(f"expert noise={self.noise}: use a std in [0, 0.5] (action units; 0.05 is the recipe's)")
+        if self.labels not in LABELS:
+            raise UserError(f"expert labels={self.labels!r}: use one of {', '.join(LABELS)}")
+        if self.grasp not in GRASPS:
+            raise UserError(f"expert grasp={self.grasp!r}: use one of {', '.join(GRASPS)}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+TIMER = Style(noise=0.05, labels="executed", grasp="timer")  # the expert before the closed-loop issue
