@@ -5,7 +5,12 @@ seeds: 20                # evaluation episodes per agent (the paper's "20 seeds"
 video: 0                 # render the first N episodes of each agent to MP4 in the evaluation run (evaluation/videos/);
                          # offscreen MuJoCo: ~1-1.5 frames/s at 320x240 on a CPU with osmesa; 0 = off, costs nothing
 evaluate:
-  seed: 0                # evaluation seed stream (episode seeds disjoint from play and targets): nothing is tuned on it
+  seed: 0                # seed of the episode seeds (disjoint from play and targets)
+  stream: evaluation     # evaluation: the final tables' stream, nothing is tuned on it | development: the stream
+                         # choices are made on (windows, budgets, thresholds, sigma), also the probe's
+  start: reset           # reset: independent perturbed resets (kitchen.reset.arm_std) | demo: the demo's own first
+                         # state + N(0, start_std^2) on the arm joints (the paper's shared fixed reset, at sigma 0)
+  start_std: 0.02        # sigma (rad) of start=demo
   max_steps: 280         # episode horizon (the env's TimeLimit); an episode also ends when all 4 subtasks are done
   workers: 0             # env processes stepped in parallel; 0 = all cores, 1 = in this process
   experiment: lit-switch-evaluate  # MLflow experiment of the evaluation runs

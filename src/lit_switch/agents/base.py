@@ -72,11 +72,12 @@ class Agent:
         """Raw observations (N, 59) -> the models' states (N, d), float32."""
         return torch.as_tensor(state_view(np.asarray(obs, dtype=np.float32), self.view), dtype=torch.float32)
 
-    def reset(self, demo: Trajectory, seeds: Sequence[int]) -> None:
-        """Start N = len(seeds) episodes imitating ``demo``."""
+    def reset(self, demo: Trajectory, seeds: Sequence[int], t0: int = 0) -> None:
+        """Start N = len(seeds) episodes imitating ``demo``; ``t0``: the demo step the episodes
+        start at (0 from a reset; the probe starts mid-demo), where ``replay`` begins playing."""
         self.demo = demo
         self.n = len(seeds)
-        self.t = 0
+        self.t = int(t0)
         self.demo_states = torch.as_tensor(
             state_view(demo.observations, self.view, has_velocities=demo.has_velocities), dtype=torch.float32)
         self.demo_actions = torch.as_tensor(demo.actions, dtype=torch.float32)

@@ -29,7 +29,11 @@ AGENT_ROLES: dict[str, tuple[str, ...]] = {
     "switch_vae": ("skills", "distance", "gcbc", "scan_vae"),
     "switch_oldvae": ("skills", "distance", "gcbc", "scan_oldvae"),
 }
-AGENTS = tuple(AGENT_ROLES)
+AGENTS = tuple(AGENT_ROLES)  # the rows of the paper's tables
+# diagnostics of the skill path (the closed-loop probe's oracle rows): FIST with q_psi's mean z,
+# and the decoder with z from q_phi of the demo's own window at the retrieved index
+DIAGNOSTICS: dict[str, tuple[str, ...]] = {"fist_mean": ("skills", "distance"), "fist_oracle": ("skills", "distance")}
+AGENT_ROLES.update(DIAGNOSTICS)
 # the component class each role must hold (a version of another component is refused)
 ROLE_COMPONENT = {"skills": "skill_vae", "scan_vae": "skill_vae", "scan_oldvae": "skill_vae",
                   "distance": "distance", "gcbc": "gcbc", "bc": "bc", "classifier": "classifier"}
@@ -39,7 +43,7 @@ def check_agents(names) -> list[str]:
     names = [str(n) for n in names]
     bad = [n for n in names if n not in AGENT_ROLES]
     if bad or not names:
-        raise UserError(f"unknown agent(s) {bad or names}: agents=[...] takes {', '.join(AGENTS)}")
+        raise UserError(f"unknown agent(s) {bad or names}: agents=[...] takes {', '.join(AGENT_ROLES)}")
     return names
 
 
@@ -78,6 +82,9 @@ def build_agent(name: str, models: dict, cfg: DictConfig, alphas: dict[str, floa
     skill = {"replan_every": int(cfg.fist.replan_every), "sample_z": bool(cfg.fist.sample_z)}
     if name == "fist":
         return FISTAgent(models["skills"], r, **skill)
+    if name in ("fist_mean", "fist_oracle"):
+        return FISTAgent(models["skills"], r, int(cfg.fist.replan_every), sample_z=False, name=name,
+                         oracle=name == "fist_oracle")
     if name == "switch_cls":
         return SwitchAgent(name, "cls", models["skills"], models["gcbc"], r, classifier=models["classifier"],
                            threshold=float(cfg.switch.cls_threshold), **skill)

@@ -28,14 +28,29 @@ from lit_switch.errors import UserError
 from lit_switch.evaluation.assemble import load_models, offline_windows, resolve_uris, scan_alphas
 from lit_switch.evaluation.envs import KitchenEnvs
 from lit_switch.evaluation.metrics import summarize
+from lit_switch.evaluation.probe import demo_start, dev_seeds
 from lit_switch.evaluation.rollout import run_episodes
 
 EVAL_STREAM = 2  # episode seeds seed * 10^7 + 2 * 10^6 + i: apart from play (0), targets (1), custom targets (3)
 
 
-def eval_seeds(seed: int, n: int) -> list[int]:
-    """The evaluation episodes' seeds (their own stream: nothing is tuned on them)."""
+STREAMS = ("evaluation", "development")
+STARTS = ("reset", "demo")
+
+
+def eval_seeds(seed: int, n: int, stream: str = "evaluation") -> list[int]:
+    """The episodes' seeds: the evaluation stream (nothing is tuned on it) or the development one."""
+    if stream == "development":
+        return dev_seeds(seed, 0, n)
     return [episode_seed(int(seed), EVAL_STREAM, 0, i) for i in range(int(n))]
+
+
+def episode_starts(cfg: DictConfig, demo: Trajectory, n: int) -> tuple[list | None, float]:
+    """(per-episode starts, arm noise std) of ``evaluate.start``: the perturbed resets (None,
+    ``kitchen.reset.arm_std``), or the demo's first state with ``evaluate.start_std``."""
+    if str(cfg.evaluate.start) == "demo":
+        return [demo_start(demo, 0)] * n, float(cfg.evaluate.start_std)
+    return None, float(cfg.kitchen.reset.arm_std)
 
 
 def dist_info() -> tuple[int, int]:
@@ -69,6 +84,9 @@ def check_settings(cfg: DictConfig) -> None:
         (float(cfg.switch.auto_scale) > 0, f"switch.auto_scale={cfg.switch.auto_scale}: must be > 0"),
         (int(cfg.switch.auto_windows) >= 1, f"switch.auto_windows={cfg.switch.auto_windows}: must be >= 1"),
         (0.0 <= float(cfg.switch.cls_threshold) <= 1.0, f"switch.cls_threshold={cfg.switch.cls_threshold}: must lie in [0, 1]"),
+        (str(cfg.evaluate.stream) in STREAMS, f"evaluate.stream={cfg.evaluate.stream!r}: use one of {', '.join(STREAMS)}"),
+        (str(cfg.evaluate.start) in STARTS, f"evaluate.start={cfg.evaluate.start!r}: use one of {', '.join(STARTS)}"),
+        (float(cfg.evaluate.start_std) >= 0, f"evaluate.start_std={cfg.evaluate.start_std}: must be >= 0 (rad)"),
     ]
     for ok, msg in checks:
         if not ok:
@@ -125,8 +143,9 @@ class EvaluationCallback(Callback):
         cfg = self.cfg
         rank, world = dist_info()
         uris, models, alphas, view = self.models()
-        seeds = eval_seeds(cfg.evaluate.seed, cfg.seeds)
+        seeds = eval_seeds(cfg.evaluate.seed, cfg.seeds, str(cfg.evaluate.stream))
         mine = seeds[rank::world]
+        starts, arm_std = episode_starts(cfg, self.demo, len(mine))
         max_steps = int(cfg.evaluate.max_steps)
         episodes: dict[str, list[dict]] = {}
         filmed: dict[str, list] = {}  # agent -> the Episodes (with states) to render
@@ -134,11 +153,11 @@ class EvaluationCallback(Callback):
         t0 = time.perf_counter()
         if mine:
             with KitchenEnvs(self.tasks, len(mine), workers=int(cfg.evaluate.workers),
-                             arm_std=float(cfg.kitchen.reset.arm_std), max_steps=max_steps) as envs:
+                             arm_std=arm_std, max_steps=max_steps) as envs:
                 for name in self.agents:
                     agent = build_agent(name, models, cfg, {k: v["used"] for k, v in alphas.items()}, view)
                     t1 = time.perf_counter()
-                    eps = run_episodes(agent, self.demo, envs, mine, max_steps, keep=keep)
+                    eps = run_episodes(agent, self.demo, envs, mine, max_steps, keep=keep, starts=starts)
                     episodes[name] = [e.to_dict(trace=bool(cfg.evaluate.traces)) for e in eps]
                     filmed[name] = eps[:keep]
                     if rank == 0:
@@ -155,7 +174,8 @@ class EvaluationCallback(Callback):
             "task": self.task_name, "tasks": list(self.tasks), "seeds": len(seeds),
             "agents": {name: summarize(eps) for name, eps in merged.items()},
             "alpha": alphas, "models": uris, "retrieval": str(cfg.retrieval.metric),
-            "arm_std": float(cfg.kitchen.reset.arm_std), "finetune_skills": bool(cfg.finetune_skills),
+            "arm_std": arm_std, "start": str(cfg.evaluate.start), "stream": str(cfg.evaluate.stream),
+            "finetune_skills": bool(cfg.finetune_skills),
             "demos": int(cfg.demos), "demo_fingerprint": self.demo_fingerprint,
             "wall_s": round(time.perf_counter() - t0, 1), "world_size": world,
         }

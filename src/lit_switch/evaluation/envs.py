@@ -1,7 +1,8 @@
 """A batch of FrankaKitchen-v1 envs of one target task, stepped in parallel over the cores.
 
-``KitchenEnvs(tasks, n_envs, workers, arm_std)``: ``reset(seeds)`` starts every env from its
-seeded perturbed reset (``kitchen.reset.perturbed_reset``); ``step(actions, active)`` steps the
+``KitchenEnvs(tasks, n_envs, workers, arm_std)``: ``reset(seeds[, starts])`` starts every env
+from its seeded perturbed reset (``kitchen.reset.perturbed_reset``), or from a recorded state
+plus the seed's arm noise (``kitchen.starts``); ``step(actions, active)`` steps the
 active envs and returns the observations (N, 59) and, per env, the subtasks completed at that
 step. With ``workers > 1`` the envs are split into contiguous blocks, one per worker process
 ('forkserver'), talking over pipes; ``workers <= 1`` steps them in this process. The
@@ -30,11 +31,12 @@ class _Block:
         self.envs = [make_env(tasks, max_episode_steps=max_steps + 1, terminate=False) for _ in range(n)]
         self.arm_std = float(arm_std)
 
-    def reset(self, seeds: list[int]) -> np.ndarray:
-        from lit_switch.kitchen.reset import perturbed_reset
+    def reset(self, seeds: list[int], starts: list | None = None) -> np.ndarray:
+        from lit_switch.kitchen.starts import restore
 
-        return np.stack([perturbed_reset(e, int(s), self.arm_std)[0]["observation"]
-                         for e, s in zip(self.envs, seeds, strict=True)])
+        starts = starts or [None] * len(seeds)
+        return np.stack([restore(e, int(s), st, self.arm_std)[0]["observation"]
+                         for e, s, st in zip(self.envs, seeds, starts, strict=True)])
 
     def step(self, actions: np.ndarray, active: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, list[list[str]]]:
         obs = last.copy()
@@ -58,7 +60,7 @@ def _serve(conn, tasks, n, arm_std, max_steps) -> None:
     while True:
         cmd, payload = conn.recv()
         if cmd == "reset":
-            conn.send(block.reset(payload))
+            conn.send(block.reset(*payload))
         elif cmd == "step":
             conn.send(block.step(*payload))
         else:
@@ -102,15 +104,20 @@ class KitchenEnvs:
     def _blocks(self):
         return [(self.bounds[i], self.bounds[i + 1]) for i in range(self.workers)]
 
-    def reset(self, seeds) -> np.ndarray:
+    def reset(self, seeds, starts=None) -> np.ndarray:
+        """Start env i from ``starts[i]`` (a ``kitchen.starts.Start``, or None: the perturbed
+        reset of ``seeds[i]``), with the arm noise of ``seeds[i]``; returns the observations."""
         seeds = [int(s) for s in seeds]
         if len(seeds) != self.n:
             raise ValueError(f"reset got {len(seeds)} seeds for {self.n} envs")
+        starts = list(starts) if starts is not None else [None] * self.n
+        if len(starts) != self.n:
+            raise ValueError(f"reset got {len(starts)} starts for {self.n} envs")
         if self.local is not None:
-            self.obs = self.local.reset(seeds)
+            self.obs = self.local.reset(seeds, starts)
         else:
             for c, (lo, hi) in zip(self.conns, self._blocks(), strict=True):
-                c.send(("reset", seeds[lo:hi]))
+                c.send(("reset", (seeds[lo:hi], starts[lo:hi])))
             self.obs = np.concatenate([c.recv() for c in self.conns])
         return self.obs.copy()
 

@@ -55,15 +55,17 @@ class Episode:
 
 
 def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_steps: int = 280,
-                 keep: int = 0) -> list[Episode]:
+                 keep: int = 0, starts=None, t0: int = 0, tasks: tuple[str, ...] | None = None) -> list[Episode]:
     """``len(seeds) == envs.n`` episodes of ``agent`` imitating ``demo``, all envs at once.
 
     ``keep``: the first ``keep`` episodes also keep their states (positions view) for a video.
+    ``starts``: per env a ``kitchen.starts.Start`` (None: the perturbed reset), ``t0`` the demo
+    step they stand for (the probe); ``tasks``: the subtasks that count (default: the envs').
     """
     seeds = [int(s) for s in seeds]
-    tasks = envs.tasks
-    obs = envs.reset(seeds)
-    agent.reset(demo, seeds)
+    tasks = envs.tasks if tasks is None else tuple(tasks)
+    obs = envs.reset(seeds, starts)
+    agent.reset(demo, seeds, t0)
     n = len(seeds)
     completed: list[list[tuple[str, int]]] = [[] for _ in range(n)]
     active = np.ones(n, dtype=bool)
