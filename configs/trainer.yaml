@@ -18,6 +18,8 @@ trainer:
                               # docs/benchmarks.md); 50 is the largest divisor of log_every_n_steps=50
   progress_bar: true          # Lightning's progress bar on the terminal
   checkpoint_every_n_steps: 500  # a resumable last.ckpt this often (under <mlruns>/checkpoints/)
+  snapshot_every: 0           # >0: also the weights-only form every N steps, <checkpoints>/<fit>/snapshots/step-N
+                              # (learning curves in closed loop: scripts/learning_curve.py); 0 = none
   val_check_interval: null    # steps between validations; null = Lightning's default (each epoch)
   limit_val_batches: null     # validation batches per check; null = all of them
   deterministic: false        # torch deterministic algorithms (slower; the seed already fixes a CPU run)

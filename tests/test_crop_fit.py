@@ -20,22 +20,26 @@ def demo(t_r: dict[str, int], phases: dict[str, dict[str, int]], T: int = 120) -
 
 
 def kettle_demos(n: int = 100) -> list[Trajectory]:
-    # approach 30 steps before the reward (k < 99) or 40 (the 100th); release ends 20 after
-    return [demo({"kettle": 50}, {"kettle": {"plan": 5, "approach": 50 - (40 if k == 99 else 30),
-                                            "contact": 50 - 17, "end": 71}}) for k in range(n)]
+    # the grasp closes 17 steps before the reward (22 in the 100th demo), the approach starts 12
+    # steps before that, the release ends 20 steps after the reward
+    return [demo({"kettle": 50}, {"kettle": {"plan": 5, "approach": 50 - 29 - (5 if k == 99 else 0),
+                                            "contact": 50 - 17 - (5 if k == 99 else 0), "end": 71}})
+            for k in range(n)]
 
 
-def test_fitted_window_covers_the_approach_and_release_of_the_quantile():
-    w, counts = fit_windows(kettle_demos(), coverage=0.99)
+def test_fitted_window_covers_the_contact_plus_lead_and_the_release_of_the_quantile():
+    w, counts = fit_windows(kettle_demos(), coverage=0.99, lead=8)
     assert counts == {"kettle": 100}
     assert w["kettle"][1] == 20                                  # t_end - 1 - t_r
-    assert -40 <= w["kettle"][0] <= -30                          # the 99% quantile lies between the two
-    w_all, _ = fit_windows(kettle_demos(), coverage=1.0)
-    assert w_all["kettle"] == (-40, 20)
+    assert -30 <= w["kettle"][0] <= -25                          # the 99% quantile of 17 / 22, plus 8
+    w_all, _ = fit_windows(kettle_demos(), coverage=1.0, lead=8)
+    assert w_all["kettle"] == (-30, 20)
     assert w["microwave"] == CROP_WINDOWS["microwave"]           # no phase log: Table 6
     crops = subtask_local(kettle_demos(3), windows=w_all)
-    assert [len(c) for c in crops] == [61] * 3                   # steps 10..70
+    assert [len(c) for c in crops] == [51] * 3                   # steps 20..70
     assert "phases" not in crops[0].meta
+    with pytest.raises(UserError, match="data.crop.lead"):
+        fit_windows(kettle_demos(2), lead=-1)
 
 
 def test_coverage_report_counts_onsets_inside_the_crop():

@@ -33,6 +33,9 @@ def _parser() -> argparse.ArgumentParser:
     dsub = data.add_subparsers(dest="action", required=True)
     gen = dsub.add_parser("generate", help="generate a dataset: preset=... out=DIR seed=N")
     gen.add_argument("overrides", nargs="*")
+    rc = dsub.add_parser("recrop", help="a generated folder's demos with other crop windows: SRC out=DIR data.crop.lead=...")
+    rc.add_argument("path", help="a folder written by `lit-switch data generate`")
+    rc.add_argument("overrides", nargs="*")
     st = dsub.add_parser("stats", help="summarise a dataset folder, a D4RL hdf5 or a Minari id")
     st.add_argument("path")
     st.add_argument("--json", action="store_true", help="print one JSON object as the last line")
@@ -102,6 +105,12 @@ def _run(args) -> int:
         from lit_switch.pipelines.generate import generate
 
         generate(load_config(args.overrides))
+        return 0
+    if args.cmd == "data" and args.action == "recrop":
+        from lit_switch.config import load_config
+        from lit_switch.pipelines.generate import recrop
+
+        recrop(args.path, load_config(args.overrides))
         return 0
     if args.cmd == "data" and args.action == "stats":
         from lit_switch.pipelines.stats import stats

@@ -9,10 +9,10 @@ Two window tables:
   real D4RL / Minari data, whose demos carry no phase log;
 - ``fitted``: derived from the expert's own phase log (``meta["phases"]`` of generated demos,
   ``kitchen.expert.episode.phases_of``) by ``fit_windows``: per subtask, ``pre`` reaches back
-  to the start of the final approach and ``post`` forward to the end of the release and
-  retreat in ``coverage`` (99%) of the demos, so every crop holds the approach, the grasp or
-  push and the release, and the transit between subtasks (homing, via-points, the move to the
-  pre-point) stays out. Table 6 fitted to our expert cuts 95% of the kettle grasps out (the
+  to ``lead`` steps before the contact (the grasp closing, or the push starting) and ``post``
+  forward to the end of the release and retreat, in ``coverage`` (99%) of the demos, so every
+  crop holds the end of the approach, the grasp or push and the release, and the transit
+  between subtasks (homing, via-points, the move to the pre-point) stays out. Table 6 fitted to our expert cuts 95% of the kettle grasps out (the
   grasp closes 17 steps before the reward, the window opens at 15).
 """
 
@@ -78,26 +78,30 @@ def phase_offsets(play: list[Trajectory]) -> dict[str, dict[str, list[int]]]:
     return out
 
 
-def fit_windows(play: list[Trajectory], coverage: float = 0.99) -> tuple[Windows, dict[str, int]]:
+def fit_windows(play: list[Trajectory], coverage: float = 0.99, lead: int = 8) -> tuple[Windows, dict[str, int]]:
     """Crop windows from the expert's phase log; (windows, demos per subtask it was fitted on).
 
-    pre = -ceil(the ``coverage`` quantile of t_r - t_approach), post = ceil(the ``coverage``
-    quantile of t_end - 1 - t_r), each at least as wide as reaching the reward step itself
-    (pre <= 0 <= post). A subtask no demo logged keeps its Table 6 window.
+    pre = -ceil(the ``coverage`` quantile of t_r - t_contact) - ``lead`` (steps of the final
+    approach before the contact), post = ceil(the ``coverage`` quantile of t_end - 1 - t_r),
+    each at least as wide as reaching the reward step itself (pre <= 0 <= post). A subtask no
+    demo logged keeps its Table 6 window. On the default data, lead 8 removes 27% of the play
+    steps (the paper's crops: 30%); the approach start itself would keep 87%, transits included.
     """
     if not 0.5 <= coverage <= 1.0:
         raise UserError(f"data.crop.coverage={coverage}: use a share in [0.5, 1] (0.99: 99% of the demos)")
+    if lead < 0:
+        raise UserError(f"data.crop.lead={lead}: give the steps of approach kept before the contact (>= 0)")
     offsets = phase_offsets(play)
     windows: Windows = dict(CROP_WINDOWS)
     counts: dict[str, int] = {}
     for s in SUBTASKS:
         rel = offsets.get(s)
-        if not rel or not rel["approach"] or not rel["end"]:
+        if not rel or not rel["contact"] or not rel["end"]:
             continue
-        pre = -math.ceil(float(np.quantile(-np.asarray(rel["approach"]), coverage)))
+        pre = -math.ceil(float(np.quantile(-np.asarray(rel["contact"]), coverage))) - int(lead)
         post = math.ceil(float(np.quantile(np.asarray(rel["end"]) - 1, coverage)))
         windows[s] = (min(pre, 0), max(post, 0))
-        counts[s] = len(rel["approach"])
+        counts[s] = len(rel["contact"])
     return windows, counts
 
 

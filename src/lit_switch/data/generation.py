@@ -254,7 +254,7 @@ def crop_windows(play: list[Trajectory], crop: dict) -> tuple[dict, dict[str, in
         raise UserError(f"data.crop.windows={mode!r}: use one of {', '.join(WINDOW_MODES)}")
     if mode == "table6":
         return dict(CROP_WINDOWS), {}
-    return fit_windows(play, float(crop.get("coverage", 0.99)))
+    return fit_windows(play, float(crop.get("coverage", 0.99)), int(crop.get("lead", 8)))
 
 
 def ideal_indices(play: list[Trajectory]) -> dict[str, list[int]]:

@@ -41,7 +41,8 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
                         chains=list(OmegaConf.to_container(d.play.chains)),
                         arm_std=float(cfg.kitchen.reset.arm_std),
                         play_style=style_of(cfg, "play"), target_style=style_of(cfg, "targets"),
-                        crop={"windows": str(d.crop.windows), "coverage": float(d.crop.coverage)},
+                        crop={"windows": str(d.crop.windows), "coverage": float(d.crop.coverage),
+                              "lead": int(d.crop.lead)},
                         expert=expert_version() if recorder is None else getattr(recorder, "__name__", "custom"))
     out, made = generate_dataset(output_dir(cfg), spec, workers=workers(cfg), preset=str(cfg.preset),
                                  recorder=recorder)
@@ -49,4 +50,18 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
         print(f"wrote {out} (MINARI_DATASETS_PATH={out}; `lit-switch data stats {out}`)")
     else:
         print(f"{out} already holds the dataset of this config: nothing to do", file=sys.stderr)
+    return out
+
+
+def recrop(src: str, cfg: DictConfig) -> Path:
+    """``lit-switch data recrop SRC out=DIR``: SRC's demos cut with ``data.crop``; return the folder."""
+    from lit_switch.data.recrop import recrop_dataset
+    from lit_switch.errors import UserError
+
+    if cfg.out is None:
+        raise UserError("data recrop needs out=DIR (a new folder for the recropped dataset)")
+    d = cfg.data.crop
+    out, made = recrop_dataset(Path(src).expanduser(), output_dir(cfg),
+                               {"windows": str(d.windows), "coverage": float(d.coverage), "lead": int(d.lead)})
+    print(f"wrote {out} (`lit-switch data stats {out}`)" if made else f"{out} already holds that dataset: nothing to do")
     return out

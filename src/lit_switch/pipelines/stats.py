@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import json
 
-from lit_switch.data.crop import subtask_local
+from lit_switch.data.crop import coverage_report, subtask_local
 from lit_switch.data.stats import crop_stats, split_stats
-from lit_switch.data.store import available_splits, is_generated, load_split
+from lit_switch.data.store import available_splits, crop_windows, is_generated, load_split
 
 
 def dataset_stats(path: str) -> dict:
@@ -28,6 +28,9 @@ def dataset_stats(path: str) -> dict:
         out[split] = split_stats(trajs)
         if split == "subtask_local" and "play" in cache:
             out[split].update(crop_stats(cache["play"], trajs))
+            windows = crop_windows(path)
+            out[split]["windows"] = {s: list(w) for s, w in windows.items()}
+            out[split]["coverage"] = coverage_report(cache["play"], windows)
     return out
 
 
@@ -40,6 +43,12 @@ def _table(result: dict) -> str:
         if "crops" in s:
             rows.append(f"{'':<22}crops {s['crops']}, kept {s['kept_steps']} of {s['play_steps']} play steps "
                         f"({100 * s['removed_share']:.1f}% removed; {100 * s['uncovered_share']:.1f}% in no crop)")
+            for sub, c in s.get("coverage", {}).items():
+                if c["contact_inside"] is None or c["approach_inside"] is None:
+                    continue
+                rows.append(f"{'':<22}{sub:<14} window {tuple(c['window'])}: contact onset inside the crop in "
+                            f"{100 * c['contact_inside']:.0f}% of {c['demos']} demos (median {c['contact_median']:+.0f} "
+                            f"steps from the reward), approach start in {100 * c['approach_inside']:.0f}%")
     return "\n".join(rows)
 
 

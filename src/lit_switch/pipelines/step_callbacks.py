@@ -4,9 +4,13 @@
   is the same clipping call at the same point of every optimiser step.
 - ``StepProgressBar``: Lightning's bar counts training batches, which are now chunks of
   ``steps_per_call`` optimiser steps; this one counts the steps.
+- ``Snapshots``: the weights-only form of the module every N optimiser steps, for learning
+  curves measured in closed loop (``scripts/learning_curve.py`` probes each snapshot).
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import lightning as L
 from lightning.pytorch.callbacks import Callback, TQDMProgressBar
@@ -55,3 +59,37 @@ class StepProgressBar(TQDMProgressBar):
     def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, outputs, batch, batch_idx: int) -> None:
         # the parent shows batch_idx + 1: pass the steps done in this epoch, minus one
         super().on_train_batch_end(trainer, pl_module, outputs, batch, trainer.global_step - self._steps_before_epoch() - 1)
+
+
+class Snapshots(Callback):
+    """Writes ``<folder>/step-<N>/weights.pt`` (the weights-only form, ``registry/weights.py``)
+    each time the fit passes a multiple of ``every`` optimiser steps, and at its end.
+
+    Each folder loads like one from ``lit-switch models pull`` (``evaluate.models.<role>=DIR``).
+    With chunks of ``steps_per_call`` steps the snapshot is taken at the first chunk end at or
+    past the multiple, named by the step it was taken at.
+    """
+
+    def __init__(self, every: int, folder: str | Path) -> None:
+        self.every, self.folder = int(every), Path(folder)
+        self.next = self.every
+
+    def _save(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        from lit_switch.registry.weights import WEIGHTS_FILE, save_weights
+
+        if not trainer.is_global_zero:
+            return
+        out = self.folder / f"step-{trainer.global_step}"
+        out.mkdir(parents=True, exist_ok=True)
+        was = pl_module.training
+        save_weights(pl_module.eval(), out / WEIGHTS_FILE)
+        pl_module.train(was)
+
+    def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, outputs, batch, batch_idx: int) -> None:
+        if self.every > 0 and trainer.global_step >= self.next:
+            self._save(trainer, pl_module)
+            self.next = (trainer.global_step // self.every + 1) * self.every
+
+    def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if self.every > 0 and not trainer.interrupted and not (self.folder / f"step-{trainer.global_step}").exists():
+            self._save(trainer, pl_module)

@@ -26,7 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.components.chunking import steps_per_call
 from lit_switch.errors import UserError
-from lit_switch.pipelines.step_callbacks import GradClip, StepProgressBar
+from lit_switch.pipelines.step_callbacks import GradClip, Snapshots, StepProgressBar
 from lit_switch.signals import deferred
 
 LAST_CKPT = "last.ckpt"
@@ -134,6 +134,8 @@ def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
     if t.limit_val_batches is not None:
         kwargs["limit_val_batches"] = t.limit_val_batches
     extra: list[Callback] = [StepProgressBar()] if t.progress_bar else []
+    if int(t.get("snapshot_every", 0) or 0) > 0:
+        extra.append(Snapshots(int(t.snapshot_every), ckpt_dir / "snapshots"))
     clip = section.get("grad_clip", None)
     if clip is not None and float(clip) > 0:  # total gradient norm over all parameters
         extra.append(GradClip(float(clip)))
