@@ -12,6 +12,9 @@ finetune:
   skill_vae:
     epochs: 500          # passes over the demo's skill windows (Table 7: 500, ten times FIST's 50 for one demo instead of ten)
     batch_size: 128      # windows per batch (FIST: 128); demo windows only (paper C.2: no offline data for the skills)
+    optimizer: null      # null: the pretrained module's (skill_vae.optimizer, adam) | adam | radam (FIST's, whose
+                         # rectification starts the fine-tuning with small steps: docs/imitation.md)
+    lr: null             # null: the pretrained module's (1e-3)
   distance:
     epochs: 50           # passes over the demo's anchor/positive pairs (Table 7: 50)
     batch_size: 1024     # pairs per batch (Table 7)

@@ -85,7 +85,10 @@ class SkillVAE(Component):
     def optimizer(self) -> type[torch.optim.Optimizer]:
         """The class ``Component.configure_optimizers`` builds (hparam ``optimizer``; a module
         pickled before that hparam existed, e.g. one fine-tuned from an old version, gets Adam)."""
-        return OPTIMIZERS[self.hparams.get("optimizer", "adam")]
+        name = self.hparams.get("optimizer", "adam")
+        if name not in OPTIMIZERS:
+            raise UserError(f"skill_vae optimizer {name!r} (finetune.skill_vae.optimizer?): use one of {', '.join(OPTIMIZERS)}")
+        return OPTIMIZERS[name]
 
     # --- training -----------------------------------------------------------------------
 

@@ -100,6 +100,10 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     module = load_component(source_uri, cfg=cfg, freeze=False)
     check_view(module, source_uri, cfg)
+    sec = cfg.finetune[comp]
+    for key in ("lr", "optimizer"):  # finetune.<comp>.lr / .optimizer: null keeps the pretrained setting
+        if sec.get(key) is not None:
+            module.hparams[key] = float(sec[key]) if key == "lr" else str(sec[key])
     module.train()
     for p in module.parameters():
         p.requires_grad_(True)
