@@ -7,7 +7,7 @@ probe:
                            # q_psi's mean z; the decoder with q_phi's z of the demo's own window)
   seed: 0                  # development seed stream (apart from play, targets, evaluation)
   arm_std: 0.03            # rad, N(0, arm_std^2) on the 7 arm joints of each start (as the reset's noise)
-  lead: 5                  # steps before the subtask's crop window opens (fitted windows: before the final approach)
+  lead: 0                  # steps before the subtask's crop window opens (0: the first state its subtask-local data holds)
   budget_factor: 2.0       # a trial succeeds if the subtask completes within this x the demo's own steps to it
   min_budget: 40           # ... and at least this many steps
   experiment: lit-switch-probe  # MLflow experiment of the probe runs

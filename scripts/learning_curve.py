@@ -66,10 +66,19 @@ def main() -> int:
         return 2
     role, agents = AGENTS[comp]
     roles = [role] + (["scan_oldvae"] if comp == "skill_vae" else [])
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    saved = out / f"learning-curve-{comp}.json"
     curve: dict = {"component": comp, "steps": steps, "tasks": a.tasks.split(","), "trials": a.trials, "agents": {}}
+    if saved.is_file():  # a rerun probes only the snapshots not probed yet (same tasks and trials)
+        old = json.loads(saved.read_text())
+        if old.get("tasks") == curve["tasks"] and old.get("trials") == a.trials:
+            curve["agents"] = old["agents"]
     for step in steps:
         snap = snaps / f"step-{step}"
         for task in curve["tasks"]:
+            if any(p["step"] == step for rows in curve["agents"].values() for p in rows.get(task, [])):
+                continue
             over = [*a.overrides, f"task={task}", "demos=0", f"agents=[{','.join(agents)}]", "probe.diagnostics=[]",
                     f"trials={a.trials}", *[f"evaluate.models.{r}={snap}" for r in roles], "trainer.progress_bar=false"]
             res = probe(load_config(over))
@@ -78,11 +87,12 @@ def main() -> int:
                 rates = [c["success_rate"] for c in cells.values()]
                 row.append({"step": step, "mean_success": sum(rates) / len(rates),
                             "subtasks": {s: c["success_rate"] for s, c in cells.items()}, "run_id": res["run_id"]})
+                row.sort(key=lambda p: p["step"])
+            saved.write_text(json.dumps(curve, indent=1))
         print(f"step {step}: " + ", ".join(f"{ag} {t} {rows[t][-1]['mean_success']:.2f}"
                                          for ag, rows in curve["agents"].items() for t in rows), file=sys.stderr)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / f"learning-curve-{comp}.json").write_text(json.dumps(curve, indent=1))
+    curve["steps"] = steps
+    saved.write_text(json.dumps(curve, indent=1))
     import matplotlib
 
     matplotlib.use("Agg")

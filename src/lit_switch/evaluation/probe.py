@@ -1,8 +1,9 @@
 """The closed-loop probe: each subtask of the target sequence, started from the demo itself.
 
 For subtask k of the demo, the episodes start from the demo's recorded state ``lead`` steps
-before its crop window opens (``t_r + pre - lead``: just before the final approach with the
-fitted windows), never before the previous subtask's reward, with N(0, ``arm_std``^2) on the
+before its crop window opens (``t_r + pre - lead``; lead 0, the default: the first state of the
+subtask's stretch in the subtask-local data, so the probe measures the subtasks and the full
+evaluation the transitions), never before the previous subtask's reward, with N(0, ``arm_std``^2) on the
 arm joints (``kitchen.starts``); every agent imitates the whole demo as its reference and
 succeeds when subtask k completes within ``budget_factor`` x the demo's own steps to it (at
 least ``min_budget``). The seeds come from the development stream (``DEV_STREAM``), never the

@@ -77,3 +77,36 @@ def success_bars(cells: dict, tasks: list[str], agents: list[str], path: Path) -
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def start_curves(curves: dict, tasks: list[str], agents: list[str], path: Path, chosen: float | None = None) -> Path:
+    """Success against the start distance sigma, one panel per task, one line per agent.
+
+    ``curves[(task, agent)]`` = [(sigma, cell), ...] with ``cell.success`` and ``cell.ci``;
+    the episodes start at the demo's own first state + N(0, sigma^2) on the arm joints. ``chosen``
+    (the sigma of the demo-centred tables) is marked.
+    """
+    fig, axes = plt.subplots(1, len(tasks), figsize=(2.7 * len(tasks) + 1.2, 2.8), sharey=True, squeeze=False)
+    for ax, t in zip(axes[0], tasks, strict=True):
+        for a in agents:
+            pts = sorted(curves.get((t, a), []), key=lambda p: p[0])
+            if not pts:
+                continue
+            style = {"ls": "--", "color": "black"} if a == "replay" else {}
+            ax.errorbar([p[0] for p in pts], [100 * p[1].success for p in pts],
+                        yerr=[[100 * (p[1].success - p[1].ci[0]) for p in pts], [100 * (p[1].ci[1] - p[1].success) for p in pts]],
+                        marker=".", capsize=2, lw=1, label=LABELS.get(a, a), **style)
+        if chosen is not None:
+            ax.axvline(chosen, color="grey", lw=0.8, ls=":")
+        ax.set_title(t, fontsize=9)
+        ax.set_xlabel("sigma around the demo's start (rad)", fontsize=7)
+        ax.tick_params(labelsize=7)
+    axes[0, 0].set_ylabel("success (%)")
+    axes[0, 0].set_ylim(-3, 103)
+    axes[0, -1].legend(fontsize=6, loc="upper right")
+    fig.suptitle("Success against the start distance (episodes start at the demo's first state + N(0, sigma^2) on the arm)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
