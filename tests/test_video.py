@@ -52,3 +52,28 @@ def test_video_one_renders_an_mp4_and_a_still_into_the_evaluation_run(pretrained
     frames = [f for f in imageio.get_reader(local)]
     assert len(frames) == 4 and frames[0].shape[:2] == (48, 64)  # 3 steps: 4 states
     assert np.std(frames[-1]) > 5  # a rendered scene, not a blank frame
+
+
+def test_a_renderer_that_cannot_start_is_one_user_error_and_leaves_no_destructor_traceback(monkeypatch):
+    """Without libosmesa6 MuJoCo's Renderer fails half-built and its __del__ raised at garbage
+    collection ("Exception ignored in: <function Renderer.__del__ ...>" after our one line). The
+    failure is simulated where the real one happens (the GL render context), so this runs with
+    or without a GL library."""
+    import gc
+    import sys
+
+    import mujoco
+
+    from lit_switch.errors import UserError
+    from lit_switch.evaluation import video
+
+    def no_gl(*args, **kwargs):
+        raise mujoco.FatalError("an OpenGL platform library has not been loaded into this process (simulated)")
+
+    unraisable = []
+    monkeypatch.setattr(mujoco._render, "MjrContext", no_gl)
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    with pytest.raises(UserError, match="libosmesa6"):
+        video._renderer(64, 48)
+    gc.collect()
+    assert [str(u.exc_value) for u in unraisable] == []

@@ -30,12 +30,31 @@ def _kitchen_model():
     return env, env.unwrapped.model
 
 
+def _open_renderer(mujoco, model, width: int, height: int):
+    """``mujoco.Renderer(model, height, width)``, released again if it fails half-built.
+
+    Without a GL library the render context fails inside ``Renderer.__init__``, after a GL
+    context may have been made and before ``_mjr_context`` exists; the half-built object's
+    ``__del__`` (``close()``) then raised AttributeError at garbage collection, printed as
+    "Exception ignored in: <function Renderer.__del__ ...>" under our one-line error. So the two
+    attributes ``close()`` reads are set before ``__init__`` runs, and ``close()`` frees what it made.
+    """
+    renderer = mujoco.Renderer.__new__(mujoco.Renderer)
+    renderer._gl_context = renderer._mjr_context = None  # mujoco 3.3 renderer.py: all that close() reads
+    try:
+        renderer.__init__(model, height=height, width=width)
+    except BaseException:
+        renderer.close()
+        raise
+    return renderer
+
+
 def _renderer(width: int, height: int):
     try:
         import mujoco
 
         _, model = _kitchen_model()
-        renderer = mujoco.Renderer(model, height=height, width=width)
+        renderer = _open_renderer(mujoco, model, width, height)
     except Exception as e:  # no GL backend: say which library to install
         raise UserError(f"cannot render offscreen ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}): "
                         "install Debian's libosmesa6 (CPU) or set MUJOCO_GL=egl on a GPU machine") from None
