@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
-import signal
 
 from omegaconf import DictConfig, OmegaConf
 
-from lit_switch.errors import UserError
+from lit_switch.child_process import adopt, context, outcome, raise_failure, terminate
 
 # ms per optimiser step on one CPU thread, default batch sizes (docs/training.md): the plan's weights
 COST_MS = {"skill_vae": 48.0, "distance": 23.0, "gcbc": 8.0, "bc": 9.0, "classifier": 9.0}
@@ -56,27 +55,28 @@ def fit_groups(cfg: DictConfig, names: list[str], trajs: list, data_tags: dict) 
     return list(fit_groups_iter(cfg, names, trajs, data_tags))
 
 
-def _child(cfg_yaml: str, names: list[str], conn) -> None:
+def _child(ctx: dict, cfg_yaml: str, names: list[str], conn) -> None:
     """One process: load the data, fit its components, report each result (or the error) on ``conn``."""
     from lit_switch.pipelines.pretrain import load_dataset
     from lit_switch.pipelines.trainer import set_threads
     from lit_switch.signals import unwinding
     from lit_switch.terminal import configure, verbose
 
+    adopt(ctx)
     configure(verbose())
+
+    def fit_all() -> None:
+        cfg = OmegaConf.create(cfg_yaml)
+        set_threads(cfg)
+        trajs, data_tags = load_dataset(cfg)
+        for res in fit_groups_iter(cfg, names, trajs, data_tags):
+            conn.send(("done", res))
+
     with unwinding():
         try:
-            cfg = OmegaConf.create(cfg_yaml)
-            set_threads(cfg)
-            trajs, data_tags = load_dataset(cfg)
-            for res in fit_groups_iter(cfg, names, trajs, data_tags):
-                conn.send(("done", res))
-        except UserError as e:
-            conn.send(("user_error", str(e)))
-        except (KeyboardInterrupt, SystemExit):
-            conn.send(("interrupted", ""))
-        except BaseException as e:  # noqa: BLE001 - reported to the parent, which raises it
-            conn.send(("error", f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"))
+            kind, payload = outcome(fit_all)
+            if kind != "done":
+                conn.send((kind, payload))
         finally:
             conn.close()
 
@@ -97,7 +97,7 @@ def run_groups(cfg: DictConfig, groups: list[list[str]]) -> dict[str, dict]:
     print(f"pretraining in {len(groups)} processes: " + " | ".join(", ".join(g) for g in groups))
     for g in groups:
         parent, child = ctx.Pipe(duplex=False)
-        p = ctx.Process(target=_child, args=(cfg_yaml, g, child), daemon=False)
+        p = ctx.Process(target=_child, args=(context(), cfg_yaml, g, child), daemon=False)
         p.start()
         child.close()
         procs.append(p)
@@ -117,29 +117,18 @@ def run_groups(cfg: DictConfig, groups: list[list[str]]) -> dict[str, dict]:
                     results[payload["component"]] = payload
                 elif failure is None:
                     failure = (kind, payload)
-                    _stop(procs)
+                    terminate(procs)
         for p in procs:
             p.join()
     except BaseException:
-        _stop(procs)
+        terminate(procs)
         for p in procs:
             p.join(timeout=60)
         raise
     if failure is not None:
-        kind, msg = failure
-        if kind == "user_error":
-            raise UserError(msg)
-        if kind == "interrupted":
-            raise KeyboardInterrupt
-        raise RuntimeError(f"a pretraining process failed: {msg}")
+        raise_failure(*failure, "a pretraining process")
     missing = [n for g in groups for n in g if n not in results]
     if missing:
         raise RuntimeError(f"pretraining processes ended without fitting {', '.join(missing)} (exit codes "
                            f"{[p.exitcode for p in procs]}): rerun with resume=true")
     return results
-
-
-def _stop(procs) -> None:
-    for p in procs:
-        if p.is_alive():
-            os.kill(p.pid, signal.SIGTERM)
