@@ -51,6 +51,23 @@ def test_ensure_store_creates_a_missing_db_once(smoke_cfg, tmp_path, monkeypatch
     assert db.stat().st_size == size
 
 
+def test_an_experiment_another_process_creates_meanwhile_is_found_not_an_error(mlflow_store, smoke_cfg, monkeypatch):
+    """Paper jobs side by side: both see no experiment, both create it; the loser takes the winner's."""
+    from mlflow.tracking import MlflowClient
+
+    cfg = smoke_cfg()
+    winner = store.client(cfg).create_experiment("raced")
+    real = MlflowClient.get_experiment_by_name
+    calls = []
+
+    def first_blind(self, name):
+        calls.append(name)
+        return None if len(calls) == 1 else real(self, name)  # our look came before the other's create
+
+    monkeypatch.setattr(MlflowClient, "get_experiment_by_name", first_blind)
+    assert store.experiment_id(cfg, "raced") == winner and len(calls) == 2
+
+
 def test_model_uri():
     from lit_switch.config import load_config
 

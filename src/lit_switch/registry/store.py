@@ -134,9 +134,21 @@ def client(cfg: DictConfig):
 
 
 def experiment_id(cfg: DictConfig, name: str) -> str:
-    """The id of experiment ``name``, created (artifacts beside the DB) if missing or deleted."""
+    """The id of experiment ``name``, created (artifacts beside the DB) if missing or deleted.
+
+    Processes side by side (paper jobs, shards on other machines) may create it at once: the
+    one that loses the race finds the winner's.
+    """
+    from mlflow.exceptions import MlflowException
+
     c = client(cfg)
     exp = c.get_experiment_by_name(name)
     if exp is not None and exp.lifecycle_stage != "deleted":
         return exp.experiment_id
-    return c.create_experiment(name, artifact_location=artifact_location(cfg, name))
+    try:
+        return c.create_experiment(name, artifact_location=artifact_location(cfg, name))
+    except MlflowException:
+        exp = c.get_experiment_by_name(name)
+        if exp is None or exp.lifecycle_stage == "deleted":
+            raise
+        return exp.experiment_id
