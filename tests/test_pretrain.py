@@ -190,6 +190,22 @@ def test_resume_continues_the_interrupted_run_without_duplicates(mlflow_store, s
     assert all(r["skipped"] for r in P.pretrain(cfg))
 
 
+def test_the_store_knows_a_registered_fit_when_its_local_files_are_gone(mlflow_store, smoke_cfg, fake_dataset):
+    """Another machine on the same server has no run.json: resume=true finds the fit by its
+    run_key in the store (skipped, no second version), and so does registered_fits."""
+    import shutil
+
+    cfg = _cfg(smoke_cfg, fake_dataset, "components=[bc]", "resume=true")
+    assert P.registered_fits(cfg) is None                  # nothing yet
+    first = P.pretrain(cfg)[0]
+    shutil.rmtree(mlflow_store / "checkpoints")
+    again = P.pretrain(cfg)[0]
+    assert (again["skipped"], again["run_id"], again["version"]) == (True, first["run_id"], 1)
+    assert [(r["component"], r["run_id"], r["version"]) for r in P.registered_fits(cfg)] == [("bc", first["run_id"], 1)]
+    assert P.registered_fits(_cfg(smoke_cfg, fake_dataset, "components=[bc]", "bc.max_steps=21")) is None  # another fit
+    assert [r["version"] for r in list_versions(cfg, ("bc",))] == [1]
+
+
 @pytest.mark.slow
 def test_ddp_two_cpu_processes(mlflow_store, fake_dataset):
     """``trainer.strategy=ddp trainer.devices=2``: Lightning re-launches the command per rank."""

@@ -7,6 +7,13 @@ after a completed fit the module becomes a new version of ``<prefix><component>`
 ``last.ckpt``) and skips components whose run already became a version, so a rerun never
 duplicates versions. Under DDP every rank runs this function (Lightning re-launches the
 command); only global rank 0 writes state, runs or versions.
+
+Which run a fit continues is kept locally (``<mlruns>/checkpoints/<fit>/run.json``) and in the
+store: every run is tagged with its ``run_key``, so where the local file is missing (another
+machine on the same tracking server, or deleted checkpoints) the newest run of the same key is
+found there. With a tracking server each checkpoint is also logged to its run
+(``trainer.CKPT_ARTIFACT``) and downloaded on resume when the local ``last.ckpt`` is missing:
+a fit interrupted on one machine resumes on another.
 """
 
 from __future__ import annotations
@@ -28,12 +35,19 @@ from lit_switch.pipelines.trainer import (
     LAST_CKPT,
     RegisterOnFitEnd,
     build_trainer,
+    fetch_checkpoint,
     make_logger,
     set_threads,
 )
 from lit_switch.registry.aliases import pretrained_alias
-from lit_switch.registry.log import log_and_register, registered_name
-from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
+from lit_switch.registry.log import REGISTERED_TAG, log_and_register, registered_name
+from lit_switch.registry.store import (
+    HTTP_PREFIXES,
+    checkpoints_dir,
+    client,
+    ensure_store,
+    experiment_id,
+)
 
 DATASETS = ("subtask_local", "ideal")
 STATE_FILE = "run.json"  # <ckpt_dir>/run.json: {"run_id", "component", "key", "version"}
@@ -68,25 +82,37 @@ def check(cfg: DictConfig) -> list[str]:
     return names
 
 
+def _data_folder(cfg: DictConfig):
+    from lit_switch.pipelines.generate import output_dir
+
+    return output_dir(cfg)  # where `data generate` writes for this config
+
+
+def key_tags(cfg: DictConfig, folder) -> dict[str, str]:
+    """The dataset tags ``run_key`` reads (split, task, fingerprint), without loading the data."""
+    from lit_switch.data.store import dataset_fingerprint
+
+    return {"dataset_split": str(cfg.dataset), "task": str(cfg.task if cfg.dataset == "ideal" else None),
+            "dataset_fingerprint": dataset_fingerprint(folder)}
+
+
 def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
     """Generate the dataset if missing, read the split; return (trajectories, dataset tags).
 
     An existing folder with a manifest (or an ``out=`` D4RL / Minari file) is used as it is;
     its fingerprint goes into the tags, so a version names the exact data it was trained on.
     """
-    from lit_switch.data.store import MANIFEST, dataset_fingerprint, load_split
-    from lit_switch.pipelines.generate import generate, output_dir
+    from lit_switch.data.store import MANIFEST, load_split
+    from lit_switch.pipelines.generate import generate
 
-    folder = output_dir(cfg)  # where `data generate` writes for this config
+    folder = _data_folder(cfg)
     if not (folder / MANIFEST).is_file() and not folder.is_file():
         if global_rank(cfg) != 0:
             raise UserError(f"rank {global_rank(cfg)} finds no dataset at {folder}: generate it before a multi-node run")
         print(f"no dataset at {folder}: generating it (preset {cfg.preset})")
         folder = generate(cfg)
-    task = cfg.task if cfg.dataset == "ideal" else None
-    trajs = load_split(folder, str(cfg.dataset), task=task)
-    tags = {"dataset_path": str(folder), "dataset_split": str(cfg.dataset), "task": str(task),
-            "dataset_fingerprint": dataset_fingerprint(folder), "preset": str(cfg.preset),
+    trajs = load_split(folder, str(cfg.dataset), task=cfg.task if cfg.dataset == "ideal" else None)
+    tags = {"dataset_path": str(folder), **key_tags(cfg, folder), "preset": str(cfg.preset),
             "seed": str(cfg.seed), "episodes": str(len(trajs))}
     return trajs, tags
 
@@ -123,6 +149,37 @@ def _registered_version(cfg: DictConfig, name: str, run_id: str) -> int | None:
     return max((int(v.version) for v in versions), default=None)
 
 
+def stored_runs(cfg: DictConfig, name: str, key: str) -> list:
+    """The store's runs of this fit (``run_key``), newest first, whichever machine started them."""
+    c = client(cfg)
+    exp = c.get_experiment_by_name(str(cfg.registry.experiment))
+    if exp is None:
+        return []
+    return c.search_runs([exp.experiment_id], f"tags.run_key = '{key}' and tags.component = '{name}'",
+                         max_results=50, order_by=["attributes.start_time DESC"])
+
+
+def registered_fits(cfg: DictConfig) -> list[dict] | None:
+    """What ``pretrain(cfg)`` with ``resume=true`` would return, from the store alone (nothing is
+    trained or generated), or None while a component has no registered fit of this config."""
+    from lit_switch.data.store import MANIFEST
+
+    names = check(cfg)
+    cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
+    folder = _data_folder(cfg)
+    if not (folder / MANIFEST).is_file() and not folder.is_file():
+        return None
+    tags, out = key_tags(cfg, folder), []
+    for n in names:
+        runs = [r for r in stored_runs(cfg, n, run_key(cfg, n, tags)) if REGISTERED_TAG in r.data.tags]
+        version = _registered_version(cfg, n, runs[0].info.run_id) if runs else None
+        if version is None:
+            return None
+        out.append({"component": n, "run_id": runs[0].info.run_id, "version": version, "resumed": False,
+                    "skipped": True, "fit_s": 0.0})
+    return out
+
+
 def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]) -> dict:
     """Fit, log and register one component; return {component, run_id, version, resumed, skipped, fit_s}."""
     from mlflow.entities import Param
@@ -132,6 +189,9 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
     ckpt_dir = checkpoints_dir(cfg) / f"{name}-{key}"
     state_path = ckpt_dir / STATE_FILE
     state = json.loads(state_path.read_text()) if state_path.exists() else None
+    if cfg.resume and state is None:  # another machine's run of this fit, or deleted local files
+        runs = stored_runs(cfg, name, key)
+        state = {"run_id": runs[0].info.run_id} if runs else None
     run_id, ckpt_path = None, None
     if cfg.resume and state is not None:
         run_id = state["run_id"]
@@ -141,6 +201,8 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
             return {"component": name, "run_id": run_id, "version": version, "resumed": False,
                     "skipped": True, "fit_s": 0.0}
         last = ckpt_dir / LAST_CKPT
+        if not last.exists():
+            fetch_checkpoint(client(cfg), run_id, last)  # logged to the run on a tracking server
         ckpt_path = str(last) if last.exists() else None
     elif rank0 and ckpt_dir.exists():
         shutil.rmtree(ckpt_dir)  # a fresh fit: the old run's checkpoints are not ours
@@ -155,7 +217,8 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
         experiment_id(cfg, str(cfg.registry.experiment))  # created with artifacts beside the DB
     tags = {**data_tags, "component": name, "run_key": key, "kind": "pretrain"}
     fresh = run_id is None
-    logger = make_logger(cfg, tracking, run_id, run_name=f"{name}-{cfg.preset}", tags=tags)
+    logger = make_logger(cfg, tracking, run_id, run_name=f"{name}-{cfg.preset}", tags=tags,
+                         log_checkpoints=tracking.startswith(HTTP_PREFIXES))
     if rank0:
         run_id = logger.run_id
         ckpt_dir.mkdir(parents=True, exist_ok=True)

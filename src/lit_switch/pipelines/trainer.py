@@ -30,6 +30,7 @@ from lit_switch.pipelines.step_callbacks import GradClip, Snapshots, StepProgres
 from lit_switch.signals import deferred
 
 LAST_CKPT = "last.ckpt"
+CKPT_ARTIFACT = "last/last.ckpt"  # where MLFlowLogger(log_model="all") logs last.ckpt in the run (<stem>/<name>)
 
 # Two Lightning warnings that chunked manual optimisation makes wrong (components.chunking):
 # - at every step checkpoint, that it holds the weights after that step's update: so did the
@@ -102,10 +103,32 @@ def set_threads(cfg: DictConfig) -> None:
 
 
 def make_logger(cfg: DictConfig, tracking_uri: str, run_id: str | None,
-                run_name: str, tags: dict[str, str]) -> MLFlowLogger:
-    """An MLFlowLogger on ``tracking_uri``; ``run_id`` continues an existing run (resume)."""
+                run_name: str, tags: dict[str, str], log_checkpoints: bool = False) -> MLFlowLogger:
+    """An MLFlowLogger on ``tracking_uri``; ``run_id`` continues an existing run (resume).
+
+    ``log_checkpoints``: every checkpoint the fit saves is also logged to the run (Lightning's
+    ``log_model="all"``: at ``CKPT_ARTIFACT``, replaced at each save), so that another machine
+    on the same tracking server can resume the fit (``fetch_checkpoint``).
+    """
     return MLFlowLogger(experiment_name=str(cfg.registry.experiment), run_name=run_name,
-                        tracking_uri=tracking_uri, tags=tags, run_id=run_id, log_model=False)
+                        tracking_uri=tracking_uri, tags=tags, run_id=run_id,
+                        log_model="all" if log_checkpoints else False)
+
+
+def fetch_checkpoint(client, run_id: str, dest: Path) -> bool:
+    """Download the run's logged ``last.ckpt`` to ``dest``; False where the run has none (a local store)."""
+    import tempfile
+
+    from mlflow.exceptions import MlflowException
+
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with tempfile.TemporaryDirectory(dir=dest.parent) as tmp:
+            Path(client.download_artifacts(run_id, CKPT_ARTIFACT, tmp)).replace(dest)  # whole or not at all
+    except (MlflowException, OSError):
+        return False
+    print(f"resuming from the checkpoint logged to run {run_id}")
+    return True
 
 
 def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
