@@ -2,6 +2,13 @@
 # the questions it left open, written to ${paper.out}/results.md (docs/results.md). Every job
 # is a fine-tuning or an evaluation logged to MLflow and tagged paper.key: a rerun reuses what
 # is registered and evaluated, so an interrupted `make paper` continues where it stopped.
+# `workers` (configs/base.yaml; 0 = all cores) runs that many jobs side by side, each on its
+# share of the cores; the results are the same with any number (tests/test_paper.py).
+shard: null                  # I/N (shard=1/2): run only shard I of N's jobs (a stable split by job name), waiting
+                             # for other shards' results they need; every machine on one tracking server
+                             # (docs/registry.md); then report=true on any of them writes results.md
+report: false                # true: write results.md from what the store holds, running nothing; one line naming
+                             # the jobs that are missing otherwise
 paper:
   out: docs                  # results.md and img/*.png (relative to the project root)
   tasks: [task1, task2, task3, task4, task5]  # Tables 2-5 (Tables 2/3: task1-3, Tables 4/5: task4-5)
@@ -23,3 +30,5 @@ paper:
     cls_thresholds: [0.1, 0.3, 0.5, 0.7, 0.9]
   lookup:
     agents: [gcbc, fist]     # plus the Switch variant with the highest mean success in Tables 2/4
+  poll_s: 30                 # shard=I/N: seconds between looks in the store for other shards' results
+  wait_s: 86400              # shard=I/N: give up (a one-line error naming the jobs) after this long without progress

@@ -1,15 +1,20 @@
 """lit-switch paper: the job plan of every table, job keys, cells over seeds, subtask zones, and
-one tiny end-to-end run (smoke models on the fake dataset) that writes results.md and figures
-and, rerun, reuses every job instead of running it again."""
+one tiny end-to-end run (smoke models on the fake dataset) that writes results.md and figures,
+with two job processes and with one, in two stores: rerun, it reuses every job; report=true
+writes the same from the store; one process from scratch gives the same numbers. (The plan as a
+graph, its shards and its check against the data: tests/test_paper_plan.py.)"""
 
 from __future__ import annotations
 
+import re
+import shutil
 from collections import Counter
 from types import SimpleNamespace
 
 import pytest
 
 from lit_switch.config import load_config
+from lit_switch.errors import UserError
 from lit_switch.paper import jobs as J
 from lit_switch.paper.cells import cell
 from lit_switch.paper.zones import skill_shares, zone_mask
@@ -76,24 +81,72 @@ TINY = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.g
         "paper.sensitivity.cls_thresholds=[0.5]", "paper.agents=[replay,nn,gcbc,fist,switch_cls,switch_vae]")
 
 
-def test_paper_writes_results_and_figures_and_a_rerun_reuses_every_job(mlflow_store, smoke_cfg, fake_dataset,
-                                                                      tmp_path, capsys):
+def _numbers(text: str) -> str:
+    """results.md without what two runs of the same plan may differ in: the command, date and
+    wall times (the first two bullets), run ids, and the Jobs table's wall and reused columns."""
+    body, _, jobs = text.partition("## Jobs")
+    body = re.sub(r"`[0-9a-f]{32}`", "`run`", body)
+    kept = [line for line in body.splitlines() if not line.startswith(("- Command:", "- Jobs:"))]
+    names = [line.split(" | ")[0] for line in jobs.splitlines() if line.startswith("| ") and "`" in line]
+    return "\n".join(kept + names)
+
+
+def _fresh_store(monkeypatch, folder, template) -> None:
+    """Point this process at a new, empty store (as the mlflow_store fixture does)."""
+    import mlflow
+
+    folder.mkdir(parents=True)
+    shutil.copy(template, folder / "mlflow.db")
+    uri = f"sqlite:///{folder / 'mlflow.db'}"
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    monkeypatch.delenv("MLFLOW_REGISTRY_URI", raising=False)  # mlflow.set_registry_uri left the first store's
+    monkeypatch.chdir(folder.parent)
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_registry_uri(uri)
+
+
+def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_of_one(
+        mlflow_store, mlflow_template, smoke_cfg, fake_dataset, tmp_path, capsys, monkeypatch):
+    """Store A: two job processes, then a rerun in one (all reused) and report=true; store B: one
+    process from scratch. The four write-ups hold the same numbers."""
     from lit_switch.pipelines.pretrain import pretrain
     from lit_switch.registry.store import client
 
     pretrain(smoke_cfg(f"out={fake_dataset}"))
     base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", *TINY]
-    doc = paper(base)
-    text = doc.read_text()
+    with pytest.raises(UserError, match=r"^10 of 10 jobs are not in the store yet \(main/task=task1/seed=0, .*\): run "
+                                        r"them first"):
+        paper([*base, "report=true"])
+    two = paper([*base, "workers=2"]).read_text()
     for title in ("Table 1", "Table 2", "Table 3", "Figures 4 and 5", "Threshold sensitivity", "Look-up", "## Jobs"):
-        assert title in text
+        assert title in two
     assert (tmp_path / "docs" / "img" / "switching-task1.png").stat().st_size > 1000
     assert (tmp_path / "docs" / "img" / "success.png").is_file()
-    err = capsys.readouterr().err
-    assert "running" in err and "reused run" not in err
-    runs = [line.split("`")[1] for line in text.splitlines() if line.startswith("| main/")]
+    runs = [line.split("`")[1] for line in two.splitlines() if line.startswith("| main/")]
     assert runs and client(smoke_cfg()).get_run(runs[0]).data.tags["paper.job"].startswith("main/")
+    capsys.readouterr()
 
-    paper(base)  # everything finished: nothing runs again
+    again = paper([*base, "workers=1"]).read_text()  # everything finished: nothing runs again
     err = capsys.readouterr().err
     assert "running (" not in err and err.count("reused run") >= 5
+    report = paper([*base, "report=true"]).read_text()
+    assert _numbers(again) == _numbers(two) == _numbers(report)
+
+    _fresh_store(monkeypatch, tmp_path / "b" / "mlruns", mlflow_template)
+    pretrain(smoke_cfg(f"out={fake_dataset}"))
+    one = paper([*base, "workers=1", f"paper.out={tmp_path / 'docs-b'}"]).read_text()
+    err = capsys.readouterr().err
+    assert "running (" in err and "reused run" not in err
+    assert "%" in one and _numbers(one) == _numbers(two)
+
+
+def test_a_plan_the_data_cannot_serve_stops_before_any_job(mlflow_store, fake_dataset, tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", "workers=1"]
+    with pytest.raises(UserError, match=r"paper job table1/task=task1/dataset=subtask_local/demos=10/seed=0 needs 10 "
+                                        r"target demo\(s\) of task1 but .* holds 2"):
+        paper([*base, "paper.table1.demos=[0,1,10]"])
+    with pytest.raises(UserError, match=r"has no version @pretrained-smoke: run `lit-switch pretrain preset=smoke"):
+        paper(base)
+    assert not MlflowClient().search_runs([e.experiment_id for e in MlflowClient().search_experiments()])

@@ -4,13 +4,20 @@ A job is a list of config overrides on top of the user's own (``preset=...``), a
 (which table it feeds) and a few labels (task, seed, demos, ...). Its key hashes what makes two
 jobs the same; with the dataset's fingerprint and the pretrained versions it tags the MLflow run
 the job produced (``paper.key``), which is how a rerun finds and reuses it.
+
+A job also names the jobs whose results it reads (``needs``, filled by ``link``), so jobs can
+run side by side and on other machines in an order that is always sound: an evaluation of
+fine-tuned models reads them from the registry by alias (``<task>-<N>demo-s<seed>``, written by
+the fine-tuning job of the same task, demos, seed and dataset); anything on the ideal dataset
+starts from the versions its ``pretrain`` job registers; the look-up jobs need every main job
+(they evaluate the best Switch variant of Tables 2/4).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from omegaconf import DictConfig
 
@@ -21,12 +28,14 @@ SWITCHES = ("switch_cls", "switch_oldvae", "switch_vae")
 
 @dataclass(frozen=True)
 class Job:
-    """``kind``: finetune | evaluate | pretrain; ``overrides``: key=value on top of the user's."""
+    """``kind``: finetune | evaluate | pretrain; ``overrides``: key=value on top of the user's;
+    ``needs``: names of the jobs that must be done first (not part of the key)."""
 
     group: str
     kind: str
     overrides: tuple[str, ...]
     labels: dict = field(default_factory=dict, compare=False, hash=False)
+    needs: tuple[str, ...] = field(default=(), compare=False)
 
     @property
     def name(self) -> str:
@@ -35,6 +44,41 @@ class Job:
     def key(self, world: str) -> str:
         blob = {"kind": self.kind, "overrides": sorted(self.overrides), "world": world}
         return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def option(job: Job, key: str, default: str | None = None) -> str | None:
+    """The value the job's overrides give ``key`` (``demos``, ``seed``, ``dataset``, ...), else ``default``."""
+    for o in job.overrides:
+        k, _, v = o.partition("=")
+        if k == key:
+            return v
+    return default
+
+
+def _dataset(job: Job) -> str:
+    return option(job, "dataset", "subtask_local")
+
+
+def _alias_of(job: Job) -> tuple:
+    """What names a fine-tuned alias: task, demos, seed, dataset (``registry.aliases.finetuned_alias``)."""
+    return job.labels.get("task"), option(job, "demos"), option(job, "seed"), _dataset(job)
+
+
+def link(jobs: list[Job]) -> list[Job]:
+    """``jobs`` with their ``needs``: the ideal-dataset pretraining of their task, and for an
+    evaluation of fine-tuned models (demos > 0) the job that fine-tunes them. A fine-tuning no
+    job of the plan makes (one done by hand before) is read from the registry as it is."""
+    pretrains = {j.labels["task"]: j.name for j in jobs if j.kind == "pretrain"}
+    finetunes = {_alias_of(j): j.name for j in jobs if j.kind == "finetune"}
+    out = []
+    for j in jobs:
+        needs = list(j.needs)
+        if j.kind != "pretrain" and _dataset(j) == "ideal" and j.labels.get("task") in pretrains:
+            needs.append(pretrains[j.labels["task"]])
+        if j.kind == "evaluate" and int(option(j, "demos", "0")) > 0 and _alias_of(j) in finetunes:
+            needs.append(finetunes[_alias_of(j)])
+        out.append(replace(j, needs=tuple(dict.fromkeys(needs))))
+    return out
 
 
 def _list(xs) -> str:
@@ -115,10 +159,17 @@ def other_metric(metric: str) -> str:
 
 
 def lookup_jobs(p: DictConfig, cfg: DictConfig, best_switch: str) -> list[Job]:
-    """The other retrieval metric for gcbc, fist and the best Switch variant, every task, first seed."""
+    """The other retrieval metric for gcbc, fist and the best Switch variant, every task, first seed;
+    each needs every main job (the best variant is chosen from all of them)."""
     other = other_metric(cfg.retrieval.metric)
     agents = [*p.lookup.agents, best_switch]
     s = int(p.seeds[0])
+    needs = tuple(j.name for j in main_jobs(p))
     return [Job("lookup", "evaluate", (f"task={t}", "demos=1", f"seed={s}", f"retrieval.metric={other}",
-                                        f"agents={_list(agents)}"), {"task": _task_name(t), "metric": other})
+                                        f"agents={_list(agents)}"), {"task": _task_name(t), "metric": other}, needs)
             for t in p.tasks]
+
+
+def lookup_names(p: DictConfig, cfg: DictConfig) -> list[str]:
+    """The look-up jobs' names, known before the best Switch variant is (they name task and metric only)."""
+    return [j.name for j in lookup_jobs(p, cfg, SWITCHES[0])]

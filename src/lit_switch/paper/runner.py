@@ -6,6 +6,10 @@ reused. A finished job's run is tagged ``paper.key`` (and ``paper.job``, ``paper
 a rerun finds it with one search and reads its ``evaluation/results.json`` and
 ``evaluation/episodes.json`` back. An interrupted job leaves no tag (its run is FAILED), so the
 rerun runs it again, reusing the versions it had already fine-tuned (``finetune_key``).
+
+The pipeline functions a job calls come in as ``Stages`` (from ``pipelines.paper``): this
+package sits below the pipelines and imports none of them. ``find_record`` reads a job's result
+from the store without running anything (``report=true``, and a shard waiting for another's).
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import json
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +29,16 @@ from lit_switch.config import load_config
 from lit_switch.paper.jobs import Job
 
 QUIET = ("trainer.progress_bar=false",)
+
+
+@dataclass(frozen=True)
+class Stages:
+    """The pipeline functions jobs run: module-level functions, so a job process can receive them."""
+
+    pretrain: Callable[[DictConfig], list[dict]]         # pretrain's result, one dict per component
+    registered: Callable[[DictConfig], list[dict] | None]  # the same from the store alone; None if not all there
+    finetune: Callable[[DictConfig], dict]               # finetune's result (its "evaluation" has the run id)
+    evaluate: Callable[[DictConfig], dict]               # evaluate's result (with "run_id")
 
 
 @dataclass
@@ -38,23 +53,25 @@ class Record:
     reused: bool
 
 
-def world_fingerprint(cfg: DictConfig) -> str:
-    """Dataset fingerprint + the source alias's version of every component."""
+def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
+    """Fingerprint of the dataset in ``data_dir`` + the source alias's version of every component."""
     from lit_switch.data.store import dataset_fingerprint
     from lit_switch.evaluation.assemble import aliases, source_alias
-    from lit_switch.pipelines.generate import output_dir
 
     alias = source_alias(cfg)
-    blob = {"data": dataset_fingerprint(output_dir(cfg)), "alias": alias,
+    blob = {"data": dataset_fingerprint(data_dir), "alias": alias,
             "versions": {c: aliases(cfg, c).get(alias) for c in cfg.components}}
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def job_config(base: list[str], job: Job) -> DictConfig:
-    return load_config([*base, *job.overrides, *QUIET])
+def job_config(base: list[str], job: Job, extra: tuple[str, ...] = ()) -> DictConfig:
+    """The job's config: the user's overrides, the job's, then ``extra`` (settings that change how
+    it runs, not what it computes, such as its share of the cores; not part of its key)."""
+    return load_config([*base, *job.overrides, *QUIET, *extra])
 
 
-def _experiments(cfg: DictConfig) -> list[str]:
+def experiments(cfg: DictConfig) -> list[str]:
+    """The ids of the experiments paper jobs log to (created if missing)."""
     from lit_switch.registry.store import experiment_id
 
     return [experiment_id(cfg, str(cfg.finetune.experiment)), experiment_id(cfg, str(cfg.evaluate.experiment))]
@@ -64,7 +81,7 @@ def find_run(cfg: DictConfig, key: str):
     """The newest FINISHED run tagged ``paper.key = key``, else None."""
     from lit_switch.registry.store import client
 
-    runs = client(cfg).search_runs(_experiments(cfg), f"tags.`paper.key` = '{key}' and attributes.status = 'FINISHED'",
+    runs = client(cfg).search_runs(experiments(cfg), f"tags.`paper.key` = '{key}' and attributes.status = 'FINISHED'",
                                    max_results=1, order_by=["attributes.start_time DESC"])
     return runs[0] if runs else None
 
@@ -81,34 +98,48 @@ def read_evaluation(cfg: DictConfig, run_id: str) -> tuple[dict, dict]:
     return res, eps
 
 
-def run_job(base: list[str], job: Job, world: str) -> Record:
+def _pretrain_record(cfg: DictConfig, job: Job, fits: list[dict], reused: bool) -> Record:
+    """A pretrain job's record: the fits' own times (``time/fit_s`` of each run), also when skipped now."""
+    from lit_switch.registry.store import client
+
+    c = client(cfg)
+    fit = sum(c.get_run(r["run_id"]).data.metrics.get("time/fit_s", 0.0) for r in fits)
+    return Record(job, fits[0]["run_id"], None, None, round(fit, 1), reused)
+
+
+def _stored(cfg: DictConfig, job: Job, world: str) -> Record | None:
+    run = find_run(cfg, job.key(world))
+    if run is None:
+        return None
+    res, eps = read_evaluation(cfg, run.info.run_id)
+    return Record(job, run.info.run_id, res, eps, float(run.data.tags.get("paper.wall_s", "nan")), True)
+
+
+def find_record(base: list[str], job: Job, world: str, stages: Stages) -> Record | None:
+    """The job's record from the store alone (nothing runs), None while it is not there."""
+    cfg = job_config(base, job)
+    if job.kind == "pretrain":
+        fits = stages.registered(cfg)
+        return None if fits is None else _pretrain_record(cfg, job, fits, True)
+    return _stored(cfg, job, world)
+
+
+def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[str, ...] = ()) -> Record:
     """Reuse the job's finished run, or run it (pretrain / finetune / evaluate) and tag the run."""
     from lit_switch.registry.store import client
 
-    cfg = job_config(base, job)
+    cfg = job_config(base, job, extra)
     if job.kind == "pretrain":
-        from lit_switch.pipelines.pretrain import pretrain
-
-        out = pretrain(cfg)  # resume=true: a registered component is skipped
-        c = client(cfg)  # the fits' own times, also when skipped now (time/fit_s of each run)
-        fit = sum(c.get_run(r["run_id"]).data.metrics.get("time/fit_s", 0.0) for r in out)
-        return Record(job, out[0]["run_id"], None, None, round(fit, 1), all(r["skipped"] for r in out))
+        out = stages.pretrain(cfg)  # resume=true: a registered component is skipped
+        return _pretrain_record(cfg, job, out, all(r["skipped"] for r in out))
     key = job.key(world)
-    run = find_run(cfg, key)
-    if run is not None:
-        res, eps = read_evaluation(cfg, run.info.run_id)
-        print(f"paper: {job.name}: reused run {run.info.run_id}", file=sys.stderr)
-        return Record(job, run.info.run_id, res, eps, float(run.data.tags.get("paper.wall_s", "nan")), True)
+    rec = _stored(cfg, job, world)
+    if rec is not None:
+        print(f"paper: {job.name}: reused run {rec.run_id}", file=sys.stderr)
+        return rec
     print(f"paper: {job.name}: running ({job.kind} {' '.join(job.overrides)})", file=sys.stderr)
     t0 = time.perf_counter()
-    if job.kind == "finetune":
-        from lit_switch.pipelines.finetune import finetune
-
-        run_id = finetune(cfg)["evaluation"]["run_id"]
-    else:
-        from lit_switch.pipelines.evaluate import evaluate
-
-        run_id = evaluate(cfg)["run_id"]
+    run_id = stages.finetune(cfg)["evaluation"]["run_id"] if job.kind == "finetune" else stages.evaluate(cfg)["run_id"]
     wall = round(time.perf_counter() - t0, 1)
     c = client(cfg)
     for k, v in {"paper.job": job.name, "paper.wall_s": str(wall), "paper.key": key}.items():

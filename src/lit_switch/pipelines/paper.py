@@ -1,10 +1,21 @@
 """``lit-switch paper``: every experiment of docs/results.md, run or reused, then written up.
 
-Order: Tables 2/4 (main), Tables 3/5 (frozen skills), Table 1 (FIST: datasets x demos, with the
-ideal-dataset pretraining), unseen orders, threshold sensitivity, then the look-up comparison
-(it needs the best Switch variant of the main tables). Each job reuses its finished MLflow run
-(``paper.runner``), so an interrupted run continues. The document, the figures and a summary
-are logged to one run of the ``lit-switch-paper`` experiment.
+Plan order: Tables 2/4 (main), Tables 3/5 (frozen skills), Table 1 (FIST: datasets x demos,
+with the ideal-dataset pretraining), unseen orders, threshold sensitivity, then the look-up
+comparison (it needs the best Switch variant of the main tables). Each job reuses its finished
+MLflow run (``paper.runner``), so an interrupted run continues. The document, the figures and a
+summary are logged to one run of the ``lit-switch-paper`` experiment.
+
+- ``workers=N`` (the global key, as for ``data generate`` and ``pretrain``; 0 = all cores):
+  jobs whose inputs are ready run side by side in N processes (``paper.schedule``). Each job
+  gets ``C // N`` of the C cores for its own processes (``evaluate.workers`` unless given on the
+  command line, and ``workers`` for a pretraining); ``trainer.num_threads`` stays as set.
+- ``shard=I/N``: only the jobs of shard I (``paper.shards``), waiting for the results of other
+  shards that they need; ``report=true``: only the write-up, from what the store holds.
+
+The plan is checked against the data (``paper.checks``) and the pretrained versions before the
+first job runs. The stage functions jobs call are handed to ``paper`` here (``STAGES``): the
+paper package sits below the pipelines and imports none.
 """
 
 from __future__ import annotations
@@ -14,19 +25,29 @@ import os
 import platform
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 from omegaconf import DictConfig
 
 from lit_switch.config import load_config, project_root
+from lit_switch.data.store import read_manifest
 from lit_switch.errors import UserError
 from lit_switch.paper import jobs as J
 from lit_switch.paper import report as R
 from lit_switch.paper.cells import cell
+from lit_switch.paper.checks import check_demos, held_demos
 from lit_switch.paper.figures import success_bars, switching_figure
-from lit_switch.paper.runner import run_job, world_fingerprint
+from lit_switch.paper.runner import Stages, experiments, find_record, run_job, world_fingerprint
+from lit_switch.paper.schedule import Later, run_plan
+from lit_switch.paper.shards import in_shard, parse_shard
+from lit_switch.pipelines.evaluate import evaluate
+from lit_switch.pipelines.finetune import finetune
+from lit_switch.pipelines.generate import output_dir, workers
+from lit_switch.pipelines.pretrain import load_dataset, pretrain, registered_fits
 
 EXPERIMENT = "lit-switch-paper"
+STAGES = Stages(pretrain=pretrain, registered=registered_fits, finetune=finetune, evaluate=evaluate)
 
 
 def best_switch(records, tasks: list[str]) -> str:
@@ -40,8 +61,10 @@ def best_switch(records, tasks: list[str]) -> str:
 
 
 def plan(cfg: DictConfig) -> list[J.Job]:
+    """Every job but the look-up ones, each after the jobs it needs."""
     p = cfg.paper
-    return [*J.main_jobs(p), *J.frozen_jobs(p), *J.table1_jobs(p, cfg), *J.unseen_jobs(p), *J.sensitivity_jobs(p)]
+    return J.link([*J.main_jobs(p), *J.frozen_jobs(p), *J.table1_jobs(p, cfg), *J.unseen_jobs(p),
+                   *J.sensitivity_jobs(p)])
 
 
 def _check(cfg: DictConfig) -> None:
@@ -54,6 +77,53 @@ def _check(cfg: DictConfig) -> None:
         R.task_names([t])  # an unknown task fails here, before anything runs
     if not p.seeds:
         raise UserError("paper.seeds is empty: give at least one fine-tuning seed, e.g. paper.seeds=[0]")
+    if cfg.report and cfg.shard is not None:
+        raise UserError(f"report=true writes up every shard's jobs: drop shard={cfg.shard}")
+
+
+def _require_pretrained(cfg: DictConfig) -> None:
+    """Every component at its source alias: the jobs' keys hash those versions, so a plan started
+    before the pretraining ends (on another machine) would never match the others' results."""
+    from lit_switch.evaluation.assemble import aliases, source_alias
+    from lit_switch.registry.log import registered_name
+
+    alias = source_alias(cfg)
+    missing = [str(c) for c in cfg.components if alias not in aliases(cfg, str(c))]
+    if missing:
+        raise UserError(f"{', '.join(registered_name(cfg, c) for c in missing)} has no version @{alias}: run "
+                        f"`lit-switch pretrain preset={cfg.preset} resume=true` first (on one machine only when "
+                        "machines share a tracking server)")
+
+
+def core_share(base: list[str], n: int) -> tuple[str, ...]:
+    """Overrides giving each of ``n`` side-by-side jobs its share of the cores (at least one):
+    for its env processes (``evaluate.workers``, unless the command line sets it) and a
+    pretraining's side-by-side fits (``workers``). Neither changes a result, so neither is in a key."""
+    share = max(1, (os.cpu_count() or 1) // n)
+    mine = {o.partition("=")[0].strip() for o in base}
+    return (f"workers={share}", *(() if "evaluate.workers" in mine else (f"evaluate.workers={share}",)))
+
+
+def _missing_line(names: list[str], total: int) -> str:
+    more = f" and {len(names) - 6} more" if len(names) > 6 else ""
+    return f"{len(names)} of {total} jobs are not in the store yet ({', '.join(names[:6])}{more})"
+
+
+def from_store(cfg: DictConfig, jobs: list[J.Job], find) -> list:
+    """Every job's record read from the store (``report=true``); a UserError naming the missing ones."""
+    found = {j.name: find(j) for j in jobs}
+    lookups = J.lookup_names(cfg.paper, cfg)
+    mains = [found[j.name] for j in jobs if j.group == "main"]
+    if all(r is not None for r in mains):
+        for j in J.lookup_jobs(cfg.paper, cfg, best_switch(mains, R.task_names(cfg.paper.tasks))):
+            found[j.name] = find(j)
+    else:
+        found.update(dict.fromkeys(lookups))
+    missing = [n for n, r in found.items() if r is None]
+    if missing:
+        raise UserError(f"{_missing_line(missing, len(found))}: run them first (`lit-switch paper`, or "
+                        "`lit-switch paper shard=I/N` on each machine), then report=true again")
+    return list(found.values())
 
 
 def figures(cfg: DictConfig, records, out: Path) -> list[Path]:
@@ -118,7 +188,7 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
         L += ["## Table 5: without skill fine-tuning, Tasks 4-5", "",
               *R.main_table(records, t45, list(p.frozen_agents), True), ""]
     t1 = R.task_names(p.table1.tasks)
-    L += ["## Table 1: FIST, subtask-local vs ideal dataset, 0 / 1 / 10 demos", "",
+    L += [f"## Table 1: FIST, subtask-local vs ideal dataset, {' / '.join(str(d) for d in p.table1.demos)} demos", "",
           "The ideal dataset is the play data minus the target's own demos (uncropped: transitions kept). "
           f"N demos: {cfg.finetune.skill_vae.epochs} x {p.table1.skill_steps_demos} / N skill-VAE epochs "
           "(about as many optimiser steps as one demo's); the retrieval uses the first demo only, "
@@ -155,25 +225,32 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
     return "\n".join(L) + "\n"
 
 
-def paper(overrides: list[str]) -> Path:
-    """Run (or reuse) every job, write ``<paper.out>/results.md`` and its figures; return its path."""
+def paper(overrides: list[str]) -> Path | None:
+    """Run (or reuse) every job, write ``<paper.out>/results.md`` and its figures; return its path
+    (None for ``shard=I/N``, which only runs its jobs: ``report=true`` writes them up)."""
     t0 = time.perf_counter()
     base = list(overrides)
     cfg = load_config([*base, "trainer.progress_bar=false"])
     _check(cfg)
-    from lit_switch.pipelines.pretrain import load_dataset
-
+    shard = parse_shard(cfg.shard)
     load_dataset(cfg)  # generates the default dataset if missing (as pretrain does)
-    world = world_fingerprint(cfg)
     jobs = plan(cfg)
-    print(f"paper: {len(jobs)} jobs (+ {len(cfg.paper.tasks)} look-up jobs), world {world}", file=sys.stderr)
-    records = []
-    for i, job in enumerate(jobs):
-        print(f"paper: [{i + 1}/{len(jobs)}] {job.name}", file=sys.stderr)
-        records.append(run_job(base, job, world))
-    best = best_switch(records, R.task_names(cfg.paper.tasks))
-    for job in J.lookup_jobs(cfg.paper, cfg, best):
-        records.append(run_job(base, job, world))
+    if not cfg.demo:
+        check_demos(jobs, held_demos(read_manifest(output_dir(cfg))), str(output_dir(cfg)))
+    _require_pretrained(cfg)
+    world = world_fingerprint(cfg, output_dir(cfg))
+    experiments(cfg)  # created once here, not by jobs racing each other
+    find = partial(find_record, base, world=world, stages=STAGES)
+    lookups = J.lookup_names(cfg.paper, cfg)
+    if cfg.report:
+        print(f"paper: reading {len(jobs) + len(lookups)} jobs from the store, world {world}", file=sys.stderr)
+        records = from_store(cfg, jobs, find)
+    else:
+        records = _run(cfg, base, jobs, lookups, world, find, shard)
+        if shard is not None:
+            print(f"paper: shard {shard[0]}/{shard[1]} done ({len(records)} jobs); `lit-switch paper report=true` "
+                  "writes results.md once every shard is done", file=sys.stderr)
+            return None
     out = (project_root() / str(cfg.paper.out)).resolve()
     out.mkdir(parents=True, exist_ok=True)
     figs = figures(cfg, records, out)
@@ -186,6 +263,27 @@ def paper(overrides: list[str]) -> Path:
     print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
           file=sys.stderr)
     return out / "results.md"
+
+
+def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], lookups: list[str], world: str, find,
+         shard: tuple[int, int] | None) -> list:
+    """Run this machine's jobs (all, or its shard's); their records in plan order."""
+    n = workers(cfg)
+    mine = [j for j in jobs if in_shard(j.name, shard)]
+    main = [j.name for j in jobs if j.group == "main"]
+    tasks = R.task_names(cfg.paper.tasks)
+    later = Later(tuple(x for x in lookups if in_shard(x, shard)), tuple(main),
+                  lambda done: J.lookup_jobs(cfg.paper, cfg, best_switch([done[m] for m in main], tasks)))
+    where = "" if shard is None else f", shard {shard[0]}/{shard[1]}: {len(mine) + len(later.names)} of them"
+    print(f"paper: {len(jobs)} jobs (+ {len(lookups)} look-up jobs){where}, world {world}, {n} process(es)",
+          file=sys.stderr)
+    others = [f"shard={k}/{shard[1]}" for k in range(1, shard[1] + 1) if k != shard[0]] if shard else []
+    hint = f"start the other shards ({', '.join(others)}) against the same store"
+    done = run_plan(mine, partial(run_job, base, world=world, stages=STAGES, extra=core_share(base, n)),
+                    workers=n, find=find, known={j.name: j for j in jobs}, later=later,
+                    poll_s=float(cfg.paper.poll_s), wait_s=float(cfg.paper.wait_s), wait_hint=hint)
+    order = [*(j.name for j in mine), *later.names]
+    return [done[x] for x in order if x in done]
 
 
 def _log(cfg: DictConfig, doc: Path, figs: list[Path], wall_s: float) -> None:

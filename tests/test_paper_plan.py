@@ -1,0 +1,127 @@
+"""lit-switch paper's plan as a graph, without running a job: what each job needs, the order and
+the processes the scheduler runs them in, waiting for other shards, the split into shards, and
+the plan against the data (the smoke preset's fits its own)."""
+
+from __future__ import annotations
+
+import functools
+import operator
+
+import pytest
+
+from lit_switch.config import load_config
+from lit_switch.errors import UserError
+from lit_switch.kitchen.tasks import TARGET_TASKS
+from lit_switch.paper import jobs as J
+from lit_switch.paper.checks import check_demos, held_demos
+from lit_switch.paper.runner import Record
+from lit_switch.paper.schedule import Later, run_plan
+from lit_switch.paper.shards import in_shard, parse_shard, shard_of
+from lit_switch.pipelines.paper import plan
+
+
+def _by_name(jobs):
+    return {j.name: j for j in jobs}
+
+
+def test_each_job_needs_the_pretraining_and_the_fine_tuning_whose_models_it_reads():
+    cfg = load_config()
+    jobs = plan(cfg)
+    by = _by_name(jobs)
+    assert len(by) == len(jobs)  # names are unique: they are what needs refer to
+    assert by["frozen/task=task3/seed=0"].needs == ("main/task=task3/seed=0",)
+    assert by["sensitivity/task=task4/param=cls_threshold/value=0.5"].needs == ("main/task=task4/seed=0",)
+    assert by["table1/task=task2/dataset=ideal/demos=0/seed=0"].needs == ("table1/task=task2/dataset=ideal",)
+    assert by["table1/task=task2/dataset=ideal/demos=10/seed=0"].needs == ("table1/task=task2/dataset=ideal",)
+    for name in ("main/task=task1/seed=0", "unseen/task=MW-BB-TB-SC/seed=0", "table1/task=task1/dataset=ideal",
+                 "table1/task=task1/dataset=subtask_local/demos=0/seed=0",
+                 "table1/task=task1/dataset=subtask_local/demos=10/seed=0"):
+        assert by[name].needs == (), name  # pretrained before `paper`, or fine-tunes itself
+    seen = set()
+    for j in jobs:  # the plan lists every job after what it needs: one process runs it in order
+        assert set(j.needs) <= seen, j.name
+        seen.add(j.name)
+    lookups = J.lookup_jobs(cfg.paper, cfg, "switch_vae")
+    assert [j.name for j in lookups] == J.lookup_names(cfg.paper, cfg)
+    assert all(set(j.needs) == {n for n in by if n.startswith("main/")} for j in lookups)
+    assert "agents=[gcbc,fist,switch_vae]" in lookups[0].overrides
+
+
+def test_needs_are_not_part_of_a_job_key():
+    a = J.Job("frozen", "evaluate", ("task=task1", "demos=1", "seed=0"), {"task": "task1"})
+    assert J.link([a])[0].key("w") == a.key("w")
+    assert J.option(a, "demos") == "1" and J.option(a, "dataset", "subtask_local") == "subtask_local"
+
+
+def _job(name, *needs):
+    """A job named ``t/id=<name>`` that needs the jobs named ``needs`` (short names)."""
+    return J.Job("t", "evaluate", (f"x={name}",), {"id": name}, tuple(f"t/id={n}" for n in needs))
+
+
+def _short(names):
+    return {n.removeprefix("t/id=") for n in names}
+
+
+def _recorder(log):
+    def run(job):
+        log.append(job.labels["id"])
+        return Record(job, f"run-{job.labels['id']}", None, None, 1.0, False)
+    return run
+
+
+def test_one_worker_runs_the_earliest_ready_job_first_and_later_jobs_once_their_needs_are_done():
+    log = []
+    jobs = [_job("b", "a"), _job("a"), _job("c")]  # b is listed first but needs a
+    later = Later(("t/id=d",), ("t/id=b",), lambda done: [_job("d", "b"), _job("e")])  # e: another shard's
+    done = run_plan(jobs, _recorder(log), later=later)
+    assert log == ["a", "b", "c", "d"] and _short(done) == {"a", "b", "c", "d"}
+
+
+def test_a_shard_waits_for_another_shards_job_and_gives_up_naming_it():
+    log, polls = [], []
+    theirs = _job("theirs")
+
+    def find(job):
+        polls.append(job.name)
+        return Record(job, "their-run", None, None, 1.0, True) if len(polls) >= 2 else None
+
+    known = {theirs.name: theirs}
+    done = run_plan([_job("mine", "theirs")], _recorder(log), find=find, known=known, poll_s=0.01)
+    assert log == ["mine"] and done[theirs.name].run_id == "their-run" and polls == [theirs.name] * 2
+    with pytest.raises(UserError, match=r"waited .* for t/id=theirs of other shards: start shard=2/2, or raise "
+                                        r"paper.wait_s"):
+        run_plan([_job("mine", "theirs")], _recorder([]), find=lambda j: None, known=known,
+                 poll_s=0.01, wait_s=0.05, wait_hint="start shard=2/2")
+
+
+def test_job_processes_run_ready_jobs_side_by_side_and_raise_a_failed_one():
+    # module-level callables, as a job process must receive them (pickled by reference)
+    run = functools.partial(Record, run_id="r", result=None, episodes=None, wall_s=0.0, reused=False)
+    jobs = [_job("a"), _job("b", "a"), _job("c"), _job("d", "b", "c")]
+    done = run_plan(jobs, run, workers=2)
+    assert _short(done) == {"a", "b", "c", "d"} and done["t/id=d"].job == jobs[3]
+    with pytest.raises(RuntimeError, match="paper job t/id=a failed: TypeError"):
+        run_plan([_job("a")], operator.itemgetter(0), workers=2)  # a Job is not subscriptable
+
+
+def test_shards_split_every_job_once_and_stably():
+    names = [j.name for j in plan(load_config())]
+    two = [[n for n in names if in_shard(n, (i, 2))] for i in (1, 2)]
+    assert sorted(two[0] + two[1]) == sorted(names) and all(two)
+    assert all(in_shard(n, None) for n in names)
+    assert shard_of("main/task=task1/seed=0", 2) == shard_of("main/task=task1/seed=0", 2)
+    assert parse_shard("2/3") == (2, 3) and parse_shard(None) is None
+    for bad in ("3/2", "0/2", "1", "a/b"):
+        with pytest.raises(UserError, match="write shard=I/N"):
+            parse_shard(bad)
+
+
+def test_the_smoke_plan_fits_the_smoke_data_and_the_default_plan_does_not():
+    smoke = load_config(["preset=smoke"])
+    held = {t: int(smoke.data.targets.demos) for t in TARGET_TASKS}  # what `data generate preset=smoke` writes
+    check_demos(plan(smoke), held, "data/smoke")
+    with pytest.raises(UserError, match=r"paper job table1/task=task1/dataset=subtask_local/demos=10/seed=0 needs 10 "
+                                        r"target demo\(s\) of task1 but data/smoke holds 2: lower paper.table1.demos"):
+        check_demos(plan(load_config()), held, "data/smoke")
+    manifest = {"splits": {"play": {"episodes": 12}, "targets-task1": {"episodes": 2}}}
+    assert held_demos(manifest) == {"task1": 2} and held_demos(None) == {}
