@@ -35,3 +35,25 @@ classifier:
   batch_size: 64
   batches_per_epoch: 10
   val_batches: 2
+# Fine-tuning, evaluation and the paper's plan (lit-switch finetune / evaluate / paper
+# preset=smoke): the same plumbing check, so `make paper PRESET=smoke` runs every table end to end
+# on this preset's data (2 target demos per task) instead of the default's budgets.
+seeds: 4                       # evaluation episodes per agent
+finetune:
+  skill_vae:
+    epochs: 10
+  distance:
+    epochs: 10
+  gcbc:
+    max_steps: 20
+  bc:
+    max_steps: 20
+  classifier:
+    max_steps: 20
+paper:
+  table1:
+    demos: [0, 1, 2]           # the 2 target demos this preset generates (the default's 10 do not fit)
+  unseen: [MW-BB-TB-SC]        # one unseen order (its demo recorded by the expert)
+  sensitivity:
+    alpha_scales: [0.5, 2.0]
+    cls_thresholds: [0.5]
