@@ -9,6 +9,8 @@
 - ``fake_dataset`` (session): a small generated-format dataset made with ``fake_recorder``.
 - ``registered``: gcbc, distance and bc @pretrained in ``mlflow_store`` (2 steps each, a few
   seconds): enough to fine-tune gcbc and to evaluate the replay, bc and gcbc agents.
+- ``tracking_server``: (url, folder) of a fresh local ``mlflow server`` (SQLite backend and
+  proxied artifacts in tmp, a free port), a team's shared server; stopped after the test.
 """
 
 from __future__ import annotations
@@ -157,3 +159,17 @@ def registered(mlflow_store: Path, smoke_cfg, fake_dataset: Path) -> DictConfig:
                     "distance.max_steps=2", "bc.max_steps=2")
     pretrain(cfg)
     return cfg
+
+
+@pytest.fixture
+def tracking_server(tmp_path: Path):
+    """``(http://127.0.0.1:<port>, folder)`` of a fresh ``mlflow server``; stopped (its process group) after the test."""
+    from lit_switch.registry.ui import free_port, server_command, start, stop
+
+    root = tmp_path / "server"
+    root.mkdir()
+    proc, url = start(server_command(root, free_port(), artifacts="proxy"), root / "server.log")
+    try:
+        yield url, root
+    finally:
+        stop(proc)

@@ -207,6 +207,34 @@ def test_the_store_knows_a_registered_fit_when_its_local_files_are_gone(mlflow_s
 
 
 @pytest.mark.slow
+def test_a_fit_interrupted_on_one_machine_resumes_on_another_from_the_servers_checkpoint(
+        tracking_server, tmp_path, monkeypatch, smoke_cfg, fake_dataset):
+    """Machine A crashes bc at step 15 (its step-10 checkpoint is logged to the run on the server);
+    machine B, with no local files, continues the same run from step 10 and registers version 1."""
+    from mlflow.tracking import MlflowClient
+
+    from lit_switch.pipelines.trainer import CKPT_ARTIFACT
+
+    url, _ = tracking_server
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", url)
+    monkeypatch.delenv("MLFLOW_REGISTRY_URI", raising=False)
+    monkeypatch.chdir(tmp_path)
+    build, probe = P.build_trainer, _FirstStep()
+    monkeypatch.setattr(P, "build_trainer", lambda cfg, name, d, lg, cbs=(): build(cfg, name, d, lg, [*cbs, _FailAt(15)]))
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        P.pretrain(_cfg(smoke_cfg, fake_dataset, "components=[bc]", f"paths.mlruns={tmp_path / 'a'}"))
+    crashed = MlflowClient(url).search_runs([MlflowClient(url).get_experiment_by_name("lit-switch-pretrain").experiment_id])
+    assert [r.info.status for r in crashed] == ["FAILED"]
+    assert CKPT_ARTIFACT in [f.path for f in MlflowClient(url).list_artifacts(crashed[0].info.run_id, "last")]
+
+    monkeypatch.setattr(P, "build_trainer", lambda cfg, name, d, lg, cbs=(): build(cfg, name, d, lg, [*cbs, probe]))
+    b = tmp_path / "b"
+    res = P.pretrain(_cfg(smoke_cfg, fake_dataset, "components=[bc]", "resume=true", f"paths.mlruns={b}"))[0]
+    assert (res["resumed"], res["run_id"], res["version"]) == (True, crashed[0].info.run_id, 1)
+    assert probe.first == 10 and (b / "checkpoints").is_dir()
+
+
+@pytest.mark.slow
 def test_ddp_two_cpu_processes(mlflow_store, fake_dataset):
     """``trainer.strategy=ddp trainer.devices=2``: Lightning re-launches the command per rank."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}

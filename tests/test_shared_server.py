@@ -12,28 +12,16 @@ import pytest
 import torch
 
 from lit_switch.cli import main
-from lit_switch.registry.ui import free_port, server_command, start, stop
-
-
-@pytest.fixture
-def shared_server(tmp_path):
-    """``http://127.0.0.1:<port>`` of a fresh ``mlflow server``; stopped (its process group) after the test."""
-    root = tmp_path / "server"
-    root.mkdir()
-    proc, url = start(server_command(root, free_port(), artifacts="proxy"), root / "server.log")
-    try:
-        yield url, root
-    finally:
-        stop(proc)
+from lit_switch.registry.ui import free_port
 
 
 @pytest.mark.slow
-def test_register_list_promote_and_pull_through_a_shared_server(shared_server, tmp_path, monkeypatch,
+def test_register_list_promote_and_pull_through_a_shared_server(tracking_server, tmp_path, monkeypatch,
                                                                  fake_dataset, capsys):
     from lit_switch.registry.load import load_component
     from lit_switch.registry.pull import load_pulled
 
-    url, root = shared_server
+    url, root = tracking_server
     work = tmp_path / "teammate"
     work.mkdir()
     monkeypatch.setenv("MLFLOW_TRACKING_URI", url)
