@@ -149,4 +149,6 @@ def test_a_plan_the_data_cannot_serve_stops_before_any_job(mlflow_store, fake_da
         paper([*base, "paper.table1.demos=[0,1,10]"])
     with pytest.raises(UserError, match=r"has no version @pretrained-smoke: run `lit-switch pretrain preset=smoke"):
         paper(base)
+    with pytest.raises(UserError, match=r"report=true writes up every shard's jobs: drop shard=1/2"):
+        paper([*base, "report=true", "shard=1/2"])
     assert not MlflowClient().search_runs([e.experiment_id for e in MlflowClient().search_experiments()])
