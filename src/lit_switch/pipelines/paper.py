@@ -20,9 +20,7 @@ paper package sits below the pipelines and imports none.
 
 from __future__ import annotations
 
-import datetime as dt
 import os
-import platform
 import sys
 import time
 from functools import partial
@@ -37,7 +35,7 @@ from lit_switch.paper import jobs as J
 from lit_switch.paper import report as R
 from lit_switch.paper.cells import cell
 from lit_switch.paper.checks import check_demos, held_demos
-from lit_switch.paper.figures import success_bars, switching_figure
+from lit_switch.paper.document import document, figures
 from lit_switch.paper.runner import Stages, experiments, find_record, run_job, world_fingerprint
 from lit_switch.paper.schedule import Later, run_plan
 from lit_switch.paper.shards import in_shard, parse_shard
@@ -124,105 +122,6 @@ def from_store(cfg: DictConfig, jobs: list[J.Job], find) -> list:
         raise UserError(f"{_missing_line(missing, len(found))}: run them first (`lit-switch paper`, or "
                         "`lit-switch paper shard=I/N` on each machine), then report=true again")
     return list(found.values())
-
-
-def figures(cfg: DictConfig, records, out: Path) -> list[Path]:
-    img = out / "img"
-    img.mkdir(parents=True, exist_ok=True)
-    made = []
-    tasks = R.task_names(cfg.paper.tasks)
-    for t in tasks:
-        rs = R.group(records, "main", task=t)
-        if not rs:
-            continue
-        r = rs[0]
-        th = {k: v["used"] for k, v in r.result.get("alpha", {}).items()}
-        th["switch_cls"] = float(cfg.switch.cls_threshold)
-        f = switching_figure(t, r.episodes, th, img / f"switching-{t}.png")
-        made += [f] if f else []
-    cells = {(t, a): cell(R.group(records, "main", task=t), a) for t in tasks for a in cfg.paper.agents}
-    made.append(success_bars({k: v for k, v in cells.items() if v is not None}, tasks, list(cfg.paper.agents),
-                             img / "success.png"))
-    return made
-
-
-def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[Path]) -> str:
-    p = cfg.paper
-    tasks = R.task_names(p.tasks)
-    t23, t45 = [t for t in tasks if t in ("task1", "task2", "task3")], [t for t in tasks if t in ("task4", "task5")]
-    compute = sum(r.wall_s for r in records if r.wall_s == r.wall_s)
-    ran = [r for r in records if not r.reused]
-    seeds = list(p.seeds)
-    L = [
-        "# Results: the paper's experiments on our data",
-        "",
-        "Written by `lit-switch paper` (`make paper`); do not edit by hand: rerun the command. "
-        "What the numbers mean and where they disagree with the paper: [imitation.md](imitation.md#results-against-the-paper).",
-        "",
-        f"- Command: `{command}`; preset `{cfg.preset}`; {dt.date.today().isoformat()}; "
-        f"{os.cpu_count()} CPU cores ({platform.machine()}).",
-        f"- Jobs: {len(records)} ({len(ran)} run now, {len(records) - len(ran)} reused from earlier runs); "
-        f"this invocation {wall_s / 60:.1f} min; the jobs' own wall times add up to {compute / 60:.1f} min "
-        "(pretraining on the subtask-local data, done before, not included). A whole `make paper` on a fresh "
-        "clone, and what dominates it: [benchmarks.md](benchmarks.md#make-paper-on-the-default-preset).",
-        f"- Protocol: one target demo per task (the first of the generated `targets-<task>` split); "
-        f"{cfg.seeds} seeded evaluation episodes per agent from the evaluation seed stream (the paper's \"20 seeds\"), "
-        f"fine-tuning seed(s) {seeds}"
-        + (" (one fine-tuning per cell: the interval is over episodes only)." if len(seeds) == 1 else
-           " (episodes pooled; `±sd` is the spread of the per-seed success rates)."),
-        f"- Reset: arm joints perturbed by N(0, {cfg.kitchen.reset.arm_std}²) rad at every reset; "
-        f"retrieval `{cfg.retrieval.metric}`; alpha `{cfg.switch.alpha_mode}`; episode limit {cfg.evaluate.max_steps} steps.",
-        "- Cell: **ours / paper**. Ours = success [95% Wilson interval] (mean reward, 0-4); paper = its printed "
-        "success (reward). `replay` (the demo's actions, open loop) and `nn` (the demo's action at the nearest "
-        "demo state) use no learning.",
-        "",
-    ]
-    if t23:
-        L += ["## Table 2: fine-tuned on one demo, Tasks 1-3", "", *R.main_table(records, t23, list(p.agents), False), ""]
-    if t45:
-        L += ["## Table 4: fine-tuned on one demo, Tasks 4-5", "", *R.main_table(records, t45, list(p.agents), False), ""]
-    if t23:
-        L += ["## Table 3: without skill fine-tuning, Tasks 1-3", "",
-              *R.main_table(records, t23, list(p.frozen_agents), True), ""]
-    if t45:
-        L += ["## Table 5: without skill fine-tuning, Tasks 4-5", "",
-              *R.main_table(records, t45, list(p.frozen_agents), True), ""]
-    t1 = R.task_names(p.table1.tasks)
-    L += [f"## Table 1: FIST, subtask-local vs ideal dataset, {' / '.join(str(d) for d in p.table1.demos)} demos", "",
-          "The ideal dataset is the play data minus the target's own demos (uncropped: transitions kept). "
-          f"N demos: {cfg.finetune.skill_vae.epochs} x {p.table1.skill_steps_demos} / N skill-VAE epochs "
-          "(about as many optimiser steps as one demo's); the retrieval uses the first demo only, "
-          "as in the paper. The 1-demo subtask-local column is Table 2's FIST.", "",
-          *R.table1(records, t1, [int(d) for d in p.table1.demos], bool(p.table1.ideal)), ""]
-    figs_md = [f"![{f.stem}](img/{f.name})" for f in figs]
-    L += ["## Figures 4 and 5: the switching score over an episode", "",
-          "First evaluation episode of each Switch variant (fine-tuned, one demo). Black: the score "
-          "(classifier output for CLS; the scan's reconstruction error at the retrieved window for VAE and OldVAE, "
-          "log scale); blue dots: steps the skills acted; dashed: the threshold; green: the Table 6 crop window "
-          "around each subtask the agent completed (its zone in the subtask-local data).", "", *figs_md, ""]
-    L += ["## How often the skills act, inside and outside the subtask zones", "",
-          "Share of steps on the skills, pooled over every evaluation episode of Tables 2/4 and the unseen orders. "
-          "Ideally high inside (the skills know these stretches) and low outside (transitions: GCBC's job). "
-          "Steps of a subtask the agent never completed count as outside.", "",
-          *R.share_table(records, R.task_names([*p.tasks, *p.unseen]), ["fist", *J.SWITCHES]), ""]
-    L += ["## Unseen orders (not in the paper)", "",
-          "Sequences in no play demo, each fine-tuned on one demo the scripted expert recorded "
-          "(`targets-cache/`).", "", *R.agents_table(records, "unseen", R.task_names(p.unseen), list(p.agents)), ""]
-    L += ["## Threshold sensitivity (not in the paper)", "",
-          "alpha = scale x the calibrated value (`switch.auto_scale`); `paper` = the paper's fixed alphas "
-          f"({cfg.switch.alpha_vae:g} VAE, {cfg.switch.alpha_oldvae:g} OldVAE). CLS: skills when f(s, g) >= threshold.",
-          ""]
-    for t in R.task_names(p.sensitivity.tasks):
-        L += [f"### {t}", "", *R.sensitivity_table(records, t)]
-    lk = [r for r in records if r.job.group == "lookup"]
-    if lk:
-        agents = list(dict.fromkeys(a for r in lk for a in r.result["agents"]))
-        L += ["## Look-up: Euclidean vs learned distance (not in the paper)", "",
-              f"Best Switch variant of Tables 2/4: `{agents[-1]}`.", "",
-              *R.lookup_table(records, tasks, agents, str(cfg.retrieval.metric)), ""]
-    L += ["## Jobs", "", "| job | MLflow run | wall (s) | reused |", "|---|---|---|---|"]
-    L += [f"| {r.job.name} | `{r.run_id or '-'}` | {r.wall_s:.0f} | {'yes' if r.reused else 'no'} |" for r in records]
-    return "\n".join(L) + "\n"
 
 
 def paper(overrides: list[str]) -> Path | None:
