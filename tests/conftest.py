@@ -98,7 +98,7 @@ def smoke_cfg() -> Callable[..., DictConfig]:
     return make
 
 
-def fake_recorder(tasks, seed, *, max_steps=320, arm_std=0.0):
+def fake_recorder(tasks, seed, *, max_steps=320, arm_std=0.0, style=None):
     """A stand-in for ``kitchen.expert.record_episode`` (no MuJoCo): subtask k rewarded at step
     25 + 40 k + seed % 5; smooth random-walk states and actions, every episode a success."""
     import numpy as np

@@ -9,7 +9,9 @@ import pytest
 
 from lit_switch.cli import main
 from lit_switch.errors import UserError
+from lit_switch.config import load_config
 from lit_switch.kitchen.expert import EpisodeRecord, record_episode
+from lit_switch.kitchen.expert.style import Style
 from lit_switch.kitchen.expert.controller import R_FWD, rot_y, rot_z, rotation_error
 from lit_switch.kitchen.expert.segments import _stalled
 from lit_switch.kitchen.expert.transit import uses_via
@@ -103,7 +105,8 @@ def test_short_chain_succeeds_and_holds() -> None:
 def test_blocked_knob_approach_is_retried() -> None:
     # seed 1001 from the env's fixed reset (arm_std=0): a finger hits the bottom knob on both
     # approaches, the roll misses, and the plan is rebuilt once from the scene
-    r = record_episode(("bottom burner",), 1001, max_steps=120, arm_std=0.0)
+    # (the timer expert, whose grasp this seed's scene was found with; tests/test_starts.py covers the visible one)
+    r = record_episode(("bottom burner",), 1001, max_steps=120, arm_std=0.0, style=Style(grasp="timer"))
     kinds = [entry[1] for entry in r.info["log"]]
     assert "retry" in kinds
     assert r.success and 80 < r.reward_steps["bottom burner"] < 120
@@ -138,8 +141,10 @@ def test_expert_eval_json(capsys: pytest.CaptureFixture) -> None:
                "--json"])
     assert rc == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(out) == {"arm_std", "subtasks", "chains"}
+    assert set(out) == {"arm_std", "style", "subtasks", "chains"}
     assert out["arm_std"] == DEFAULT_ARM_STD  # kitchen.reset.arm_std of configs/kitchen.yaml
+    cfg = load_config()
+    assert out["style"]["noise"] == cfg.data.play.noise and out["style"]["grasp"] == cfg.data.expert.grasp
     assert list(out["subtasks"]) == list(SUBTASKS)
     for s in out["subtasks"].values():
         assert set(s) == {"success_rate", "mean_steps_to_reward"}
