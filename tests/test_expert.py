@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from lit_switch.cli import main
-from lit_switch.errors import UserError
 from lit_switch.config import load_config
+from lit_switch.errors import UserError
 from lit_switch.kitchen.expert import EpisodeRecord, record_episode
-from lit_switch.kitchen.expert.style import Style
 from lit_switch.kitchen.expert.controller import R_FWD, rot_y, rot_z, rotation_error
 from lit_switch.kitchen.expert.segments import _stalled
+from lit_switch.kitchen.expert.style import Style
 from lit_switch.kitchen.expert.transit import uses_via
 from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 from lit_switch.kitchen.tasks import SUBTASKS, completions_from_object_qpos
