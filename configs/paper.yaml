@@ -30,5 +30,12 @@ paper:
     cls_thresholds: [0.1, 0.3, 0.5, 0.7, 0.9]
   lookup:
     agents: [gcbc, fist]     # plus the Switch variant with the highest mean success in Tables 2/4
+  probe:
+    trials: 10               # the closed-loop probe of every task (lit-switch probe; development stream); 0 = none
+  start:
+    sigmas: [0.0, 0.02, 0.05, 0.1]  # success against sigma: episodes from the demo's first state + N(0, sigma^2) on
+                             # the arm (evaluate.start=demo), every agent and task (evaluation stream)
+    replay_max: 0.25         # the demo-centred Tables 2-5 use the smallest sigma at which replay succeeds in at
+                             # most this share on every task, measured on the development stream
   poll_s: 30                 # shard=I/N: seconds between looks in the store for other shards' results
   wait_s: 86400              # shard=I/N: give up (a one-line error naming the jobs) after this long without progress

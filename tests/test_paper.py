@@ -25,7 +25,8 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
     cfg = load_config()
     jobs = plan(cfg)
     by = Counter(j.group for j in jobs)
-    assert by == {"main": 5, "frozen": 5, "table1": 6 + 3 + 9, "unseen": 3, "sensitivity": 2 * 11}
+    assert by == {"main": 5, "frozen": 5, "table1": 6 + 3 + 9, "unseen": 3, "sensitivity": 2 * 11,
+                  "probe": 5, "start": 5 * 4, "start_dev": 5 * 4}
     assert len({j.key("w") for j in jobs}) == len(jobs)
     t1 = [j for j in jobs if j.group == "table1"]
     assert not any(j.labels.get("dataset") == "subtask_local" and j.labels.get("demos") == 1 for j in t1)  # = main's fist
@@ -33,6 +34,27 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
     assert "finetune.skill_vae.epochs=50" in ten.overrides  # the same optimiser steps as one demo's 500 epochs
     assert sum(j.kind == "pretrain" for j in t1) == 3
     assert all("finetune_skills=false" in j.overrides for j in jobs if j.group == "frozen")
+
+
+def test_the_start_jobs_probe_and_the_sigma_choice():
+    cfg = load_config()
+    jobs = {j.name: j for j in plan(cfg)}
+    dev = [j for j in jobs.values() if j.group == "start_dev"]
+    assert all("evaluate.stream=development" in j.overrides and "agents=[replay]" in j.overrides for j in dev)
+    st = [j for j in jobs.values() if j.group == "start"]
+    assert all("evaluate.start=demo" in j.overrides and "evaluate.stream=development" not in j.overrides for j in st)
+    for j in [*st, *dev, *(j for j in jobs.values() if j.group == "probe")]:
+        assert j.needs == (f"main/task={j.labels['task']}/seed=0",)   # the main fine-tuning's models
+    p = cfg.paper
+    tasks = ["task1", "task2"]
+    replay = {(t, x): r for t in tasks for x, r in zip([0.0, 0.02, 0.05, 0.1], [1.0, 0.6, 0.2, 0.0], strict=True)}
+    assert J.choose_sigma(p, replay) == 0.05                        # the first sigma replay fails at everywhere
+    replay[("task2", 0.05)] = 0.3
+    assert J.choose_sigma(p, replay) == 0.1
+    assert J.choose_sigma(p, {("task1", x): 1.0 for x in p.start.sigmas}) == 0.1  # none qualifies: the largest
+    demo = J.demo_table_jobs(p, 0.05)
+    assert [j.name for j in demo] == J.demo_table_names(p) and len(demo) == 10
+    assert all("evaluate.start_std=0.05" in j.overrides for j in demo)
 
 
 def test_a_job_key_changes_with_its_world_and_overrides():
@@ -78,7 +100,8 @@ TINY = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.g
         "finetune.bc.max_steps=5", "seeds=2", "evaluate.max_steps=12", "evaluate.workers=1",
         "paper.tasks=[task1]", "paper.table1.tasks=[task1]", "paper.table1.demos=[0,1]", "paper.unseen=[]",
         "paper.sensitivity.tasks=[task1]", "paper.sensitivity.alpha_scales=[1.0]",
-        "paper.sensitivity.cls_thresholds=[0.5]", "paper.agents=[replay,nn,gcbc,fist,switch_cls,switch_vae]")
+        "paper.sensitivity.cls_thresholds=[0.5]", "paper.agents=[replay,nn,gcbc,fist,switch_cls,switch_vae]",
+        "paper.probe.trials=1", "probe.min_budget=3", "probe.budget_factor=0.05", "paper.start.sigmas=[0.0,0.05]")
 
 
 def _numbers(text: str) -> str:
@@ -114,14 +137,16 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
 
     pretrain(smoke_cfg(f"out={fake_dataset}"))
     base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", *TINY]
-    with pytest.raises(UserError, match=r"^10 of 10 jobs are not in the store yet \(main/task=task1/seed=0, .*\): run "
+    with pytest.raises(UserError, match=r"^17 of 17 jobs are not in the store yet \(main/task=task1/seed=0, .*\): run "
                                         r"them first"):
         paper([*base, "report=true"])
     two = paper([*base, "workers=2"]).read_text()
-    for title in ("Table 1", "Table 2", "Table 3", "Figures 4 and 5", "Threshold sensitivity", "Look-up", "## Jobs"):
+    for title in ("Table 1", "Table 2", "Table 3", "Figures 4 and 5", "Threshold sensitivity", "Look-up", "## Jobs",
+                  "Tables 2-5 from the demo's own start", "Success against the start distance", "closed-loop probe"):
         assert title in two
     assert (tmp_path / "docs" / "img" / "switching-task1.png").stat().st_size > 1000
     assert (tmp_path / "docs" / "img" / "success.png").is_file()
+    assert (tmp_path / "docs" / "img" / "start-distance.png").is_file()
     runs = [line.split("`")[1] for line in two.splitlines() if line.startswith("| main/")]
     assert runs and client(smoke_cfg()).get_run(runs[0]).data.tags["paper.job"].startswith("main/")
     capsys.readouterr()
@@ -136,7 +161,9 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     pretrain(smoke_cfg(f"out={fake_dataset}"))
     one = paper([*base, "workers=1", f"paper.out={tmp_path / 'docs-b'}"]).read_text()
     err = capsys.readouterr().err
-    assert "running (" in err and "reused run" not in err
+    reused = [line for line in err.splitlines() if "reused run" in line]
+    # the demo-centred Table 2 at the chosen sigma is the start sweep's evaluation at that sigma: the same job
+    assert "running (" in err and reused and all(line.startswith("paper: demo_main/") for line in reused)
     assert "%" in one and _numbers(one) == _numbers(two)
 
 

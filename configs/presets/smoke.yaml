@@ -57,3 +57,7 @@ paper:
   sensitivity:
     alpha_scales: [0.5, 2.0]
     cls_thresholds: [0.5]
+  probe:
+    trials: 2
+  start:
+    sigmas: [0.0, 0.05]

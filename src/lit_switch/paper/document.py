@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 from lit_switch.paper import jobs as J
 from lit_switch.paper import report as R
 from lit_switch.paper.cells import cell
-from lit_switch.paper.figures import success_bars, switching_figure
+from lit_switch.paper.figures import start_curves, success_bars, switching_figure
 
 
 def figures(cfg: DictConfig, records, out: Path) -> list[Path]:
@@ -36,7 +36,19 @@ def figures(cfg: DictConfig, records, out: Path) -> list[Path]:
     cells = {(t, a): cell(R.group(records, "main", task=t), a) for t in tasks for a in cfg.paper.agents}
     made.append(success_bars({k: v for k, v in cells.items() if v is not None}, tasks, list(cfg.paper.agents),
                              img / "success.png"))
+    curves = R.start_curves(records, tasks, list(cfg.paper.agents))
+    if curves:
+        made.append(start_curves(curves, tasks, list(cfg.paper.agents), img / "start-distance.png",
+                                 demo_sigma(records)))
     return made
+
+
+def demo_sigma(records) -> float | None:
+    """The sigma the demo-centred tables ran at (None where they did not run)."""
+    for r in records:
+        if r.job.group == "demo_main":
+            return float(J.option(r.job, "evaluate.start_std"))
+    return None
 
 
 def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[Path]) -> str:
@@ -80,6 +92,40 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
     if t45:
         L += ["## Table 5: without skill fine-tuning, Tasks 4-5", "",
               *R.main_table(records, t45, list(p.frozen_agents), True), ""]
+    sigma = demo_sigma(records)
+    if sigma is not None:
+        dev = sorted({(r.job.labels["task"], float(r.job.labels["sigma"]), r.result["agents"]["replay"]["success_rate"])
+                      for r in records if r.job.group == "start_dev"})
+        chosen = ", ".join(f"{t} {100 * s:.0f}%" for t, x, s in dev if x == sigma)
+        L += [f"## Tables 2-5 from the demo's own start (sigma {sigma:g})", "",
+              "The paper's protocol starts the demo and every evaluation episode from one fixed reset; ours start "
+              "each episode from its own perturbed reset (above). Here every episode starts at the demo's recorded "
+              f"first state with N(0, {sigma:g}²) rad on the arm joints (`evaluate.start=demo`). sigma was chosen on the "
+              f"development stream, before these tables ran: the smallest of {list(p.start.sigmas)} at which playing the "
+              f"demo back open loop (`replay`) succeeds in at most {100 * float(p.start.replay_max):.0f}% of the episodes "
+              f"of every task (at {sigma:g}: {chosen}); the tables use the evaluation stream.", ""]
+        for frozen in (False, True):
+            agents = list(p.frozen_agents if frozen else p.agents)
+            for ts, n in ((t23, "2" if not frozen else "3"), (t45, "4" if not frozen else "5")):
+                if ts:
+                    L += [f"### Table {n} from the demo's start", "", *R.main_table(records, ts, agents, frozen, "demo_"), ""]
+    if any(r.job.group == "start" for r in records):
+        L += ["## Success against the start distance (not in the paper)", "",
+              "Episodes from the demo's own first state + N(0, sigma²) rad on the 7 arm joints (evaluation stream, "
+              "one fine-tuning): at sigma 0 the episodes start where the demo did (the paper's fixed reset); today's "
+              f"independent resets (N(0, {cfg.kitchen.reset.arm_std}²) around the nominal pose for demo and episode "
+              f"alike) put them about {cfg.kitchen.reset.arm_std * 2 ** 0.5:.2f} rad apart per joint. Dashed: replay.",
+              "", "![start distance](img/start-distance.png)", ""]
+        for t in tasks:
+            L += [f"### {t}", "", *R.start_table(records, t, list(p.agents)), ""]
+    if any(r.job.group == "probe" for r in records):
+        L += ["## The closed-loop probe (not in the paper)", "",
+              "Each subtask of the demo started from the demo's own recorded state where the subtask's crop window "
+              "opens, with small arm noise; success = that subtask done within twice the demo's own steps "
+              "(`lit-switch probe`, development stream, the fine-tuned models of Tables 2/4). Diagnostic rows: FIST with "
+              "q_psi's mean z, and the decoder alone with q_phi's z of the demo's own window at the retrieved index.", ""]
+        for t in tasks:
+            L += [f"### {t}", "", *R.probe_table(records, t), ""]
     t1 = R.task_names(p.table1.tasks)
     L += [f"## Table 1: FIST, subtask-local vs ideal dataset, {' / '.join(str(d) for d in p.table1.demos)} demos", "",
           "The ideal dataset is the play data minus the target's own demos (uncropped: transitions kept). "

@@ -28,7 +28,7 @@ SWITCHES = ("switch_cls", "switch_oldvae", "switch_vae")
 
 @dataclass(frozen=True)
 class Job:
-    """``kind``: finetune | evaluate | pretrain; ``overrides``: key=value on top of the user's;
+    """``kind``: finetune | evaluate | probe | pretrain; ``overrides``: key=value on top of the user's;
     ``needs``: names of the jobs that must be done first (not part of the key)."""
 
     group: str
@@ -75,7 +75,7 @@ def link(jobs: list[Job]) -> list[Job]:
         needs = list(j.needs)
         if j.kind != "pretrain" and _dataset(j) == "ideal" and j.labels.get("task") in pretrains:
             needs.append(pretrains[j.labels["task"]])
-        if j.kind == "evaluate" and int(option(j, "demos", "0")) > 0 and _alias_of(j) in finetunes:
+        if j.kind in ("evaluate", "probe") and int(option(j, "demos", "0")) > 0 and _alias_of(j) in finetunes:
             needs.append(finetunes[_alias_of(j)])
         out.append(replace(j, needs=tuple(dict.fromkeys(needs))))
     return out
@@ -173,3 +173,63 @@ def lookup_jobs(p: DictConfig, cfg: DictConfig, best_switch: str) -> list[Job]:
 def lookup_names(p: DictConfig, cfg: DictConfig) -> list[str]:
     """The look-up jobs' names, known before the best Switch variant is (they name task and metric only)."""
     return [j.name for j in lookup_jobs(p, cfg, SWITCHES[0])]
+
+
+def probe_jobs(p: DictConfig) -> list[Job]:
+    """The closed-loop probe of every task (each subtask from the demo's own state; development
+    stream) on the main fine-tuning's models, first seed."""
+    s = int(p.seeds[0])
+    return [Job("probe", "probe", (f"task={t}", "demos=1", f"seed={s}", f"agents={_list(p.agents)}",
+                                   f"trials={int(p.probe.trials)}"), {"task": _task_name(t)})
+            for t in p.tasks] if p.probe.trials else []
+
+
+def _start(sigma: float) -> tuple[str, ...]:
+    return ("evaluate.start=demo", f"evaluate.start_std={float(sigma)}")
+
+
+def start_jobs(p: DictConfig) -> list[Job]:
+    """Success against the start distance: every agent from the demo's own first state + N(0, sigma^2)
+    on the arm, each sigma of ``paper.start.sigmas``, every task, first seed (evaluation stream)."""
+    s = int(p.seeds[0])
+    return [Job("start", "evaluate", (f"task={t}", "demos=1", f"seed={s}", f"agents={_list(p.agents)}", *_start(x)),
+                {"task": _task_name(t), "sigma": float(x)}) for t in p.tasks for x in p.start.sigmas]
+
+
+def start_dev_jobs(p: DictConfig) -> list[Job]:
+    """The choice of sigma for the demo-centred tables, on the development stream: ``replay`` at
+    every sigma of ``paper.start.sigmas`` and every task (nothing learned is evaluated to choose it)."""
+    s = int(p.seeds[0])
+    return [Job("start_dev", "evaluate", (f"task={t}", "demos=1", f"seed={s}", "agents=[replay]",
+                                          "evaluate.stream=development", *_start(x)),
+                {"task": _task_name(t), "sigma": float(x)}) for t in p.tasks for x in p.start.sigmas]
+
+
+def choose_sigma(p: DictConfig, replay: dict[tuple[str, float], float]) -> float:
+    """The smallest sigma of ``paper.start.sigmas`` at which replay's development-stream success is
+    at most ``paper.start.replay_max`` on every task (where playing the demo back no longer does
+    the task, closed-loop imitation has to); the largest sigma if none qualifies.
+    ``replay[(task, sigma)]`` = success rate."""
+    sigmas = sorted(float(x) for x in p.start.sigmas)
+    tasks = sorted({t for t, _ in replay})
+    for x in sigmas:
+        if all(replay.get((t, x), 1.0) <= float(p.start.replay_max) for t in tasks):
+            return x
+    return sigmas[-1]
+
+
+def demo_table_jobs(p: DictConfig, sigma: float) -> list[Job]:
+    """Tables 2-5 again with every episode from the demo's own first state + N(0, sigma^2)."""
+    s = int(p.seeds[0])
+    out = []
+    for t in p.tasks:
+        base = (f"task={t}", "demos=1", f"seed={s}", *_start(sigma))
+        out.append(Job("demo_main", "evaluate", (*base, f"agents={_list(p.agents)}"), {"task": _task_name(t)}))
+        out.append(Job("demo_frozen", "evaluate", (*base, "finetune_skills=false", f"agents={_list(p.frozen_agents)}"),
+                       {"task": _task_name(t)}))
+    return out
+
+
+def demo_table_names(p: DictConfig) -> list[str]:
+    """Their names, known before sigma is (they name the task only)."""
+    return [j.name for j in demo_table_jobs(p, 0.0)]

@@ -31,4 +31,5 @@ FROZEN = {
 }
 
 LABELS = {"replay": "replay (open loop)", "nn": "nn (demo look-up)", "bc": "BC", "gcbc": "GCBC", "fist": "FIST",
-          "switch_cls": "Switch (CLS)", "switch_oldvae": "Switch (OldVAE)", "switch_vae": "Switch (VAE)"}
+          "switch_cls": "Switch (CLS)", "switch_oldvae": "Switch (OldVAE)", "switch_vae": "Switch (VAE)",
+          "fist_mean": "FIST, mean z (diagnostic)", "fist_oracle": "decoder, q_phi's z (diagnostic)"}

@@ -29,9 +29,11 @@ def _text(c) -> str:
     return "–" if c is None else c.text()
 
 
-def main_table(records, tasks: list[str], agents: list[str], frozen: bool) -> list[str]:
-    """Tables 2/4 (fine-tuned skills) or 3/5 (``frozen``) for ``tasks``."""
+def main_table(records, tasks: list[str], agents: list[str], frozen: bool, prefix: str = "") -> list[str]:
+    """Tables 2/4 (fine-tuned skills) or 3/5 (``frozen``) for ``tasks``; ``prefix="demo_"``: the
+    same tables with the episodes started from the demo's own first state (``demo_main`` / ``demo_frozen``)."""
     grp, table = ("frozen", ref.FROZEN) if frozen else ("main", ref.FINETUNED)
+    grp = prefix + grp
     head = "| task | " + " | ".join(ref.LABELS[a] for a in agents) + " |"
     rows = [head, "|---" * (len(agents) + 1) + "|"]
     used = []
@@ -135,3 +137,44 @@ def _pct(x) -> str:
 
 def task_names(tasks) -> list[str]:
     return [resolve_task(t)[0] for t in tasks]
+
+
+def probe_table(records, task: str) -> list[str]:
+    """The closed-loop probe of ``task``: agent x subtask, success [95% Wilson] of its trials."""
+    rs = group(records, "probe", task=task)
+    if not rs:
+        return ["(not run)"]
+    res = rs[0].result
+    subs = [s["subtask"] for s in res["starts"]]
+    rows = ["| agent | " + " | ".join(subs) + " |", "|---" * (len(subs) + 1) + "|"]
+    for a, cells in res["agents"].items():
+        rows.append(f"| {ref.LABELS.get(a, a)} | " + " | ".join(
+            f"{100 * cells[s]['success_rate']:.0f}% [{100 * cells[s]['success_ci95'][0]:.0f}, "
+            f"{100 * cells[s]['success_ci95'][1]:.0f}]" for s in subs) + " |")
+    where = "; ".join(f"{s['subtask']} from step {s['start']} (reward at {s['reward']}, budget {s['budget']})"
+                      for s in res["starts"])
+    return rows + ["", f"{res['trials']} trials per cell, arm noise {res['arm_std']} rad; {where}. Run `{rs[0].run_id}`."]
+
+
+def start_curves(records, tasks: list[str], agents: list[str], grp: str = "start") -> dict:
+    """{(task, agent): [(sigma, cell), ...]} of the start-distance jobs of group ``grp``."""
+    out: dict = defaultdict(list)
+    for t in tasks:
+        for r in group(records, grp, task=t):
+            for a in agents:
+                c = cell([r], a)
+                if c is not None:
+                    out[(t, a)].append((float(r.job.labels["sigma"]), c))
+    return out
+
+
+def start_table(records, task: str, agents: list[str]) -> list[str]:
+    """Success [95% CI] (reward) per agent (rows) and sigma (columns) from the demo's own start."""
+    rs = sorted(group(records, "start", task=task), key=lambda r: float(r.job.labels["sigma"]))
+    if not rs:
+        return ["(not run)"]
+    sig = [float(r.job.labels["sigma"]) for r in rs]
+    rows = ["| agent | " + " | ".join(f"sigma {x:g}" for x in sig) + " |", "|---" * (len(sig) + 1) + "|"]
+    for a in agents:
+        rows.append(f"| {ref.LABELS.get(a, a)} | " + " | ".join(_text(cell([r], a)) for r in rs) + " |")
+    return rows + ["", f"Runs: {_runs(rs)}."]

@@ -39,6 +39,7 @@ class Stages:
     registered: Callable[[DictConfig], list[dict] | None]  # the same from the store alone; None if not all there
     finetune: Callable[[DictConfig], dict]               # finetune's result (its "evaluation" has the run id)
     evaluate: Callable[[DictConfig], dict]               # evaluate's result (with "run_id")
+    probe: Callable[[DictConfig], dict] | None = None    # probe's result (with "run_id"), for probe jobs
 
 
 @dataclass
@@ -74,7 +75,8 @@ def experiments(cfg: DictConfig) -> list[str]:
     """The ids of the experiments paper jobs log to (created if missing)."""
     from lit_switch.registry.store import experiment_id
 
-    return [experiment_id(cfg, str(cfg.finetune.experiment)), experiment_id(cfg, str(cfg.evaluate.experiment))]
+    return [experiment_id(cfg, str(cfg.finetune.experiment)), experiment_id(cfg, str(cfg.evaluate.experiment)),
+            experiment_id(cfg, str(cfg.probe.experiment))]
 
 
 def find_run(cfg: DictConfig, key: str):
@@ -86,14 +88,17 @@ def find_run(cfg: DictConfig, key: str):
     return runs[0] if runs else None
 
 
-def read_evaluation(cfg: DictConfig, run_id: str) -> tuple[dict, dict]:
-    """(results.json, episodes.json) of an evaluation logged into ``run_id``."""
+def read_evaluation(cfg: DictConfig, run_id: str, kind: str = "evaluate") -> tuple[dict, dict | None]:
+    """(results.json, episodes.json) of an evaluation logged into ``run_id``; (probe.json, None) of a probe."""
     from lit_switch.registry.store import client
 
     c = client(cfg)
     with tempfile.TemporaryDirectory() as tmp:
-        res = json.loads(Path(c.download_artifacts(run_id, "evaluation/results.json", tmp)).read_text())
-        eps = json.loads(Path(c.download_artifacts(run_id, "evaluation/episodes.json", tmp)).read_text())
+        if kind == "probe":
+            res, eps = json.loads(Path(c.download_artifacts(run_id, "probe/probe.json", tmp)).read_text()), None
+        else:
+            res = json.loads(Path(c.download_artifacts(run_id, "evaluation/results.json", tmp)).read_text())
+            eps = json.loads(Path(c.download_artifacts(run_id, "evaluation/episodes.json", tmp)).read_text())
     res["run_id"] = run_id
     return res, eps
 
@@ -111,7 +116,7 @@ def _stored(cfg: DictConfig, job: Job, world: str) -> Record | None:
     run = find_run(cfg, job.key(world))
     if run is None:
         return None
-    res, eps = read_evaluation(cfg, run.info.run_id)
+    res, eps = read_evaluation(cfg, run.info.run_id, job.kind)
     return Record(job, run.info.run_id, res, eps, float(run.data.tags.get("paper.wall_s", "nan")), True)
 
 
@@ -139,10 +144,15 @@ def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[
         return rec
     print(f"paper: {job.name}: running ({job.kind} {' '.join(job.overrides)})", file=sys.stderr)
     t0 = time.perf_counter()
-    run_id = stages.finetune(cfg)["evaluation"]["run_id"] if job.kind == "finetune" else stages.evaluate(cfg)["run_id"]
+    if job.kind == "finetune":
+        run_id = stages.finetune(cfg)["evaluation"]["run_id"]
+    elif job.kind == "probe":
+        run_id = stages.probe(cfg)["run_id"]
+    else:
+        run_id = stages.evaluate(cfg)["run_id"]
     wall = round(time.perf_counter() - t0, 1)
     c = client(cfg)
     for k, v in {"paper.job": job.name, "paper.wall_s": str(wall), "paper.key": key}.items():
         c.set_tag(run_id, k, v)  # paper.key last: a run is reusable only once fully tagged
-    res, eps = read_evaluation(cfg, run_id)
+    res, eps = read_evaluation(cfg, run_id, job.kind)
     return Record(job, run_id, res, eps, wall, False)

@@ -139,33 +139,34 @@ class Pool:
 
 def run_plan(jobs: list[Job], run: Callable[[Job], Record], *, workers: int = 1,
              find: Callable[[Job], Record | None] | None = None, known: dict[str, Job] | None = None,
-             later: Later | None = None, poll_s: float = 30.0, wait_s: float = 86400.0,
-             wait_hint: str = "run the shards that hold them") -> dict[str, Record]:
-    """Run ``jobs`` (and ``later``'s); return every record by job name, those found in the store included.
+             later: Later | tuple[Later, ...] | list[Later] | None = None, poll_s: float = 30.0,
+             wait_s: float = 86400.0, wait_hint: str = "run the shards that hold them") -> dict[str, Record]:
+    """Run ``jobs`` (and ``later``'s: one ``Later`` or several); return every record by job name,
+    those found in the store included.
 
     ``known``: every job of the whole plan by name, for the needs that ``jobs`` leave to other
     shards (looked up with ``find`` whenever a process is free, at most every ``poll_s``).
     """
     known = {**(known or {}), **{j.name: j for j in jobs}}
-    later = later if later is not None and later.names else None
-    local = {j.name for j in jobs} | set(later.names if later else ())
+    laters = [x for x in (later if isinstance(later, (list, tuple)) else [later]) if x is not None and x.names]
+    local = {j.name for j in jobs} | {n for x in laters for n in x.names}
     done: dict[str, Record] = {}
     pending = list(jobs)
     executor = Inline(run) if workers <= 1 else Pool(workers, run)
-    total, started = len(jobs) + (len(later.names) if later else 0), 0
+    total, started = len(jobs) + sum(len(x.names) for x in laters), 0
     progress = polled = time.monotonic() - poll_s
     failed = True
     try:
-        while pending or executor.busy or later is not None:
-            if later is not None and all(n in done for n in later.needs):
-                pending += [j for j in later.make(done) if j.name in later.names]
-                later = None
+        while pending or executor.busy or laters:
+            for x in [x for x in laters if all(n in done for n in x.needs)]:
+                pending += [j for j in x.make(done) if j.name in x.names]
+                laters.remove(x)
             for job in ready(pending, done)[:executor.free]:
                 pending.remove(job)
                 started += 1
                 print(f"paper: [{started}/{total}] {job.name}", file=sys.stderr)
                 executor.submit(job)
-            outside = sorted({n for j in [*pending, *([later] if later else [])] for n in j.needs
+            outside = sorted({n for j in [*pending, *laters] for n in j.needs
                               if n not in done and n not in local})
             if outside and executor.free and time.monotonic() - polled >= poll_s:
                 if find is None:
@@ -182,7 +183,7 @@ def run_plan(jobs: list[Job], run: Callable[[Job], Record], *, workers: int = 1,
                     done[job.name], progress = rec, time.monotonic()
                 continue
             if not outside:
-                if pending or later is not None:
+                if pending or laters:
                     raise RuntimeError(f"paper jobs wait for each other: {', '.join(j.name for j in pending)}")
                 continue
             if time.monotonic() - progress > wait_s:

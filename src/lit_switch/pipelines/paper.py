@@ -43,9 +43,10 @@ from lit_switch.pipelines.evaluate import evaluate
 from lit_switch.pipelines.finetune import finetune
 from lit_switch.pipelines.generate import output_dir, workers
 from lit_switch.pipelines.pretrain import load_dataset, pretrain, registered_fits
+from lit_switch.pipelines.probe import probe
 
 EXPERIMENT = "lit-switch-paper"
-STAGES = Stages(pretrain=pretrain, registered=registered_fits, finetune=finetune, evaluate=evaluate)
+STAGES = Stages(pretrain=pretrain, registered=registered_fits, finetune=finetune, evaluate=evaluate, probe=probe)
 
 
 def best_switch(records, tasks: list[str]) -> str:
@@ -59,10 +60,33 @@ def best_switch(records, tasks: list[str]) -> str:
 
 
 def plan(cfg: DictConfig) -> list[J.Job]:
-    """Every job but the look-up ones, each after the jobs it needs."""
+    """Every job but the look-up and demo-centred-table ones, each after the jobs it needs."""
     p = cfg.paper
     return J.link([*J.main_jobs(p), *J.frozen_jobs(p), *J.table1_jobs(p, cfg), *J.unseen_jobs(p),
-                   *J.sensitivity_jobs(p)])
+                   *J.sensitivity_jobs(p), *J.probe_jobs(p), *J.start_dev_jobs(p), *J.start_jobs(p)])
+
+
+def chosen_sigma(cfg: DictConfig, records) -> float:
+    """The demo-centred tables' sigma from the development-stream replay jobs (``jobs.choose_sigma``)."""
+    replay = {(r.job.labels["task"], float(r.job.labels["sigma"])): r.result["agents"]["replay"]["success_rate"]
+              for r in records if r.job.group == "start_dev"}
+    return J.choose_sigma(cfg.paper, replay)
+
+
+def later_jobs(cfg: DictConfig, jobs: list[J.Job]) -> list[tuple[list[str], list[str], object]]:
+    """The job families written down once their needs are done: (names, needs, make(done records)).
+
+    The look-up jobs need every main job (they evaluate the best Switch variant); the demo-centred
+    tables need the development-stream replay jobs (they choose sigma) and the main fine-tunings."""
+    p, tasks = cfg.paper, R.task_names(cfg.paper.tasks)
+    main = [j.name for j in jobs if j.group == "main"]
+    dev = [j.name for j in jobs if j.group == "start_dev"]
+    out = [(J.lookup_names(p, cfg), main,
+            lambda done: J.lookup_jobs(p, cfg, best_switch([done[m] for m in main], tasks)))]
+    if dev:
+        out.append((J.demo_table_names(p), [*dev, *main],
+                    lambda done: J.link([*jobs, *J.demo_table_jobs(p, chosen_sigma(cfg, [done[d] for d in dev]))])[len(jobs):]))
+    return out
 
 
 def _check(cfg: DictConfig) -> None:
@@ -110,13 +134,12 @@ def _missing_line(names: list[str], total: int) -> str:
 def from_store(cfg: DictConfig, jobs: list[J.Job], find) -> list:
     """Every job's record read from the store (``report=true``); a UserError naming the missing ones."""
     found = {j.name: find(j) for j in jobs}
-    lookups = J.lookup_names(cfg.paper, cfg)
-    mains = [found[j.name] for j in jobs if j.group == "main"]
-    if all(r is not None for r in mains):
-        for j in J.lookup_jobs(cfg.paper, cfg, best_switch(mains, R.task_names(cfg.paper.tasks))):
-            found[j.name] = find(j)
-    else:
-        found.update(dict.fromkeys(lookups))
+    for names, needs, make in later_jobs(cfg, jobs):
+        if all(found.get(n) is not None for n in needs):
+            for j in make(found):
+                found[j.name] = find(j)
+        else:
+            found.update(dict.fromkeys(names))
     missing = [n for n, r in found.items() if r is None]
     if missing:
         raise UserError(f"{_missing_line(missing, len(found))}: run them first (`lit-switch paper`, or "
@@ -140,12 +163,12 @@ def paper(overrides: list[str]) -> Path | None:
     world = world_fingerprint(cfg, output_dir(cfg))
     experiments(cfg)  # created once here, not by jobs racing each other
     find = partial(find_record, base, world=world, stages=STAGES)
-    lookups = J.lookup_names(cfg.paper, cfg)
     if cfg.report:
-        print(f"paper: reading {len(jobs) + len(lookups)} jobs from the store, world {world}", file=sys.stderr)
+        n_later = sum(len(names) for names, _, _ in later_jobs(cfg, jobs))
+        print(f"paper: reading {len(jobs) + n_later} jobs from the store, world {world}", file=sys.stderr)
         records = from_store(cfg, jobs, find)
     else:
-        records = _run(cfg, base, jobs, lookups, world, find, shard)
+        records = _run(cfg, base, jobs, world, find, shard)
         if shard is not None:
             print(f"paper: shard {shard[0]}/{shard[1]} done ({len(records)} jobs); `lit-switch paper report=true` "
                   "writes results.md once every shard is done", file=sys.stderr)
@@ -164,24 +187,23 @@ def paper(overrides: list[str]) -> Path | None:
     return out / "results.md"
 
 
-def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], lookups: list[str], world: str, find,
+def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find,
          shard: tuple[int, int] | None) -> list:
     """Run this machine's jobs (all, or its shard's); their records in plan order."""
     n = workers(cfg)
     mine = [j for j in jobs if in_shard(j.name, shard)]
-    main = [j.name for j in jobs if j.group == "main"]
-    tasks = R.task_names(cfg.paper.tasks)
-    later = Later(tuple(x for x in lookups if in_shard(x, shard)), tuple(main),
-                  lambda done: J.lookup_jobs(cfg.paper, cfg, best_switch([done[m] for m in main], tasks)))
-    where = "" if shard is None else f", shard {shard[0]}/{shard[1]}: {len(mine) + len(later.names)} of them"
-    print(f"paper: {len(jobs)} jobs (+ {len(lookups)} look-up jobs){where}, world {world}, {n} process(es)",
-          file=sys.stderr)
+    later = [Later(tuple(x for x in names if in_shard(x, shard)), tuple(needs), make)
+             for names, needs, make in later_jobs(cfg, jobs)]
+    n_later = sum(len(x.names) for x in later)
+    where = "" if shard is None else f", shard {shard[0]}/{shard[1]}: {len(mine) + n_later} of them"
+    print(f"paper: {len(jobs)} jobs (+ {n_later} look-up and demo-centred jobs){where}, world {world}, "
+          f"{n} process(es)", file=sys.stderr)
     others = [f"shard={k}/{shard[1]}" for k in range(1, shard[1] + 1) if k != shard[0]] if shard else []
     hint = f"start the other shards ({', '.join(others)}) against the same store"
     done = run_plan(mine, partial(run_job, base, world=world, stages=STAGES, extra=core_share(base, n)),
                     workers=n, find=find, known={j.name: j for j in jobs}, later=later,
                     poll_s=float(cfg.paper.poll_s), wait_s=float(cfg.paper.wait_s), wait_hint=hint)
-    order = [*(j.name for j in mine), *later.names]
+    order = [*(j.name for j in mine), *(name for x in later for name in x.names)]
     return [done[x] for x in order if x in done]
 
 
