@@ -1,15 +1,21 @@
-"""Rollouts in the real FrankaKitchen-v1: env processes give the same episodes as stepping in
-this process, and the open-loop replay baseline replays an expert demo exactly from the
+"""Rollouts in the real FrankaKitchen-v1: env processes, with the agents inside them, give the
+same episodes as stepping in this process, and the open-loop replay baseline replays an expert demo exactly from the
 unperturbed reset (that it fails from perturbed ones is measured by scripts/reset_noise_sweep.py)."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from test_agents import alphas_for, small_models
 
+from lit_switch.agents.build import build_agent
 from lit_switch.agents.flat import ReplayAgent
+from lit_switch.config import load_config
 from lit_switch.data.generation import record_to_trajectory
+from lit_switch.errors import UserError
 from lit_switch.evaluation.callback import eval_seeds
 from lit_switch.evaluation.envs import KitchenEnvs
+from lit_switch.evaluation.probe import demo_start
 from lit_switch.evaluation.rollout import run_episodes
 from lit_switch.kitchen.expert import record_episode
 
@@ -41,3 +47,81 @@ def test_replay_repeats_the_demo_from_its_own_reset_only():
     assert ep.success and ep.ordered and ep.completed == sorted(rec.reward_steps.items(), key=lambda kv: kv[1])
     assert ep.length == 1 + max(rec.reward_steps.values()) and ep.skill_steps == 0
     assert ep.to_dict()["trace"]["policy"] == ["replay"] * ep.length
+
+
+class FailingAgent(ReplayAgent):
+    """Raises a UserError from its first act: the env worker that runs it must hand it back."""
+
+    def _act(self, states):
+        raise UserError("the agent refused to act")
+
+
+@pytest.fixture(scope="module")
+def demo():
+    rec = record_episode(TASKS, 7, max_steps=120, arm_std=0.1)
+    assert rec.success
+    return record_to_trajectory(rec, "targets")
+
+
+def _played(eps, agent) -> dict:
+    """What an evaluation keeps of ``run_episodes``: the episodes' dicts (scores apart), the full
+    traces (scores unrounded) and the kept states."""
+    dicts = [e.to_dict() for e in eps]
+    for d in dicts:
+        d["trace"].pop("score")
+    return {"dicts": dicts, "scores": np.array([tr.score for tr in agent.traces]),
+            "traces": [(tr.policy, tr.index, tr.goal) for tr in agent.traces],
+            "positions": [e.positions for e in eps]}
+
+
+def test_agents_in_env_workers_play_the_episodes_of_this_process(demo):
+    """workers=2 ships a copy of each agent to each worker (blocks of 2 + 1 envs): the same
+    episodes, traces and kept states as the agent itself stepping all 3 envs here, for the
+    replay agent (to the bit), learned agents of small random-weight nets (learned look-up,
+    classifier and VAE-scan switching, sampled skills) and the probe's mid-demo starts. The
+    nets' float32 outputs depend on the batch size in their last bit (MKL's matmul kernels:
+    the same holds for 20 vs 50 seeds in one process), so the learned agents' scores and
+    states are compared to 1e-6 and everything discrete exactly."""
+    cfg = load_config(["retrieval.metric=learned", "fist.replan_every=2"])
+    models = small_models()
+    alphas = alphas_for(models, demo)
+    seeds = eval_seeds(0, 3)
+    t_mw = int(demo.reward_steps()["microwave"])
+    mid = [demo_start(demo, t_mw + 1)] * 3
+    out = {}
+    for workers in (1, 2):
+        with KitchenEnvs(TASKS, 3, workers=workers, arm_std=0.1, max_steps=30) as envs:
+            assert envs.workers == workers
+            for name in ("replay", "switch_cls", "switch_vae", "fist"):
+                agent = build_agent(name, models, cfg, alphas)
+                out[workers, name] = _played(run_episodes(agent, demo, envs, seeds, 30, keep=2), agent)
+            agent = build_agent("fist", models, cfg, alphas)
+            eps = run_episodes(agent, demo, envs, seeds, 20, starts=mid, t0=t_mw + 1, tasks=("light switch",))
+            out[workers, "probe"] = _played(eps, agent)
+            if workers == 2:
+                with pytest.raises(UserError, match="the agent refused to act"):
+                    run_episodes(FailingAgent(), demo, envs, seeds, 5)
+                unpicklable = build_agent("replay", models, cfg)
+                unpicklable.hook = lambda: None
+                with pytest.raises(ValueError, match="cannot be copied to the env workers"):
+                    run_episodes(unpicklable, demo, envs, seeds, 5)
+                again = build_agent("replay", models, cfg)  # the workers still serve after both errors
+                assert _played(run_episodes(again, demo, envs, seeds, 30, keep=2), again)["dicts"] == \
+                    out[2, "replay"]["dicts"]
+    for key in ("replay", "switch_cls", "switch_vae", "fist", "probe"):
+        one, two = out[1, key], out[2, key]
+        assert one["dicts"] == two["dicts"], key
+        assert one["traces"] == two["traces"], key
+        exact = 0.0 if key == "replay" else 1e-6
+        np.testing.assert_allclose(one["scores"], two["scores"], rtol=exact, atol=0, err_msg=key)
+        for a, b in zip(one["positions"], two["positions"], strict=True):
+            assert (a is None) == (b is None)
+            if a is not None:
+                np.testing.assert_allclose(a, b, rtol=0, atol=exact, err_msg=key)
+    first = out[1, "switch_vae"]
+    assert [p is None for p in first["positions"]] == [False, False, True]                 # keep=2
+    assert len(first["positions"][0]) == first["dicts"][0]["length"] + 1
+    assert not np.allclose(first["positions"][0][1:, :7], first["positions"][1][1:, :7], atol=1e-3)  # 2 episodes
+    policies = {p for k in ("switch_cls", "switch_vae") for tr in out[1, k]["traces"] for p in tr[0]}
+    assert policies == {"skill", "gcbc"}                                                    # both policies played
+    assert all(d["tasks"] == ["light switch"] and d["length"] <= 20 for d in out[1, "probe"]["dicts"])

@@ -83,6 +83,8 @@ def test_evaluate_cli_prints_one_json_line_and_is_seeded(pretrained, fake_datase
     assert first["agents"] == second["agents"] and eps1 == eps2             # same seeds, same traces
     _, eps3 = run("evaluate.seed=1")                                         # another evaluation stream
     assert {e["seed"] for e in eps3["fist"]}.isdisjoint(e["seed"] for e in eps1["fist"])
+    workers, eps4 = run("evaluate.workers=2")                # registered versions copied into 2 env workers
+    assert workers["agents"] == first["agents"] and eps4 == eps1
 
 
 def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflow_store, smoke_cfg, fake_dataset):

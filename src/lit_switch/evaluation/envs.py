@@ -1,52 +1,74 @@
-"""A batch of FrankaKitchen-v1 envs of one target task, stepped in parallel over the cores.
+"""A batch of FrankaKitchen-v1 envs of one target task, over the cores, with the agents beside them.
 
 ``KitchenEnvs(tasks, n_envs, workers, arm_std)``: ``reset(seeds[, starts])`` starts every env
-from its seeded perturbed reset (``kitchen.reset.perturbed_reset``), or from a recorded state
-plus the seed's arm noise (``kitchen.starts``); ``step(actions, active)`` steps the
-active envs and returns the observations (N, 59) and, per env, the subtasks completed at that
-step. With ``workers > 1`` the envs are split into contiguous blocks, one per worker process
-('forkserver'), talking over pipes; ``workers <= 1`` steps them in this process. The
-observations are the same either way (each env's state depends only on its seed and actions):
-bench/rollout_throughput.py measures which is faster.
+through ``kitchen.episode_start.EpisodeStart`` (the seeded perturbed reset, or a recorded state
+plus the seed's arm noise); ``step(actions, active)`` steps the active envs and returns the
+observations (N, 59) and, per env, the subtasks completed at that step; ``play(agent, ...)``
+plays whole episodes (``episode.play``). With ``workers > 1`` the envs are split into
+contiguous blocks, one per worker process ('forkserver', ``torch.set_num_threads(1)``), talking
+over pipes; ``workers <= 1`` steps them in this process.
+
+Why the agent goes to the workers: with the forward pass in this process, the workers waited
+for it every step and it waited for them (2 cores gave 1.4x one core's steps/s, not 2x). So
+``play`` sends each worker one pickled copy of the agent per call and the worker plays its
+block's episodes to the end alone; only the episodes (results, traces, kept states) come
+back. That is exact because every agent acts on each env from that env's observations and
+its own seeded noise stream alone (``agents.base``; ``tests/test_agents.py``): acting on a
+block equals acting on the whole batch. Why our own pool rather than Gymnasium's
+``AsyncVectorEnv`` (which ``EpisodeStart`` also serves, ``kitchen.episode_start.vector_env``):
+it runs one process per env, so an agent inside it would run one forward pass per env per
+step instead of one per block, and its forward costs nearly as much for 1 env as for 8;
+bench/rollout_throughput.py measures both (docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import pickle
+import signal
 import warnings
 
 import numpy as np
 
+from lit_switch.evaluation.episode import Episode, play
 from lit_switch.kitchen.env import OBS_DIM
 
 
 class _Block:
-    """Envs [lo, hi) of the batch, in whichever process runs them."""
+    """Envs [lo, hi) of the batch, in whichever process runs them; the batch interface ``play`` uses."""
 
     def __init__(self, tasks: tuple[str, ...], n: int, arm_std: float, max_steps: int):
-        from lit_switch.kitchen.env import make_env
+        from lit_switch.kitchen.episode_start import make_started_env
 
         warnings.filterwarnings("ignore")
-        self.envs = [make_env(tasks, max_episode_steps=max_steps + 1, terminate=False) for _ in range(n)]
-        self.arm_std = float(arm_std)
+        self.tasks = tuple(tasks)
+        self.envs = [make_started_env(tasks, arm_std, max_steps) for _ in range(n)]
+        self.obs = np.zeros((n, OBS_DIM))
 
     def reset(self, seeds: list[int], starts: list | None = None) -> np.ndarray:
-        from lit_switch.kitchen.starts import restore
-
         starts = starts or [None] * len(seeds)
-        return np.stack([restore(e, int(s), st, self.arm_std)[0]["observation"]
-                         for e, s, st in zip(self.envs, seeds, starts, strict=True)])
+        self.obs = np.stack([e.reset(seed=int(s), options={"start": st})[0]["observation"]
+                             for e, s, st in zip(self.envs, seeds, starts, strict=True)])
+        return self.obs.copy()
 
-    def step(self, actions: np.ndarray, active: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, list[list[str]]]:
-        obs = last.copy()
+    def step(self, actions: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, list[list[str]]]:
         done: list[list[str]] = [[] for _ in self.envs]
         for i, env in enumerate(self.envs):
             if active[i]:
                 o, _, _, _, info = env.step(actions[i])
-                obs[i] = o["observation"]
+                self.obs[i] = o["observation"]
                 done[i] = list(info["step_task_completions"])
-        return obs, done
+        return self.obs.copy(), done
+
+    def play(self, blob: bytes, seeds: list[int], max_steps: int, keep: int, starts: list | None,
+             t0: int, tasks: tuple[str, ...]) -> list[Episode]:
+        """``episode.play`` with the agent and demo unpickled from ``blob`` (a worker's own copy)."""
+        import torch
+
+        torch.set_num_threads(1)
+        agent, demo = pickle.loads(blob)
+        return play(agent, demo, self, seeds, max_steps, keep, starts, t0, tasks)
 
     def close(self) -> None:
         for e in self.envs:
@@ -54,19 +76,29 @@ class _Block:
 
 
 def _serve(conn, tasks, n, arm_std, max_steps) -> None:
+    """A worker: build the block, then answer reset / step / play until close (or the parent goes).
+    Ctrl-C is the parent's: it closes (or ends) the workers, so none prints its own traceback."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     block = _Block(tasks, n, arm_std, max_steps)
-    conn.send("ready")
+    conn.send(("ok", "ready"))
     while True:
-        cmd, payload = conn.recv()
-        if cmd == "reset":
-            conn.send(block.reset(*payload))
-        elif cmd == "step":
-            conn.send(block.step(*payload))
-        else:
-            block.close()
-            conn.close()
-            return
+        try:
+            cmd, payload = conn.recv()
+        except EOFError:
+            break
+        if cmd not in ("reset", "step", "play"):
+            break
+        try:
+            out = ("ok", getattr(block, cmd)(*payload))
+        except Exception as e:  # noqa: BLE001 - raised again in the parent
+            out = ("error", e)
+        try:
+            conn.send(out)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            conn.send(("error", RuntimeError(f"{type(out[1]).__name__}: {out[1]}")))
+    block.close()
+    conn.close()
 
 
 def worker_count(workers: int, n_envs: int) -> int:
@@ -85,66 +117,104 @@ class KitchenEnvs:
         sizes = [self.n // self.workers + (i < self.n % self.workers) for i in range(self.workers)]
         self.bounds = np.cumsum([0] + sizes)
         self.obs = np.zeros((self.n, OBS_DIM))
+        self.conns, self.procs = [], []
+        self.busy = False  # a request is out and its answers not all in (an interrupted wait)
         if self.workers == 1:
             self.local = _Block(self.tasks, self.n, arm_std, max_steps)
-            self.conns, self.procs = [], []
             return
         self.local = None
         ctx = mp.get_context("forkserver")
-        self.conns, self.procs = [], []
         for k in sizes:
             parent, child = ctx.Pipe()
             p = ctx.Process(target=_serve, args=(child, self.tasks, k, arm_std, max_steps), daemon=True)
             p.start()
             self.conns.append(parent)
             self.procs.append(p)
-        for c in self.conns:
-            c.recv()
+        self._gather()
 
     def _blocks(self):
         return [(self.bounds[i], self.bounds[i + 1]) for i in range(self.workers)]
 
-    def reset(self, seeds, starts=None) -> np.ndarray:
-        """Start env i from ``starts[i]`` (a ``kitchen.starts.Start``, or None: the perturbed
-        reset of ``seeds[i]``), with the arm noise of ``seeds[i]``; returns the observations."""
+    def _send(self, cmd: str, payloads: list[tuple]) -> list:
+        """One request per worker (``payloads[i]`` to worker i), then every answer, in order."""
+        for c, p in zip(self.conns, payloads, strict=True):
+            c.send((cmd, p))
+        return self._gather()
+
+    def _gather(self) -> list:
+        """Every worker's answer; a worker's exception is raised here once all have answered."""
+        self.busy = True
+        answers = [c.recv() for c in self.conns]
+        self.busy = False
+        for kind, value in answers:
+            if kind == "error":
+                raise value
+        return [value for _, value in answers]
+
+    def _checked(self, seeds, starts) -> tuple[list[int], list]:
         seeds = [int(s) for s in seeds]
         if len(seeds) != self.n:
             raise ValueError(f"reset got {len(seeds)} seeds for {self.n} envs")
         starts = list(starts) if starts is not None else [None] * self.n
         if len(starts) != self.n:
             raise ValueError(f"reset got {len(starts)} starts for {self.n} envs")
+        return seeds, starts
+
+    def reset(self, seeds, starts=None) -> np.ndarray:
+        """Start env i from ``starts[i]`` (a ``kitchen.starts.Start``, or None: the perturbed
+        reset of ``seeds[i]``), with the arm noise of ``seeds[i]``; returns the observations."""
+        seeds, starts = self._checked(seeds, starts)
         if self.local is not None:
             self.obs = self.local.reset(seeds, starts)
         else:
-            for c, (lo, hi) in zip(self.conns, self._blocks(), strict=True):
-                c.send(("reset", (seeds[lo:hi], starts[lo:hi])))
-            self.obs = np.concatenate([c.recv() for c in self.conns])
+            self.obs = np.concatenate(self._send("reset", [(seeds[lo:hi], starts[lo:hi]) for lo, hi in self._blocks()]))
         return self.obs.copy()
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, list[list[str]]]:
         actions = np.asarray(actions, dtype=np.float64)
         active = np.ones(self.n, dtype=bool) if active is None else np.asarray(active, dtype=bool)
         if self.local is not None:
-            self.obs, done = self.local.step(actions, active, self.obs)
+            self.obs, done = self.local.step(actions, active)
             return self.obs.copy(), done
-        for c, (lo, hi) in zip(self.conns, self._blocks(), strict=True):
-            c.send(("step", (actions[lo:hi], active[lo:hi], self.obs[lo:hi])))
-        parts = [c.recv() for c in self.conns]
+        parts = self._send("step", [(actions[lo:hi], active[lo:hi]) for lo, hi in self._blocks()])
         self.obs = np.concatenate([p[0] for p in parts])
         return self.obs.copy(), [d for p in parts for d in p[1]]
 
+    def play(self, agent, demo, seeds, max_steps: int, keep: int = 0, starts=None, t0: int = 0,
+             tasks: tuple[str, ...] | None = None) -> list[Episode]:
+        """``episode.play`` of ``agent`` on all N envs, each block in its worker with its own copy
+        of the agent (pickled once per call); in this process with the agent itself when
+        ``workers == 1``. The episodes in env order."""
+        seeds, starts = self._checked(seeds, starts)
+        tasks = self.tasks if tasks is None else tuple(tasks)
+        if self.local is not None:
+            return play(agent, demo, self, seeds, max_steps, keep, starts, t0, tasks)
+        try:
+            blob = pickle.dumps((agent, demo))
+        except Exception as e:  # noqa: BLE001 - any pickling failure means the same thing here
+            raise ValueError(f"agent {getattr(agent, 'name', agent)!r} cannot be copied to the env workers "
+                             f"({type(e).__name__}: {e}): give it picklable parts, or use workers=1") from e
+        parts = self._send("play", [(blob, seeds[lo:hi], max_steps, int(np.clip(keep - lo, 0, hi - lo)),
+                                     starts[lo:hi], t0, tasks) for lo, hi in self._blocks()])
+        return [e for p in parts for e in p]
+
     def close(self) -> None:
+        """Close the envs and end the workers: at once when a request was cut short (Ctrl-C
+        mid-episode), since those workers are still busy with it."""
         if self.local is not None:
             self.local.close()
-        for c in self.conns:
-            try:
-                c.send(("close", None))
-            except (OSError, BrokenPipeError):
-                pass
+        if not self.busy:
+            for c in self.conns:
+                try:
+                    c.send(("close", None))
+                except (OSError, BrokenPipeError):
+                    pass
         for p in self.procs:
-            p.join(timeout=5)
+            if not self.busy:
+                p.join(timeout=5)
             if p.is_alive():
                 p.terminate()
+                p.join(timeout=5)
         self.conns, self.procs = [], []
 
     def __enter__(self) -> KitchenEnvs:

@@ -1,57 +1,20 @@
-"""Seeded episodes of one agent over a batch of envs: the loop between ``Agent.act`` and the envs.
+"""Seeded episodes of one agent over a batch of envs: what the evaluation and the probe call.
 
-An episode ends when all target subtasks are done or after ``max_steps`` (280, the env's
-TimeLimit). Each env is stepped until it ends; the agent acts on the whole batch every step
-(one forward pass) and an ended env's action is dropped.
+``run_episodes`` plays the episodes where the envs live: in this process with ``agent``
+itself, or in the env workers, each with its own copy of ``agent`` for its block of envs
+(``evaluation.envs``); the episodes and traces are the same either way
+(``tests/test_evaluation_kitchen.py``). The loop itself and ``Episode`` are in
+``evaluation.episode``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import numpy as np
-
-from lit_switch.agents.base import Agent, Trace
-from lit_switch.data.trajectory import Trajectory, state_view
+from lit_switch.agents.base import Agent
+from lit_switch.data.trajectory import Trajectory
 from lit_switch.evaluation.envs import KitchenEnvs
+from lit_switch.evaluation.episode import Episode
 
-
-@dataclass
-class Episode:
-    """One evaluated episode: seed, target subtasks completed (name, step) in order, trace."""
-
-    agent: str
-    seed: int
-    tasks: tuple[str, ...]
-    completed: list[tuple[str, int]]
-    length: int
-    trace: Trace
-    positions: np.ndarray | None = None  # (length + 1, 30) states, kept for a video only
-
-    @property
-    def reward(self) -> int:
-        return len(self.completed)
-
-    @property
-    def success(self) -> bool:
-        return self.reward == len(self.tasks)
-
-    @property
-    def ordered(self) -> bool:
-        return self.success and tuple(t for t, _ in self.completed) == self.tasks
-
-    @property
-    def skill_steps(self) -> int:
-        return sum(p == "skill" for p in self.trace.policy[: self.length])
-
-    def to_dict(self, trace: bool = True) -> dict:
-        out = {"agent": self.agent, "seed": self.seed, "tasks": list(self.tasks),
-               "completed": [[t, s] for t, s in self.completed], "reward": self.reward,
-               "success": self.success, "ordered": self.ordered, "length": self.length,
-               "skill_steps": self.skill_steps}
-        if trace:
-            out["trace"] = self.trace.cut(self.length).to_dict()
-        return out
+__all__ = ["Episode", "run_episodes"]
 
 
 def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_steps: int = 280,
@@ -61,33 +24,8 @@ def run_episodes(agent: Agent, demo: Trajectory, envs: KitchenEnvs, seeds, max_s
     ``keep``: the first ``keep`` episodes also keep their states (positions view) for a video.
     ``starts``: per env a ``kitchen.starts.Start`` (None: the perturbed reset), ``t0`` the demo
     step they stand for (the probe); ``tasks``: the subtasks that count (default: the envs').
+    Afterwards ``agent.traces[i]`` is episode i's trace, wherever it was played.
     """
-    seeds = [int(s) for s in seeds]
-    tasks = envs.tasks if tasks is None else tuple(tasks)
-    obs = envs.reset(seeds, starts)
-    agent.reset(demo, seeds, t0)
-    n = len(seeds)
-    completed: list[list[tuple[str, int]]] = [[] for _ in range(n)]
-    active = np.ones(n, dtype=bool)
-    length = np.full(n, max_steps)
-    kept = [[] for _ in range(min(keep, n))]
-    for t in range(max_steps):
-        for i, rows in enumerate(kept):
-            if active[i]:
-                rows.append(state_view(obs[i:i + 1], "positions")[0])
-        actions = agent.act(obs)
-        obs, done = envs.step(actions, active)
-        for i in np.flatnonzero(active):
-            for task in done[i]:
-                if task in tasks and task not in (c for c, _ in completed[i]):
-                    completed[i].append((task, t))
-            if len(completed[i]) == len(tasks):
-                active[i] = False
-                length[i] = t + 1
-        if not active.any():
-            break
-    for i, rows in enumerate(kept):
-        if len(rows) == length[i]:
-            rows.append(state_view(obs[i:i + 1], "positions")[0])  # the state the last action led to
-    return [Episode(agent.name, seeds[i], tasks, completed[i], int(length[i]), agent.traces[i],
-                    np.stack(kept[i]) if i < len(kept) else None) for i in range(n)]
+    episodes = envs.play(agent, demo, seeds, max_steps, keep, starts, t0, tasks)
+    agent.traces = [e.trace for e in episodes]
+    return episodes
