@@ -74,6 +74,7 @@ bench: $(STAMP) ## benchmarks (last line of each: one JSON object)
 	$(BIN)/python bench/data_generation.py
 	$(BIN)/python bench/training_throughput.py
 	$(BIN)/python bench/rollout_throughput.py
+	$(BIN)/python bench/denormals.py
 
 ui: $(STAMP) ## MLflow UI on http://127.0.0.1:5000 over mlruns/
 	$(BIN)/lit-switch ui --port $(or $(PORT),5000)

@@ -57,7 +57,7 @@ from lit_switch.components import COMPONENTS, build_component, datamodule_for  #
 from lit_switch.config import load_config, project_root  # noqa: E402
 from lit_switch.data.trajectory import Trajectory  # noqa: E402
 from lit_switch.kitchen.tasks import SUBTASKS  # noqa: E402
-from lit_switch.pipelines.trainer import build_trainer, make_logger  # noqa: E402
+from lit_switch.pipelines.trainer import build_trainer, make_logger, set_threads  # noqa: E402
 
 TARGET = 0.9
 SAMPLER_TARGET = 10.0
@@ -145,6 +145,26 @@ def _batch_stream(dm):
             yield from ([item] if isinstance(item, dict) else item)
 
 
+def bare_fit(name: str, cfg, dm) -> tuple[L.LightningModule, object]:
+    """(model, step(batch)): the component ``name`` from init seed 0 and one bare optimiser step
+    of it (loss, zero_grad, backward, the component's gradient clipping, step)."""
+    clip = cfg[name].get("grad_clip", None)
+    L.seed_everything(0, verbose=False)
+    model = build_component(name, cfg, dm)
+    model.train()
+    opt = _optimizer(model)
+
+    def step(batch) -> None:
+        loss, _ = model._shared_step(batch, "train")
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if clip:
+            torch.nn.utils.clip_grad_norm_(model.parameters(), float(clip))
+        opt.step()
+
+    return model, step
+
+
 def bare_loops(name: str, cfg, dm, n_steps: int) -> dict:
     """The bare PyTorch loop (same net class, init seed, optimiser, batch size and gradient
     clipping) as run(n steps), twice, each on its own copy of the net fed the Lightning side's
@@ -152,27 +172,9 @@ def bare_loops(name: str, cfg, dm, n_steps: int) -> dict:
     go denormal, earlier on a few batches cycled): ``bare`` on the ``n_steps`` batches drawn
     beforehand and held in memory, ``bare_sampled`` drawing them from the DataModule's train
     loader a chunk at a time, as the Lightning side does (what sampling on the fly costs)."""
-    clip = cfg[name].get("grad_clip", None)
-
-    def make_step():
-        L.seed_everything(0, verbose=False)
-        model = build_component(name, cfg, dm)
-        model.train()
-        opt = _optimizer(model)
-
-        def step(batch) -> None:
-            loss, _ = model._shared_step(batch, "train")
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            if clip:
-                torch.nn.utils.clip_grad_norm_(model.parameters(), float(clip))
-            opt.step()
-
-        return step
-
     held = list(itertools.islice(_batch_stream(dm), n_steps))
     fly = _batch_stream(dm)
-    step_held, step_fly = make_step(), make_step()
+    (_, step_held), (_, step_fly) = bare_fit(name, cfg, dm), bare_fit(name, cfg, dm)
     i = [0]
 
     def bare(n: int) -> None:
@@ -236,9 +238,10 @@ def main() -> None:
 
     logging.getLogger("lightning.pytorch").setLevel(logging.ERROR)
     cfg = load_config(["preset=default", "trainer.progress_bar=false", *args.overrides])
-    threads = args.threads if args.threads is not None else int(cfg.trainer.num_threads)
-    if threads > 0:
-        torch.set_num_threads(threads)
+    if args.threads is not None:
+        cfg.trainer.num_threads = args.threads
+    threads = int(cfg.trainer.num_threads)
+    set_threads(cfg)  # as every pipeline: the threads and trainer.flush_denormal
     trajs, source = load_data(args.data)
     names = args.components.split(",")
     default_steps = {n: cfg[n].max_steps for n in names}
@@ -278,6 +281,7 @@ def main() -> None:
            "components": rows,
            "default_preset_train_min": round(sum(r["default_preset_min"] for r in rows.values()), 1),
            "peak_rss_mib": round(peak, 1), "threads": threads, "steps": args.steps,
+           "flush_denormal": bool(cfg.trainer.flush_denormal),
            "steps_per_call": int(cfg.trainer.steps_per_call),
            "data": source, "episodes": len(trajs)}
     print(json.dumps(out))

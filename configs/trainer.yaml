@@ -8,6 +8,9 @@ trainer:
   precision: 32-true          # Lightning precision (32-true | bf16-mixed | 16-mixed on GPU)
   num_threads: 1              # torch.set_num_threads per process; 1 measured 10x faster than 2 on a busy 2-core machine
                               # (docs/training.md); 0 = torch's default (DDP divides the cores itself)
+  flush_denormal: true        # float32 denormals computed as zero (torch.set_flush_denormal): the distance net's
+                              # InfoNCE softmax goes denormal ~100 steps in and its steps got 3-4x slower; its weights
+                              # came out bit-identical with flushing (bench/denormals.py, docs/benchmarks.md)
   log_every_n_steps: 50       # how often train/* metrics reach MLflow
   steps_per_call: 50          # optimiser steps per Lightning training step (a chunk of batches, manual optimisation):
                               # Lightning's per-batch bookkeeping is paid once per chunk; same batches, order and

@@ -157,3 +157,13 @@ def registered(mlflow_store: Path, smoke_cfg, fake_dataset: Path) -> DictConfig:
                     "distance.max_steps=2", "bc.max_steps=2")
     pretrain(cfg)
     return cfg
+
+
+@pytest.fixture(autouse=True)
+def _denormals_back_to_default():
+    """A pipeline run in-process sets trainer.flush_denormal for the whole process (set_threads):
+    every test starts again from torch's default, so none depends on the order they ran in."""
+    yield
+    import torch
+
+    torch.set_flush_denormal(False)

@@ -90,12 +90,21 @@ class StopOnNonFinite(Callback):
 
 
 def set_threads(cfg: DictConfig) -> None:
-    """``torch.set_num_threads(trainer.num_threads)`` when positive.
+    """The process's CPU math: ``torch.set_num_threads(trainer.num_threads)`` when positive, and
+    float32 denormals flushed to zero when ``trainer.flush_denormal``.
 
-    1 is the default: the nets are small (batch 128-1024, 400-unit MLPs), and with 2 intra-op
+    1 thread is the default: the nets are small (batch 128-1024, 400-unit MLPs), and with 2 intra-op
     threads on a 2-core machine shared with anything else every op waits at OpenMP's barrier
     for a descheduled thread (bench/training_throughput.py: 10x slower; docs/training.md).
+
+    Flushing: a hundred steps into a fit of the distance net, its InfoNCE softmax over the
+    (B, B) critic logits holds entries below float32's smallest normal number (1.2e-38; 14% of
+    them by step 1000 on the smoke data), and the CPU computes with those in slow microcode: its
+    steps got 3-4x slower. As zeros they change nothing that is learned (the weights stayed
+    bit-identical over 1000 steps: bench/denormals.py, docs/benchmarks.md). The flag belongs to
+    the calling thread and the threads it starts later, so it is set before the thread count.
     """
+    torch.set_flush_denormal(bool(cfg.trainer.flush_denormal))
     n = int(cfg.trainer.num_threads)
     if n > 0:
         torch.set_num_threads(n)
