@@ -173,3 +173,13 @@ def tracking_server(tmp_path: Path):
         yield url, root
     finally:
         stop(proc)
+
+
+@pytest.fixture(autouse=True)
+def _denormals_back_to_default():
+    """A pipeline run in-process sets trainer.flush_denormal for the whole process (set_threads):
+    every test starts again from torch's default, so none depends on the order they ran in."""
+    yield
+    import torch
+
+    torch.set_flush_denormal(False)
