@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import mlflow
 import torch
 
@@ -39,10 +37,12 @@ def test_side_by_side_fit_gives_the_sequential_weights(tmp_path, mlflow_template
         store = tmp_path / f"store{workers}"
         store.mkdir()
         shutil.copy(mlflow_template, store / "mlflow.db")
-        monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{store / 'mlflow.db'}")
-        monkeypatch.delenv("MLFLOW_REGISTRY_URI", raising=False)  # mlflow.set_registry_uri of the first store sets it
+        uri = f"sqlite:///{store / 'mlflow.db'}"
+        monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+        monkeypatch.setenv("MLFLOW_REGISTRY_URI", uri)  # both: mlflow.set_registry_uri of the first store sets it
         monkeypatch.chdir(store)
-        mlflow.set_tracking_uri(os.environ["MLFLOW_TRACKING_URI"])
+        mlflow.set_tracking_uri(uri)
+        mlflow.set_registry_uri(uri)
         cfg = smoke_cfg(f"out={fake_dataset}", f"workers={workers}")
         res = pretrain(cfg)
         assert [r["component"] for r in res] == NAMES and all(r["version"] == 1 for r in res), (workers, res)

@@ -45,7 +45,7 @@ def trained(tmp_path_factory, mlflow_template, fake_dataset):
     uri = f"sqlite:///{store / 'mlflow.db'}"
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("MLFLOW_TRACKING_URI", uri)
-        mp.delenv("MLFLOW_REGISTRY_URI", raising=False)
+        mp.setenv("MLFLOW_REGISTRY_URI", uri)
         mp.chdir(tmp)
         mlflow.set_tracking_uri(uri)
         mlflow.set_registry_uri(uri)
