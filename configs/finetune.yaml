@@ -12,17 +12,18 @@ finetune:
   skill_vae:
     epochs: 500          # passes over the demo's skill windows (Table 7: 500, ten times FIST's 50 for one demo instead of ten)
     batch_size: 128      # windows per batch (FIST: 128); demo windows only (paper C.2: no offline data for the skills)
-    optimizer: null      # null: the pretrained module's (skill_vae.optimizer, adam) | adam | radam (FIST's, whose
-                         # rectification starts the fine-tuning with small steps: docs/imitation.md)
+    optimizer: radam     # radam (FIST's fine-tuning optimiser: its rectification starts with small steps; task1 FIST
+                         # 0% -> 30% on the development stream, docs/closed-loop.md) | adam | null: the pretrained module's
     lr: null             # null: the pretrained module's (1e-3)
   distance:
     epochs: 50           # passes over the demo's anchor/positive pairs (Table 7: 50)
     batch_size: 1024     # pairs per batch (Table 7)
   gcbc:
-    max_steps: 5000      # optimiser steps (Table 7: 100k; the paper preset restores it; docs/finetune.md says what the cut costs)
+    max_steps: 20000     # optimiser steps (Table 7: 100k; the paper preset restores it); 5000 before: task1 GCBC 20% -> 80%
+                         # on the development stream (docs/closed-loop.md)
     demo_share: 0.02     # share of each batch from the demo(s), the rest offline (paper C.2: 2%)
   bc:
-    max_steps: 5000      # as GCBC
+    max_steps: 20000     # as GCBC
     demo_share: 0.02     # as GCBC
   classifier:
     max_steps: 2000      # only when classifier is in finetune.components
