@@ -19,11 +19,11 @@ finetune:
     epochs: 50           # passes over the demo's anchor/positive pairs (Table 7: 50)
     batch_size: 1024     # pairs per batch (Table 7)
   gcbc:
-    max_steps: 20000     # optimiser steps (Table 7: 100k; the paper preset restores it); 5000 before: task1 GCBC 20% -> 80%
-                         # on the development stream (docs/closed-loop.md)
+    max_steps: 5000      # optimiser steps (Table 7: 100k; the paper preset restores it); 20k measured no better on
+                         # task1 over 3 fine-tuning seeds, the seed decides (docs/closed-loop.md)
     demo_share: 0.02     # share of each batch from the demo(s), the rest offline (paper C.2: 2%)
   bc:
-    max_steps: 20000     # as GCBC
+    max_steps: 5000      # as GCBC
     demo_share: 0.02     # as GCBC
   classifier:
     max_steps: 2000      # only when classifier is in finetune.components
