@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+from collections.abc import Callable
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -50,14 +51,13 @@ def plan_groups(cfg: DictConfig, names: list[str]) -> list[list[str]]:
     return [sorted(g, key=order.get) for g in groups if g]
 
 
-def fit_groups(cfg: DictConfig, names: list[str], trajs: list, data_tags: dict) -> list[dict]:
-    """Fit ``names`` one after another in this process."""
-    return list(fit_groups_iter(cfg, names, trajs, data_tags))
+def fit_groups(cfg: DictConfig, names: list[str], trajs: list, data_tags: dict, fit: Callable) -> list[dict]:
+    """Fit ``names`` one after another in this process: ``fit(cfg, name, trajs, data_tags)`` each."""
+    return [fit(cfg, n, trajs, data_tags) for n in names]
 
 
-def _child(ctx: dict, cfg_yaml: str, names: list[str], conn) -> None:
+def _child(ctx: dict, cfg_yaml: str, names: list[str], conn, load: Callable, fit: Callable) -> None:
     """One process: load the data, fit its components, report each result (or the error) on ``conn``."""
-    from lit_switch.pipelines.pretrain import load_dataset
     from lit_switch.pipelines.trainer import set_threads
     from lit_switch.signals import unwinding
     from lit_switch.terminal import configure, verbose
@@ -68,9 +68,9 @@ def _child(ctx: dict, cfg_yaml: str, names: list[str], conn) -> None:
     def fit_all() -> None:
         cfg = OmegaConf.create(cfg_yaml)
         set_threads(cfg)
-        trajs, data_tags = load_dataset(cfg)
-        for res in fit_groups_iter(cfg, names, trajs, data_tags):
-            conn.send(("done", res))
+        trajs, data_tags = load(cfg)
+        for n in names:
+            conn.send(("done", fit(cfg, n, trajs, data_tags)))
 
     with unwinding():
         try:
@@ -81,23 +81,19 @@ def _child(ctx: dict, cfg_yaml: str, names: list[str], conn) -> None:
             conn.close()
 
 
-def fit_groups_iter(cfg: DictConfig, names: list[str], trajs: list, data_tags: dict):
-    """train_one's result of each of ``names``, as each fit ends."""
-    from lit_switch.pipelines.pretrain import train_one
+def run_groups(cfg: DictConfig, groups: list[list[str]], load: Callable, fit: Callable) -> dict[str, dict]:
+    """Fit every group in its own process; {component: ``fit``'s result}.
 
-    for n in names:
-        yield train_one(cfg, n, trajs, data_tags)
-
-
-def run_groups(cfg: DictConfig, groups: list[list[str]]) -> dict[str, dict]:
-    """Fit every group in its own process; {component: train_one's result}."""
+    ``load(cfg) -> (trajs, data_tags)`` and ``fit(cfg, name, trajs, data_tags)`` are the caller's
+    (pipelines/pretrain.py: ``load_dataset``, ``train_one``), module-level functions that each
+    process receives by reference, so this module imports nothing of the pipeline that uses it."""
     ctx = mp.get_context("forkserver")
     cfg_yaml = OmegaConf.to_yaml(OmegaConf.merge(cfg, {"trainer": {"progress_bar": False}}))
     procs, conns = [], []
     print(f"pretraining in {len(groups)} processes: " + " | ".join(", ".join(g) for g in groups))
     for g in groups:
         parent, child = ctx.Pipe(duplex=False)
-        p = ctx.Process(target=_child, args=(context(), cfg_yaml, g, child), daemon=False)
+        p = ctx.Process(target=_child, args=(context(), cfg_yaml, g, child, load, fit), daemon=False)
         p.start()
         child.close()
         procs.append(p)

@@ -270,10 +270,10 @@ def pretrain(cfg: DictConfig) -> list[dict]:
     ensure_store(cfg)
     groups = plan_groups(cfg, names)
     if len(groups) > 1:
-        by_name = run_groups(cfg, groups)
+        by_name = run_groups(cfg, groups, load_dataset, train_one)
         results = [by_name[n] for n in names]
     else:
-        results = fit_groups(cfg, names, trajs, data_tags)
+        results = fit_groups(cfg, names, trajs, data_tags, train_one)
     if global_rank(cfg) == 0:
         print(json.dumps(results))
     return results
