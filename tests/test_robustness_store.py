@@ -42,7 +42,7 @@ def all_runs() -> list:
 def test_a_missing_store_is_created_on_first_use(tmp_path, monkeypatch, capsys):
     db = tmp_path / "nowhere" / "yet" / "mlflow.db"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{db}")
-    monkeypatch.delenv("MLFLOW_REGISTRY_URI", raising=False)   # mlflow.set_registry_uri of an earlier test sets it
+    monkeypatch.delenv("MLFLOW_REGISTRY_URI", raising=False)   # one set outside the test would point the registry elsewhere
     assert main(["models", "list", "--json"]) == 0
     assert capsys.readouterr().out.strip().splitlines()[-1] == "[]" and db.is_file()
 
