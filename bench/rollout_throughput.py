@@ -178,8 +178,9 @@ def main() -> None:
     pools: dict[str, list[float]] = {"ours": [], "async_vector_env": []}
     old: dict[str, list[float]] = {}  # --parent: agent in this process, wall steps/s on all cores
     n_all = args.envs * cores
-    with KitchenEnvs(tasks, args.envs, workers=1, arm_std=arm_std, max_steps=args.steps) as local, \
-            KitchenEnvs(tasks, n_all, workers=cores, arm_std=arm_std, max_steps=args.steps) as pool:
+    with KitchenEnvs(tasks, args.envs, workers=1, arm_std=arm_std, max_steps=args.steps, block=args.envs) as local, \
+            KitchenEnvs(tasks, n_all, workers=cores, arm_std=arm_std, max_steps=args.steps,
+                        block=args.envs) as pool:
         vec = vector_env(tasks, n_all, arm_std, args.steps)
         try:
             for r in range(args.repeats):

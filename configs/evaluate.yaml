@@ -12,7 +12,10 @@ evaluate:
                          # state + N(0, start_std^2) on the arm joints (the paper's shared fixed reset, at sigma 0)
   start_std: 0.02        # sigma (rad) of start=demo
   max_steps: 280         # episode horizon (the env's TimeLimit); an episode also ends when all 4 subtasks are done
-  workers: 0             # env processes, each playing its block of episodes with its own copy of the agent; 0 = all cores, 1 = in this process
+  workers: 0             # env processes, each playing its blocks of episodes with its own copy of the agent; 0 = all cores, 1 = in this process
+  block: 10              # episodes per block: the agent acts on one block at a time (one forward pass per block and step);
+                         # the layout, and so every episode to the bit, does not depend on workers (evaluation/envs.py);
+                         # at most ceil(seeds / block) processes work, so lower it to use more cores than that
   experiment: lit-switch-evaluate  # MLflow experiment of the evaluation runs
   alias: null            # registry alias of the models to use; null = the fine-tuned <task>-<demos>demo-s<seed> where registered, else registry.alias
   video_size: [320, 240] # width, height of the video frames

@@ -10,4 +10,5 @@ probe:
   lead: 0                  # steps before the subtask's crop window opens (0: the first state its subtask-local data holds)
   budget_factor: 2.0       # a trial succeeds if the subtask completes within this x the demo's own steps to it
   min_budget: 40           # ... and at least this many steps
+  block: 5                 # trials per block of episodes (as evaluate.block): 10 trials = 2 blocks, one per core on 2 cores
   experiment: lit-switch-probe  # MLflow experiment of the probe runs

@@ -27,7 +27,7 @@ def test_env_processes_match_stepping_in_process():
     actions = np.random.default_rng(0).uniform(-1, 1, (4, 3, 9))
     out = []
     for workers in (1, 2):
-        with KitchenEnvs(TASKS, 3, workers=workers, arm_std=0.1) as envs:
+        with KitchenEnvs(TASKS, 3, workers=workers, arm_std=0.1, block=2) as envs:
             assert envs.workers == workers
             obs = [envs.reset(seeds)]
             for a in actions:
@@ -75,13 +75,12 @@ def _played(eps, agent) -> dict:
 
 
 def test_agents_in_env_workers_play_the_episodes_of_this_process(demo):
-    """workers=2 ships a copy of each agent to each worker (blocks of 2 + 1 envs): the same
-    episodes, traces and kept states as the agent itself stepping all 3 envs here, for the
-    replay agent (to the bit), learned agents of small random-weight nets (learned look-up,
+    """Blocks of 2 + 1 envs, played one after another here (workers=1) or one per worker with a
+    copy of each agent (workers=2): the same episodes, traces and kept states to the bit, for
+    the replay agent and learned agents of small random-weight nets (learned look-up,
     classifier and VAE-scan switching, sampled skills) and the probe's mid-demo starts. The
-    nets' float32 outputs depend on the batch size in their last bit (MKL's matmul kernels:
-    the same holds for 20 vs 50 seeds in one process), so the learned agents' scores and
-    states are compared to 1e-6 and everything discrete exactly."""
+    nets' float32 outputs depend on the batch size in their last bits, so this holds because
+    the block layout does not depend on the process count (evaluation/envs.py)."""
     cfg = load_config(["retrieval.metric=learned", "fist.replan_every=2"])
     models = small_models()
     alphas = alphas_for(models, demo)
@@ -90,8 +89,8 @@ def test_agents_in_env_workers_play_the_episodes_of_this_process(demo):
     mid = [demo_start(demo, t_mw + 1)] * 3
     out = {}
     for workers in (1, 2):
-        with KitchenEnvs(TASKS, 3, workers=workers, arm_std=0.1, max_steps=30) as envs:
-            assert envs.workers == workers
+        with KitchenEnvs(TASKS, 3, workers=workers, arm_std=0.1, max_steps=30, block=2) as envs:
+            assert envs.workers == workers and envs.layout == ([[2, 1]] if workers == 1 else [[2], [1]])
             for name in ("replay", "switch_cls", "switch_vae", "fist"):
                 agent = build_agent(name, models, cfg, alphas)
                 out[workers, name] = _played(run_episodes(agent, demo, envs, seeds, 30, keep=2), agent)
@@ -112,12 +111,11 @@ def test_agents_in_env_workers_play_the_episodes_of_this_process(demo):
         one, two = out[1, key], out[2, key]
         assert one["dicts"] == two["dicts"], key
         assert one["traces"] == two["traces"], key
-        exact = 0.0 if key == "replay" else 1e-6
-        np.testing.assert_allclose(one["scores"], two["scores"], rtol=exact, atol=0, err_msg=key)
+        np.testing.assert_array_equal(one["scores"], two["scores"], err_msg=key)
         for a, b in zip(one["positions"], two["positions"], strict=True):
             assert (a is None) == (b is None)
             if a is not None:
-                np.testing.assert_allclose(a, b, rtol=0, atol=exact, err_msg=key)
+                np.testing.assert_array_equal(a, b, err_msg=key)
     first = out[1, "switch_vae"]
     assert [p is None for p in first["positions"]] == [False, False, True]                 # keep=2
     assert len(first["positions"][0]) == first["dicts"][0]["length"] + 1
@@ -125,3 +123,14 @@ def test_agents_in_env_workers_play_the_episodes_of_this_process(demo):
     policies = {p for k in ("switch_cls", "switch_vae") for tr in out[1, k]["traces"] for p in tr[0]}
     assert policies == {"skill", "gcbc"}                                                    # both policies played
     assert all(d["tasks"] == ["light switch"] and d["length"] <= 20 for d in out[1, "probe"]["dicts"])
+
+
+def test_block_layout_depends_on_the_envs_and_block_only():
+    """The blocks are dealt out to at most as many workers as there are blocks, contiguously."""
+    from lit_switch.evaluation.envs import block_sizes
+
+    assert block_sizes(23, 10) == [10, 10, 3] and block_sizes(4, 10) == [4] and block_sizes(0, 3) == []
+    with pytest.raises(ValueError, match="block=0"):
+        block_sizes(4, 0)
+    with KitchenEnvs(TASKS, 3, workers=8, block=2) as envs:
+        assert envs.workers == 2 and envs.layout == [[2], [1]] and list(envs.bounds) == [0, 2, 3]

@@ -5,8 +5,8 @@
 ``lit-switch evaluate``). It loads the versions named by the config (``assemble``), builds each
 agent of ``cfg.agents`` and runs ``cfg.seeds`` episodes per agent from the evaluation seed
 stream, ``evaluate.workers`` env processes at a time. Under ``torch.distributed`` (Lightning
-DDP, or ``torchrun ... lit-switch evaluate``) the episodes are sharded across ranks (seed i on
-rank i mod world) and gathered on rank 0, which summarises and logs.
+DDP, or ``torchrun ... lit-switch evaluate``) the episodes are sharded across ranks (block i
+of ``evaluate.block`` episodes on rank i mod world) and gathered on rank 0, which summarises and logs.
 """
 
 from __future__ import annotations
@@ -60,6 +60,13 @@ def dist_info() -> tuple[int, int]:
     return 0, 1
 
 
+def rank_share(seeds: list[int], block: int, rank: int, world: int) -> list[int]:
+    """This rank's seeds: whole blocks of ``block`` (block i on rank i mod world), so each block
+    is played together whatever the world size and the episodes do not depend on it."""
+    blocks = [seeds[lo:lo + block] for lo in range(0, len(seeds), block)]
+    return [s for b in blocks[rank::world] for s in b]
+
+
 def gather_to_rank0(obj, rank: int, world: int) -> list | None:
     """Every rank's ``obj`` on rank 0 (a list in rank order), None elsewhere."""
     if world == 1:
@@ -87,6 +94,7 @@ def check_settings(cfg: DictConfig) -> None:
         (str(cfg.evaluate.stream) in STREAMS, f"evaluate.stream={cfg.evaluate.stream!r}: use one of {', '.join(STREAMS)}"),
         (str(cfg.evaluate.start) in STARTS, f"evaluate.start={cfg.evaluate.start!r}: use one of {', '.join(STARTS)}"),
         (float(cfg.evaluate.start_std) >= 0, f"evaluate.start_std={cfg.evaluate.start_std}: must be >= 0 (rad)"),
+        (int(cfg.evaluate.block) >= 1, f"evaluate.block={cfg.evaluate.block}: must be >= 1 (episodes per block)"),
     ]
     for ok, msg in checks:
         if not ok:
@@ -144,7 +152,7 @@ class EvaluationCallback(Callback):
         rank, world = dist_info()
         uris, models, alphas, view = self.models()
         seeds = eval_seeds(cfg.evaluate.seed, cfg.seeds, str(cfg.evaluate.stream))
-        mine = seeds[rank::world]
+        mine = rank_share(seeds, int(cfg.evaluate.block), rank, world)
         starts, arm_std = episode_starts(cfg, self.demo, len(mine))
         max_steps = int(cfg.evaluate.max_steps)
         episodes: dict[str, list[dict]] = {}
@@ -152,7 +160,7 @@ class EvaluationCallback(Callback):
         keep = int(cfg.video) if rank == 0 else 0
         t0 = time.perf_counter()
         if mine:
-            with KitchenEnvs(self.tasks, len(mine), workers=int(cfg.evaluate.workers),
+            with KitchenEnvs(self.tasks, len(mine), workers=int(cfg.evaluate.workers), block=int(cfg.evaluate.block),
                              arm_std=arm_std, max_steps=max_steps) as envs:
                 for name in self.agents:
                     agent = build_agent(name, models, cfg, {k: v["used"] for k, v in alphas.items()}, view)

@@ -1,20 +1,30 @@
 """A batch of FrankaKitchen-v1 envs of one target task, over the cores, with the agents beside them.
 
-``KitchenEnvs(tasks, n_envs, workers, arm_std)``: ``reset(seeds[, starts])`` starts every env
+``KitchenEnvs(tasks, n_envs, workers, arm_std, block=B)``: ``reset(seeds[, starts])`` starts every env
 through ``kitchen.episode_start.EpisodeStart`` (the seeded perturbed reset, or a recorded state
 plus the seed's arm noise); ``step(actions, active)`` steps the active envs and returns the
 observations (N, 59) and, per env, the subtasks completed at that step; ``play(agent, ...)``
-plays whole episodes (``episode.play``). With ``workers > 1`` the envs are split into
-contiguous blocks, one per worker process ('forkserver', ``torch.set_num_threads(1)``), talking
-over pipes; ``workers <= 1`` steps them in this process.
+plays whole episodes (``episode.play``).
+
+The episodes are laid out in **blocks** of ``block`` consecutive envs (the last one may be
+shorter), and an agent acts on one block at a time: one batched forward pass per block and
+step. The layout depends on ``n_envs`` and ``block`` only, never on the process count, because
+the nets' float32 outputs depend on the batch size and the thread count in their last bits
+(measured on the trained task1 agents: up to 1e-5 in an action between batches of 20, 10, 5
+and 1, and between 1 and 2 threads; scripts/batch_bits.py), and a switching agent near its
+threshold can take the other branch on such a bit. So ``workers`` 1 and N give the same
+episodes to the bit. With ``workers > 1`` the blocks are dealt out contiguously to
+``min(workers, blocks)`` worker processes ('forkserver', ``torch.set_num_threads(1)``), talking
+over pipes; each plays its blocks one after another. ``workers <= 1`` plays them in this
+process (also on one thread while it plays).
 
 Why the agent goes to the workers: with the forward pass in this process, the workers waited
 for it every step and it waited for them (2 cores gave 1.4x one core's steps/s, not 2x). So
 ``play`` sends each worker one pickled copy of the agent per call and the worker plays its
-block's episodes to the end alone; only the episodes (results, traces, kept states) come
-back. That is exact because every agent acts on each env from that env's observations and
-its own seeded noise stream alone (``agents.base``; ``tests/test_agents.py``): acting on a
-block equals acting on the whole batch. Why our own pool rather than Gymnasium's
+blocks' episodes to the end alone; only the episodes (results, traces, kept states) come
+back. Where a block is played does not matter because every agent acts on each env from that
+env's observations and its own seeded noise stream alone (``agents.base``;
+``tests/test_agents.py``), and the block's batch is the same everywhere. Why our own pool rather than Gymnasium's
 ``AsyncVectorEnv`` (which ``EpisodeStart`` also serves, ``kitchen.episode_start.vector_env``):
 it runs one process per env, so an agent inside it would run one forward pass per env per
 step instead of one per block, and its forward costs nearly as much for 1 env as for 8;
@@ -35,16 +45,26 @@ from lit_switch.evaluation.episode import Episode, play
 from lit_switch.kitchen.env import OBS_DIM
 
 
-class _Block:
-    """Envs [lo, hi) of the batch, in whichever process runs them; the batch interface ``play`` uses."""
+def block_sizes(n: int, block: int) -> list[int]:
+    """The layout of ``n`` episodes: consecutive blocks of ``block`` (the last one shorter)."""
+    if int(block) < 1:
+        raise ValueError(f"block={block}: give at least 1 episode per block")
+    return [min(int(block), n - lo) for lo in range(0, n, int(block))]
 
-    def __init__(self, tasks: tuple[str, ...], n: int, arm_std: float, max_steps: int):
+
+class _Block:
+    """Some envs of the batch, in whichever process runs them; the batch interface ``play`` uses."""
+
+    def __init__(self, envs: list):
+        self.envs = envs
+        self.obs = np.zeros((len(envs), OBS_DIM))
+
+    @classmethod
+    def make(cls, tasks: tuple[str, ...], n: int, arm_std: float, max_steps: int) -> _Block:
         from lit_switch.kitchen.episode_start import make_started_env
 
         warnings.filterwarnings("ignore")
-        self.tasks = tuple(tasks)
-        self.envs = [make_started_env(tasks, arm_std, max_steps) for _ in range(n)]
-        self.obs = np.zeros((n, OBS_DIM))
+        return cls([make_started_env(tasks, arm_std, max_steps) for _ in range(n)])
 
     def reset(self, seeds: list[int], starts: list | None = None) -> np.ndarray:
         starts = starts or [None] * len(seeds)
@@ -61,14 +81,27 @@ class _Block:
                 done[i] = list(info["step_task_completions"])
         return self.obs.copy(), done
 
-    def play(self, blob: bytes, seeds: list[int], max_steps: int, keep: int, starts: list | None,
-             t0: int, tasks: tuple[str, ...]) -> list[Episode]:
-        """``episode.play`` with the agent and demo unpickled from ``blob`` (a worker's own copy)."""
+    def play_blocks(self, agent, demo, sizes: list[int], seeds: list[int], max_steps: int, keep: int,
+                    starts: list, t0: int, tasks: tuple[str, ...]) -> list[Episode]:
+        """``episode.play`` on each block of ``sizes`` (consecutive envs of this process) in turn,
+        on one thread: one forward pass per block and step, whatever else runs."""
         import torch
 
+        threads = torch.get_num_threads()
         torch.set_num_threads(1)
+        try:
+            out: list[Episode] = []
+            for lo, hi in zip(np.cumsum([0, *sizes[:-1]]), np.cumsum(sizes), strict=True):
+                out += play(agent, demo, _Block(self.envs[lo:hi]), seeds[lo:hi], max_steps,
+                            int(np.clip(keep - lo, 0, hi - lo)), starts[lo:hi], t0, tasks)
+            return out
+        finally:
+            torch.set_num_threads(threads)
+
+    def play(self, blob: bytes, *args) -> list[Episode]:
+        """``play_blocks`` with the agent and demo unpickled from ``blob`` (a worker's own copy)."""
         agent, demo = pickle.loads(blob)
-        return play(agent, demo, self, seeds, max_steps, keep, starts, t0, tasks)
+        return self.play_blocks(agent, demo, *args)
 
     def close(self) -> None:
         for e in self.envs:
@@ -80,7 +113,7 @@ def _serve(conn, tasks, n, arm_std, max_steps) -> None:
     Ctrl-C is the parent's: it closes (or ends) the workers, so none prints its own traceback."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    block = _Block(tasks, n, arm_std, max_steps)
+    block = _Block.make(tasks, n, arm_std, max_steps)
     conn.send(("ok", "ready"))
     while True:
         try:
@@ -110,17 +143,23 @@ def worker_count(workers: int, n_envs: int) -> int:
 class KitchenEnvs:
     """N envs of ``tasks``; see the module docstring."""
 
-    def __init__(self, tasks, n_envs: int, *, workers: int = 1, arm_std: float = 0.0, max_steps: int = 280):
+    def __init__(self, tasks, n_envs: int, *, workers: int = 1, arm_std: float = 0.0, max_steps: int = 280,
+                 block: int = 10):
         self.tasks = tuple(tasks)
         self.n = int(n_envs)
-        self.workers = worker_count(workers, self.n)
-        sizes = [self.n // self.workers + (i < self.n % self.workers) for i in range(self.workers)]
+        self.block_sizes = block_sizes(self.n, block)
+        self.workers = worker_count(workers, len(self.block_sizes))
+        per = [len(self.block_sizes) // self.workers + (i < len(self.block_sizes) % self.workers)
+               for i in range(self.workers)]
+        first = np.cumsum([0] + per)
+        self.layout = [self.block_sizes[first[i]:first[i + 1]] for i in range(self.workers)]  # worker -> its blocks
+        sizes = [sum(b) for b in self.layout]
         self.bounds = np.cumsum([0] + sizes)
         self.obs = np.zeros((self.n, OBS_DIM))
         self.conns, self.procs = [], []
         self.busy = False  # a request is out and its answers not all in (an interrupted wait)
         if self.workers == 1:
-            self.local = _Block(self.tasks, self.n, arm_std, max_steps)
+            self.local = _Block.make(self.tasks, self.n, arm_std, max_steps)
             return
         self.local = None
         ctx = mp.get_context("forkserver")
@@ -182,20 +221,20 @@ class KitchenEnvs:
 
     def play(self, agent, demo, seeds, max_steps: int, keep: int = 0, starts=None, t0: int = 0,
              tasks: tuple[str, ...] | None = None) -> list[Episode]:
-        """``episode.play`` of ``agent`` on all N envs, each block in its worker with its own copy
-        of the agent (pickled once per call); in this process with the agent itself when
-        ``workers == 1``. The episodes in env order."""
+        """``episode.play`` of ``agent`` on all N envs, block by block (module docstring): in each
+        worker with its own copy of the agent (pickled once per call), or in this process with
+        the agent itself when ``workers == 1``. The episodes in env order."""
         seeds, starts = self._checked(seeds, starts)
         tasks = self.tasks if tasks is None else tuple(tasks)
         if self.local is not None:
-            return play(agent, demo, self, seeds, max_steps, keep, starts, t0, tasks)
+            return self.local.play_blocks(agent, demo, self.block_sizes, seeds, max_steps, keep, starts, t0, tasks)
         try:
             blob = pickle.dumps((agent, demo))
         except Exception as e:  # noqa: BLE001 - any pickling failure means the same thing here
             raise ValueError(f"agent {getattr(agent, 'name', agent)!r} cannot be copied to the env workers "
                              f"({type(e).__name__}: {e}): give it picklable parts, or use workers=1") from e
-        parts = self._send("play", [(blob, seeds[lo:hi], max_steps, int(np.clip(keep - lo, 0, hi - lo)),
-                                     starts[lo:hi], t0, tasks) for lo, hi in self._blocks()])
+        parts = self._send("play", [(blob, self.layout[i], seeds[lo:hi], max_steps, int(np.clip(keep - lo, 0, hi - lo)),
+                                     starts[lo:hi], t0, tasks) for i, (lo, hi) in enumerate(self._blocks())])
         return [e for p in parts for e in p]
 
     def close(self) -> None:

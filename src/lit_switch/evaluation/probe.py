@@ -72,14 +72,15 @@ def demo_start(demo: Trajectory, t: int) -> Start:
 
 
 def run_probe(agents: dict, demo: Trajectory, tasks, starts: list[ProbeStart], *, trials: int, seed: int,
-              arm_std: float, workers: int) -> dict:
+              arm_std: float, workers: int, block: int = 5) -> dict:
     """{agent: {subtask: {success_rate, success_ci95, trials, mean_steps}}} over ``trials`` episodes each.
 
-    ``agents``: name -> built agent. Each subtask's episodes count only that subtask.
+    ``agents``: name -> built agent. Each subtask's episodes count only that subtask; ``block``:
+    trials per block of episodes (``evaluation.envs``).
     """
     budget = max(s.budget for s in starts)
     out: dict[str, dict] = {name: {} for name in agents}
-    with KitchenEnvs(tuple(tasks), trials, workers=workers, arm_std=arm_std, max_steps=budget) as envs:
+    with KitchenEnvs(tuple(tasks), trials, workers=workers, arm_std=arm_std, max_steps=budget, block=block) as envs:
         for k, ps in enumerate(starts):
             seeds = dev_seeds(seed, k + 1, trials)
             start = [demo_start(demo, ps.start)] * trials

@@ -35,7 +35,8 @@ def check(cfg: DictConfig) -> None:
               (float(p.arm_std) >= 0, f"probe.arm_std={p.arm_std}: must be >= 0 (rad)"),
               (int(p.lead) >= 0, f"probe.lead={p.lead}: must be >= 0 (steps)"),
               (float(p.budget_factor) > 0, f"probe.budget_factor={p.budget_factor}: must be > 0"),
-              (int(p.min_budget) >= 1, f"probe.min_budget={p.min_budget}: must be >= 1 (steps)")]
+              (int(p.min_budget) >= 1, f"probe.min_budget={p.min_budget}: must be >= 1 (steps)"),
+              (int(p.block) >= 1, f"probe.block={p.block}: must be >= 1 (trials per block)")]
     for ok, msg in checks:
         if not ok:
             raise UserError(msg)
@@ -102,7 +103,8 @@ def probe(cfg: DictConfig, as_json: bool = False) -> dict:
     agents = {n: build_agent(n, models, cfg, used, view) for n in names}
     t0 = time.perf_counter()
     cells = run_probe(agents, demo, tasks, starts, trials=int(cfg.trials), seed=int(cfg.probe.seed),
-                      arm_std=float(cfg.probe.arm_std), workers=int(cfg.evaluate.workers))
+                      arm_std=float(cfg.probe.arm_std), workers=int(cfg.evaluate.workers),
+                      block=int(cfg.probe.block))
     result = {"task": name, "tasks": list(tasks), "trials": int(cfg.trials), "arm_std": float(cfg.probe.arm_std),
               "agents": cells, "starts": [s.__dict__ for s in starts], "models": uris, "alpha": alphas,
               "demos": int(cfg.demos), "exact_states": demo.sim_state is not None,
