@@ -50,10 +50,11 @@ def _run(args: list[str], env: dict[str, str], log: Path) -> float:
 
 
 def _results(path: Path) -> str:
-    """results.md without what differs between runs by design (wall times, run ids, dates)."""
-    text = path.read_text()
-    text = re.sub(r"\b[0-9a-f]{32}\b", "<run>", text)
-    return re.sub(r"\d+(\.\d+)? ?(s|min)\b", "<t>", text)
+    """results.md without what differs between runs by design (``paper.document.measured_part``:
+    the command, wall times, run ids); the same test as tests/test_paper.py's."""
+    from lit_switch.paper.document import measured_part
+
+    return measured_part(path.read_text())
 
 
 def main() -> None:

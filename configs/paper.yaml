@@ -3,8 +3,8 @@
 # is a fine-tuning or an evaluation logged to MLflow and tagged paper.key: a rerun reuses what
 # is registered and evaluated, so an interrupted `make paper` continues where it stopped.
 # `workers` (configs/base.yaml; 0 = all cores) runs that many jobs side by side, each on its
-# share of the cores; the results are the same with any number on fake data (tests/test_paper.py), on real
-# data a switching agent near its threshold can differ in an episode (docs/benchmarks.md, paper_workers).
+# share of the cores; the results are the same with any number (tests/test_paper.py; the episodes' blocks
+# do not depend on the env-process count, evaluation/envs.py; docs/benchmarks.md, paper_workers).
 shard: null                  # I/N (shard=1/2): run only shard I of N's jobs (a stable split by job name), waiting
                              # for other shards' results they need; every machine on one tracking server
                              # (docs/registry.md); then report=true on any of them writes results.md

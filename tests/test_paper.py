@@ -6,7 +6,6 @@ graph, its shards and its check against the data: tests/test_paper_plan.py.)"""
 
 from __future__ import annotations
 
-import re
 import shutil
 from collections import Counter
 from types import SimpleNamespace
@@ -17,6 +16,7 @@ from lit_switch.config import load_config
 from lit_switch.errors import UserError
 from lit_switch.paper import jobs as J
 from lit_switch.paper.cells import cell
+from lit_switch.paper.document import measured_part
 from lit_switch.paper.zones import skill_shares, zone_mask
 from lit_switch.pipelines.paper import best_switch, paper, plan
 
@@ -104,16 +104,6 @@ TINY = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.g
         "paper.probe.trials=1", "probe.min_budget=3", "probe.budget_factor=0.05", "paper.start.sigmas=[0.0,0.05]")
 
 
-def _numbers(text: str) -> str:
-    """results.md without what two runs of the same plan may differ in: the command, date and
-    wall times (the first two bullets), run ids, and the Jobs table's wall and reused columns."""
-    body, _, jobs = text.partition("## Jobs")
-    body = re.sub(r"`[0-9a-f]{32}`", "`run`", body)
-    kept = [line for line in body.splitlines() if not line.startswith(("- Command:", "- Jobs:"))]
-    names = [line.split(" | ")[0] for line in jobs.splitlines() if line.startswith("| ") and "`" in line]
-    return "\n".join(kept + names)
-
-
 def _fresh_store(monkeypatch, folder, template) -> None:
     """Point this process at a new, empty store (as the mlflow_store fixture does)."""
     import mlflow
@@ -155,7 +145,7 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     err = capsys.readouterr().err
     assert "running (" not in err and err.count("reused run") >= 5
     report = paper([*base, "report=true"]).read_text()
-    assert _numbers(again) == _numbers(two) == _numbers(report)
+    assert measured_part(again) == measured_part(two) == measured_part(report)
 
     _fresh_store(monkeypatch, tmp_path / "b" / "mlruns", mlflow_template)
     pretrain(smoke_cfg(f"out={fake_dataset}"))
@@ -164,7 +154,7 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     reused = [line for line in err.splitlines() if "reused run" in line]
     # the demo-centred Table 2 at the chosen sigma is the start sweep's evaluation at that sigma: the same job
     assert "running (" in err and reused and all(line.startswith("paper: demo_main/") for line in reused)
-    assert "%" in one and _numbers(one) == _numbers(two)
+    assert "%" in one and measured_part(one) == measured_part(two)
 
 
 def test_a_plan_the_data_cannot_serve_stops_before_any_job(mlflow_store, fake_dataset, tmp_path):

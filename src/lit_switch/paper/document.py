@@ -162,3 +162,16 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
     L += ["## Jobs", "", "| job | MLflow run | wall (s) | reused |", "|---|---|---|---|"]
     L += [f"| {r.job.name} | `{r.run_id or '-'}` | {r.wall_s:.0f} | {'yes' if r.reused else 'no'} |" for r in records]
     return "\n".join(L) + "\n"
+
+
+def measured_part(text: str) -> str:
+    """``text`` (a results.md) without what two runs of the same plan differ in by design: the
+    command and the wall times (the first two bullets), run ids, and the Jobs table's wall and
+    reused columns (its job names are kept). Two stores of the same plan give the same string."""
+    import re
+
+    body, _, jobs = text.partition("## Jobs")
+    body = re.sub(r"`[0-9a-f]{32}`", "`run`", body)
+    kept = [line for line in body.splitlines() if not line.startswith(("- Command:", "- Jobs:"))]
+    names = [line.split(" | ")[0] for line in jobs.splitlines() if line.startswith("| ") and "`" in line]
+    return "\n".join(kept + names)
