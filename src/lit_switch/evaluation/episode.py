@@ -1,11 +1,11 @@
 """One evaluated episode (``Episode``) and the step loop that plays a batch of them (``play``).
 
 ``play`` is the loop between ``Agent.act`` and a batch of envs: it runs wherever the envs are,
-in this process (``KitchenEnvs(workers=1)``) or inside each env worker process on that
-worker's block of envs with the worker's own copy of the agent (``evaluation.envs``), so a
-whole episode crosses no pipe step by step. An episode ends when all target subtasks are done
+on one block of envs (``evaluation.envs``: a fixed layout of blocks), in this process
+(``KitchenEnvs(workers=1)``) or inside the env worker that holds the block, with the worker's
+own copy of the agent, so a whole episode crosses no pipe step by step. An episode ends when all target subtasks are done
 or after ``max_steps`` (280, the env's TimeLimit). Each env is stepped until it ends; the agent
-acts on the whole batch every step (one forward pass) and an ended env's action is dropped.
+acts on the whole block every step (one forward pass) and an ended env's action is dropped.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Seeded episodes of one agent over a batch of envs: what the evaluation and the probe call.
 
 ``run_episodes`` plays the episodes where the envs live: in this process with ``agent``
-itself, or in the env workers, each with its own copy of ``agent`` for its block of envs
+itself, or in the env workers, each with its own copy of ``agent`` for its blocks of envs
 (``evaluation.envs``); the episodes and traces are the same either way
 (``tests/test_evaluation_kitchen.py``). The loop itself and ``Episode`` are in
 ``evaluation.episode``.
