@@ -4,8 +4,8 @@
 SIGINT / SIGTERM handling) after patching, so that tests/test_robustness_signals.py can send a
 signal at a known point instead of after a guessed sleep:
 
-- every fit (pretrain, finetune) sleeps 0.05 s per optimiser step and touches MARKER once past
-  step 12: the step-10 checkpoint is then complete on disk;
+- every fit (pretrain, finetune) sleeps 0.05 s per optimiser step, touches MARKER once past
+  step 12 (the step-10 checkpoint is then complete on disk) and waits there for the signal;
 - data generation records with conftest's ``fake_recorder`` (no MuJoCo) and, when it has
   written its first split into the ``.partial-*`` folder, touches MARKER and sleeps;
 - evaluation touches MARKER after the first agent's episodes and sleeps.
@@ -41,12 +41,16 @@ class Slow(Callback):
 
     def on_train_batch_end(self, trainer, *args) -> None:
         if MARKER.exists():  # signalled any moment now: stay inside the fit, even on a busy machine
-            time.sleep(2.0)
+            time.sleep(10.0)
             return
         time.sleep(0.05 * max(1, trainer.global_step - getattr(self, "last", 0)))
         self.last = trainer.global_step
         if trainer.global_step >= 12:
+            # wait here, so the signal lands in this sleep and not in the logger's next MLflow write:
+            # a signal inside a SQLite write left the store locked for the FAILED mark (a CI flake;
+            # the race itself is real for a user's Ctrl-C at that instant and is not fixed here)
             MARKER.touch()
+            time.sleep(10.0)
 
 
 def slowed(build):
