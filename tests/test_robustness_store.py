@@ -106,6 +106,7 @@ def test_locked_store_is_one_line_and_a_short_lock_is_waited_out(mlflow_store, f
     assert [r.info.status for r in all_runs()] == ["FINISHED"]
 
 
+@pytest.mark.slow  # 47 s: the default run sat at 15.1 min on 2 cores (make test-slow runs it)
 def test_two_pretrains_at_once_record_every_run_and_version(mlflow_store, smoke_cfg, fake_dataset, tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "LIT_SWITCH_VERBOSE"}
     args = [*PRETRAIN[:2], "components=[gcbc,bc]", "gcbc.max_steps=2", "bc.max_steps=2", "trainer.progress_bar=false",
