@@ -26,7 +26,7 @@ from lit_switch.data.generation import episode_seed
 from lit_switch.data.trajectory import Trajectory, state_view
 from lit_switch.errors import UserError
 from lit_switch.evaluation.assemble import load_models, offline_windows, resolve_uris, scan_alphas
-from lit_switch.evaluation.envs import KitchenEnvs
+from lit_switch.evaluation.envs import KitchenEnvs, block_sizes, spans
 from lit_switch.evaluation.metrics import summarize
 from lit_switch.evaluation.probe import demo_start, dev_seeds
 from lit_switch.evaluation.rollout import run_episodes
@@ -61,10 +61,9 @@ def dist_info() -> tuple[int, int]:
 
 
 def rank_share(seeds: list[int], block: int, rank: int, world: int) -> list[int]:
-    """This rank's seeds: whole blocks of ``block`` (block i on rank i mod world), so each block
-    is played together whatever the world size and the episodes do not depend on it."""
-    blocks = [seeds[lo:lo + block] for lo in range(0, len(seeds), block)]
-    return [s for b in blocks[rank::world] for s in b]
+    """This rank's seeds: whole blocks of the envs' layout (block i on rank i mod world), so each
+    block is played together whatever the world size and the episodes do not depend on it."""
+    return [s for lo, hi in spans(block_sizes(len(seeds), block))[rank::world] for s in seeds[lo:hi]]
 
 
 def gather_to_rank0(obj, rank: int, world: int) -> list | None:

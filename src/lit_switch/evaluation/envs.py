@@ -52,6 +52,17 @@ def block_sizes(n: int, block: int) -> list[int]:
     return [min(int(block), n - lo) for lo in range(0, n, int(block))]
 
 
+def spans(sizes) -> list[tuple[int, int]]:
+    """(lo, hi) of consecutive parts of these sizes."""
+    ends = np.cumsum([0, *sizes]).tolist()
+    return list(zip(ends[:-1], ends[1:], strict=True))
+
+
+def kept_in(keep: int, lo: int, hi: int) -> int:
+    """How many of envs [lo, hi) are among the first ``keep`` (those that keep their states)."""
+    return int(np.clip(keep - lo, 0, hi - lo))
+
+
 class _Block:
     """Some envs of the batch, in whichever process runs them; the batch interface ``play`` uses."""
 
@@ -91,9 +102,9 @@ class _Block:
         torch.set_num_threads(1)
         try:
             out: list[Episode] = []
-            for lo, hi in zip(np.cumsum([0, *sizes[:-1]]), np.cumsum(sizes), strict=True):
+            for lo, hi in spans(sizes):
                 out += play(agent, demo, _Block(self.envs[lo:hi]), seeds[lo:hi], max_steps,
-                            int(np.clip(keep - lo, 0, hi - lo)), starts[lo:hi], t0, tasks)
+                            kept_in(keep, lo, hi), starts[lo:hi], t0, tasks)
             return out
         finally:
             torch.set_num_threads(threads)
@@ -149,12 +160,10 @@ class KitchenEnvs:
         self.n = int(n_envs)
         self.block_sizes = block_sizes(self.n, block)
         self.workers = worker_count(workers, len(self.block_sizes))
-        per = [len(self.block_sizes) // self.workers + (i < len(self.block_sizes) % self.workers)
-               for i in range(self.workers)]
-        first = np.cumsum([0] + per)
-        self.layout = [self.block_sizes[first[i]:first[i + 1]] for i in range(self.workers)]  # worker -> its blocks
+        self.layout = [b.tolist() for b in np.array_split(self.block_sizes, self.workers)]  # worker -> its blocks
         sizes = [sum(b) for b in self.layout]
         self.bounds = np.cumsum([0] + sizes)
+        self.worker_spans = spans(sizes)  # (lo, hi) of each worker's envs
         self.obs = np.zeros((self.n, OBS_DIM))
         self.conns, self.procs = [], []
         self.busy = False  # a request is out and its answers not all in (an interrupted wait)
@@ -170,9 +179,6 @@ class KitchenEnvs:
             self.conns.append(parent)
             self.procs.append(p)
         self._gather()
-
-    def _blocks(self):
-        return [(self.bounds[i], self.bounds[i + 1]) for i in range(self.workers)]
 
     def _send(self, cmd: str, payloads: list[tuple]) -> list:
         """One request per worker (``payloads[i]`` to worker i), then every answer, in order."""
@@ -206,7 +212,7 @@ class KitchenEnvs:
         if self.local is not None:
             self.obs = self.local.reset(seeds, starts)
         else:
-            self.obs = np.concatenate(self._send("reset", [(seeds[lo:hi], starts[lo:hi]) for lo, hi in self._blocks()]))
+            self.obs = np.concatenate(self._send("reset", [(seeds[lo:hi], starts[lo:hi]) for lo, hi in self.worker_spans]))
         return self.obs.copy()
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, list[list[str]]]:
@@ -215,7 +221,7 @@ class KitchenEnvs:
         if self.local is not None:
             self.obs, done = self.local.step(actions, active)
             return self.obs.copy(), done
-        parts = self._send("step", [(actions[lo:hi], active[lo:hi]) for lo, hi in self._blocks()])
+        parts = self._send("step", [(actions[lo:hi], active[lo:hi]) for lo, hi in self.worker_spans])
         self.obs = np.concatenate([p[0] for p in parts])
         return self.obs.copy(), [d for p in parts for d in p[1]]
 
@@ -233,8 +239,8 @@ class KitchenEnvs:
         except Exception as e:  # noqa: BLE001 - any pickling failure means the same thing here
             raise ValueError(f"agent {getattr(agent, 'name', agent)!r} cannot be copied to the env workers "
                              f"({type(e).__name__}: {e}): give it picklable parts, or use workers=1") from e
-        parts = self._send("play", [(blob, self.layout[i], seeds[lo:hi], max_steps, int(np.clip(keep - lo, 0, hi - lo)),
-                                     starts[lo:hi], t0, tasks) for i, (lo, hi) in enumerate(self._blocks())])
+        parts = self._send("play", [(blob, self.layout[i], seeds[lo:hi], max_steps, kept_in(keep, lo, hi),
+                                     starts[lo:hi], t0, tasks) for i, (lo, hi) in enumerate(self.worker_spans)])
         return [e for p in parts for e in p]
 
     def close(self) -> None:

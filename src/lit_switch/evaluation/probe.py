@@ -72,7 +72,7 @@ def demo_start(demo: Trajectory, t: int) -> Start:
 
 
 def run_probe(agents: dict, demo: Trajectory, tasks, starts: list[ProbeStart], *, trials: int, seed: int,
-              arm_std: float, workers: int, block: int = 5) -> dict:
+              arm_std: float, workers: int, block: int) -> dict:
     """{agent: {subtask: {success_rate, success_ci95, trials, mean_steps}}} over ``trials`` episodes each.
 
     ``agents``: name -> built agent. Each subtask's episodes count only that subtask; ``block``:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import datetime as dt
 import os
 import platform
+import re
 from pathlib import Path
 
 from omegaconf import DictConfig
@@ -168,8 +169,6 @@ def measured_part(text: str) -> str:
     """``text`` (a results.md) without what two runs of the same plan differ in by design: the
     command and the wall times (the first two bullets), run ids, and the Jobs table's wall and
     reused columns (its job names are kept). Two stores of the same plan give the same string."""
-    import re
-
     body, _, jobs = text.partition("## Jobs")
     body = re.sub(r"`[0-9a-f]{32}`", "`run`", body)
     kept = [line for line in body.splitlines() if not line.startswith(("- Command:", "- Jobs:"))]
