@@ -47,6 +47,21 @@ def test_each_job_needs_the_pretraining_and_the_fine_tuning_whose_models_it_read
     assert "agents=[gcbc,fist,switch_vae]" in lookups[0].overrides
 
 
+def test_the_demo_centred_main_table_reuses_the_start_job_of_its_sigma_and_waits_for_it():
+    cfg = load_config()
+    jobs = plan(cfg)
+    start = {j.key("w") for j in jobs if j.group == "start"}
+    for sigma in cfg.paper.start.sigmas:
+        demo = J.demo_table_jobs(cfg.paper, float(sigma))
+        mains = [j for j in demo if j.group == "demo_main"]
+        assert mains and all(j.key("w") in start for j in mains)  # the same run, found by key
+        assert not any(j.key("w") in start for j in demo if j.group == "demo_frozen")
+    from lit_switch.pipelines.paper import later_jobs
+    (names, needs, _), = [x for x in later_jobs(cfg, jobs) if x[0] == J.demo_table_names(cfg.paper)]
+    # queued only once every start job is done: else one could run beside its twin
+    assert {j.name for j in jobs if j.group == "start"} <= set(needs)
+
+
 def test_needs_are_not_part_of_a_job_key():
     a = J.Job("frozen", "evaluate", ("task=task1", "demos=1", "seed=0"), {"task": "task1"})
     assert J.link([a])[0].key("w") == a.key("w")

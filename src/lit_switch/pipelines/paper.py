@@ -60,10 +60,13 @@ def best_switch(records, tasks: list[str]) -> str:
 
 
 def plan(cfg: DictConfig) -> list[J.Job]:
-    """Every job but the look-up and demo-centred-table ones, each after the jobs it needs."""
+    """Every job but the look-up and demo-centred-table ones, each after the jobs it needs. The order
+    is the order of start among ready jobs (not of the results): the tables the issue's targets read
+    first (main, the start-distance figure), the sensitivity sweeps last, so that an interrupted run
+    has measured the most of what matters; a rerun continues where it stopped."""
     p = cfg.paper
-    return J.link([*J.main_jobs(p), *J.frozen_jobs(p), *J.table1_jobs(p, cfg), *J.unseen_jobs(p),
-                   *J.sensitivity_jobs(p), *J.probe_jobs(p), *J.start_dev_jobs(p), *J.start_jobs(p)])
+    return J.link([*J.main_jobs(p), *J.frozen_jobs(p), *J.start_dev_jobs(p), *J.start_jobs(p),
+                   *J.table1_jobs(p, cfg), *J.unseen_jobs(p), *J.probe_jobs(p), *J.sensitivity_jobs(p)])
 
 
 def chosen_sigma(cfg: DictConfig, records) -> float:
@@ -77,14 +80,18 @@ def later_jobs(cfg: DictConfig, jobs: list[J.Job]) -> list[tuple[list[str], list
     """The job families written down once their needs are done: (names, needs, make(done records)).
 
     The look-up jobs need every main job (they evaluate the best Switch variant); the demo-centred
-    tables need the development-stream replay jobs (they choose sigma) and the main fine-tunings."""
+    tables need the development-stream replay jobs (they choose sigma), the main fine-tunings and
+    the start-distance jobs: at the chosen sigma the demo-centred Table 2/4 job is the start job of
+    that sigma (the same overrides, so the same key), which it then reuses instead of running it
+    a second time beside it."""
     p, tasks = cfg.paper, R.task_names(cfg.paper.tasks)
     main = [j.name for j in jobs if j.group == "main"]
     dev = [j.name for j in jobs if j.group == "start_dev"]
+    start = [j.name for j in jobs if j.group == "start"]
     out = [(J.lookup_names(p, cfg), main,
             lambda done: J.lookup_jobs(p, cfg, best_switch([done[m] for m in main], tasks)))]
     if dev:
-        out.append((J.demo_table_names(p), [*dev, *main],
+        out.append((J.demo_table_names(p), [*dev, *main, *start],
                     lambda done: J.link([*jobs, *J.demo_table_jobs(p, chosen_sigma(cfg, [done[d] for d in dev]))])[len(jobs):]))
     return out
 
