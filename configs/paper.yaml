@@ -9,7 +9,8 @@ shard: null                  # I/N (shard=1/2): run only shard I of N's jobs (a 
                              # for other shards' results they need; every machine on one tracking server
                              # (docs/registry.md); then report=true on any of them writes results.md
 report: false                # true: write results.md from what the store holds, running nothing; one line naming
-                             # the jobs that are missing otherwise
+                             # the jobs that are missing otherwise. partial: the same from the jobs done so far (a
+                             # run still going or interrupted): missing cells read –, the header names what is missing
 paper:
   out: docs                  # results.md and img/*.png (relative to the project root)
   tasks: [task1, task2, task3, task4, task5]  # Tables 2-5 (Tables 2/3: task1-3, Tables 4/5: task4-5)

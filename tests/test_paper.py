@@ -130,7 +130,18 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     with pytest.raises(UserError, match=r"^17 of 17 jobs are not in the store yet \(main/task=task1/seed=0, .*\): run "
                                         r"them first"):
         paper([*base, "report=true"])
-    two = paper([*base, "workers=2"]).read_text()
+    paper([*base, "workers=2", "paper.sensitivity.tasks=[]"])  # every job but the 3 of the sweep
+    part = paper([*base, "report=partial"]).read_text()
+    assert "**Partial**: 3 of 17 jobs are not done yet" in part
+    assert "sensitivity/task=task1/param=cls_threshold/value=0.5" in part.split("## Jobs")[0]
+    two = paper([*base, "workers=2"]).read_text()  # runs the sweep's 3, reuses the rest
+    assert "Partial" not in two
+
+    def section(text, title):
+        return text.split(title, 1)[1].split("\n## ", 1)[0]
+    for title in ("## Table 2", "## Table 3", "## Table 1", "## Success against the start distance"):
+        assert section(part, title) == section(two, title), title  # the same numbers, the same runs
+    assert "| 1.0 |" not in section(part, "## Threshold sensitivity") and "| 1.0 |" in section(two, "## Threshold sensitivity")
     for title in ("Table 1", "Table 2", "Table 3", "Figures 4 and 5", "Threshold sensitivity", "Look-up", "## Jobs",
                   "Tables 2-5 from the demo's own start", "Success against the start distance", "closed-loop probe"):
         assert title in two
@@ -168,4 +179,6 @@ def test_a_plan_the_data_cannot_serve_stops_before_any_job(mlflow_store, fake_da
         paper(base)
     with pytest.raises(UserError, match=r"report=true writes up every shard's jobs: drop shard=1/2"):
         paper([*base, "report=true", "shard=1/2"])
+    with pytest.raises(UserError, match=r"report=maybe is not a report mode: give report=true .* or report=partial"):
+        paper([*base, "report=maybe"])
     assert not MlflowClient().search_runs([e.experiment_id for e in MlflowClient().search_experiments()])

@@ -52,7 +52,9 @@ def demo_sigma(records) -> float | None:
     return None
 
 
-def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[Path]) -> str:
+def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[Path],
+             missing: list[str] | tuple = ()) -> str:
+    """``missing``: the names of the plan's jobs not in the store (``report=partial``), named in the header."""
     p = cfg.paper
     tasks = R.task_names(p.tasks)
     t23, t45 = [t for t in tasks if t in ("task1", "task2", "task3")], [t for t in tasks if t in ("task4", "task5")]
@@ -71,6 +73,8 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
         f"this invocation {wall_s / 60:.1f} min; the jobs' own wall times add up to {compute / 60:.1f} min "
         "(pretraining on the subtask-local data, done before, not included). A whole `make paper` on a fresh "
         "clone, and what dominates it: [benchmarks.md](benchmarks.md#make-paper-on-the-default-preset).",
+        *([f"- **Partial**: {len(missing)} of {len(records) + len(missing)} jobs are not done yet, and their cells "
+           f"read –: {', '.join(missing)}. `lit-switch paper` runs them (reusing every job above)."] if missing else []),
         f"- Protocol: one target demo per task (the first of the generated `targets-<task>` split); "
         f"{cfg.seeds} seeded evaluation episodes per agent from the evaluation seed stream (the paper's \"20 seeds\"), "
         f"fine-tuning seed(s) {seeds}"

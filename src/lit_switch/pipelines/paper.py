@@ -106,8 +106,11 @@ def _check(cfg: DictConfig) -> None:
         R.task_names([t])  # an unknown task fails here, before anything runs
     if not p.seeds:
         raise UserError("paper.seeds is empty: give at least one fine-tuning seed, e.g. paper.seeds=[0]")
+    if cfg.report not in (False, True, "partial"):
+        raise UserError(f"report={cfg.report} is not a report mode: give report=true (every job done) or "
+                        "report=partial (the jobs done so far), or leave it out to run the jobs")
     if cfg.report and cfg.shard is not None:
-        raise UserError(f"report=true writes up every shard's jobs: drop shard={cfg.shard}")
+        raise UserError(f"report={str(cfg.report).lower()} writes up every shard's jobs: drop shard={cfg.shard}")
 
 
 def _require_pretrained(cfg: DictConfig) -> None:
@@ -138,8 +141,9 @@ def _missing_line(names: list[str], total: int) -> str:
     return f"{len(names)} of {total} jobs are not in the store yet ({', '.join(names[:6])}{more})"
 
 
-def from_store(cfg: DictConfig, jobs: list[J.Job], find) -> list:
-    """Every job's record read from the store (``report=true``); a UserError naming the missing ones."""
+def from_store(cfg: DictConfig, jobs: list[J.Job], find, partial: bool = False) -> tuple[list, list[str]]:
+    """Every job's record read from the store (``report=true``) and the names of the missing ones:
+    a UserError naming them unless ``partial`` (``report=partial``: the records found, in plan order)."""
     found = {j.name: find(j) for j in jobs}
     for names, needs, make in later_jobs(cfg, jobs):
         if all(found.get(n) is not None for n in needs):
@@ -148,10 +152,12 @@ def from_store(cfg: DictConfig, jobs: list[J.Job], find) -> list:
         else:
             found.update(dict.fromkeys(names))
     missing = [n for n, r in found.items() if r is None]
+    if partial:
+        return [r for r in found.values() if r is not None], missing
     if missing:
         raise UserError(f"{_missing_line(missing, len(found))}: run them first (`lit-switch paper`, or "
                         "`lit-switch paper shard=I/N` on each machine), then report=true again")
-    return list(found.values())
+    return list(found.values()), []
 
 
 def paper(overrides: list[str]) -> Path | None:
@@ -170,10 +176,13 @@ def paper(overrides: list[str]) -> Path | None:
     world = world_fingerprint(cfg, output_dir(cfg))
     experiments(cfg)  # created once here, not by jobs racing each other
     find = partial(find_record, base, world=world, stages=STAGES)
+    missing: list[str] = []
     if cfg.report:
         n_later = sum(len(names) for names, _, _ in later_jobs(cfg, jobs))
         print(f"paper: reading {len(jobs) + n_later} jobs from the store, world {world}", file=sys.stderr)
-        records = from_store(cfg, jobs, find)
+        records, missing = from_store(cfg, jobs, find, partial=cfg.report == "partial")
+        if missing:
+            print(f"paper: {_missing_line(missing, len(records) + len(missing))}: their cells read –", file=sys.stderr)
     else:
         records = _run(cfg, base, jobs, world, find, shard)
         if shard is not None:
@@ -184,7 +193,7 @@ def paper(overrides: list[str]) -> Path | None:
     out.mkdir(parents=True, exist_ok=True)
     figs = figures(cfg, records, out)
     command = "lit-switch paper " + " ".join(base) if base else "make paper"
-    text = document(cfg, records, command, time.perf_counter() - t0, figs)
+    text = document(cfg, records, command, time.perf_counter() - t0, figs, missing)
     tmp = out / "results.md.tmp"
     tmp.write_text(text)
     tmp.replace(out / "results.md")
