@@ -13,6 +13,8 @@ import json
 
 from omegaconf import DictConfig
 
+from lit_switch.signals import release_unwound
+
 METRICS = ("success_rate", "mean_reward", "ordered_success_rate", "mean_length", "skill_steps", "skill_share")
 
 
@@ -69,8 +71,9 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
         log_success_chart(c, run_id, result)
         if cfg.evaluate.traces:
             c.log_text(run_id, json.dumps(episodes), "evaluation/episodes.json")
-    except BaseException:
+    except BaseException as e:
         if own:
+            release_unwound(e)
             c.set_terminated(run_id, "FAILED")
         raise
     if own:

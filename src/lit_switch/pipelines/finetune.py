@@ -40,6 +40,7 @@ from lit_switch.registry.aliases import finetuned_alias
 from lit_switch.registry.load import load_component
 from lit_switch.registry.log import log_and_register, registered_name
 from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
+from lit_switch.signals import release_unwound
 
 DEMO_ONLY = ("skill_vae", "distance")  # trained on the demo alone (paper C.2); the rest mix in offline data
 FINETUNABLE = ("skill_vae", "distance", "gcbc", "bc", "classifier")
@@ -205,7 +206,8 @@ def finetune(cfg: DictConfig) -> dict:
             evaluation.run()  # nothing to fit (demos=0 or all reused): evaluate alone
         c.log_dict(parent, {"components": records}, "finetune/components.json")
         c.set_terminated(parent, "FINISHED")
-    except BaseException:
+    except BaseException as e:
+        release_unwound(e)
         c.set_terminated(parent, "FAILED")
         raise
     return {"task": name, "alias": alias if n else src, "components": records, "run_id": parent,

@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.errors import UserError
 from lit_switch.pipelines.trainer import set_threads
+from lit_switch.signals import release_unwound
 
 
 def probe_agents(cfg: DictConfig) -> list[str]:
@@ -67,7 +68,8 @@ def log_probe(cfg: DictConfig, result: dict) -> str:
             png = Path(tmp) / "probe.png"
             plot_probe(result, png)
             c.log_artifact(run_id, str(png), "probe")
-    except BaseException:
+    except BaseException as e:
+        release_unwound(e)
         c.set_terminated(run_id, "FAILED")
         raise
     c.set_terminated(run_id, "FINISHED")
