@@ -84,12 +84,12 @@ def _recorder(log):
     return run
 
 
-def test_one_worker_runs_the_earliest_ready_job_first_and_later_jobs_once_their_needs_are_done():
+def test_one_worker_runs_the_earliest_ready_job_first_and_later_jobs_first_once_their_needs_are_done():
     log = []
     jobs = [_job("b", "a"), _job("a"), _job("c")]  # b is listed first but needs a
     later = Later(("t/id=d",), ("t/id=b",), lambda done: [_job("d", "b"), _job("e")])  # e: another shard's
     done = run_plan(jobs, _recorder(log), later=later)
-    assert log == ["a", "b", "c", "d"] and _short(done) == {"a", "b", "c", "d"}
+    assert log == ["a", "b", "d", "c"] and _short(done) == {"a", "b", "c", "d"}  # d, once written, before c
 
 
 def test_a_shard_waits_for_another_shards_job_and_gives_up_naming_it():

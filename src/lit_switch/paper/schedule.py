@@ -4,7 +4,8 @@ A job runs once every job it ``needs`` (``jobs.link``) is done: done here, or, f
 another shard runs (``shard=I/N``), found in the store by ``find``, polled every ``poll_s``;
 ``wait_s`` without progress is a UserError naming what is missing. ``Later`` makes jobs that
 cannot be written down before their needs are done (the look-up jobs name the best Switch
-variant of the main tables).
+variant of the main tables); once written down they go before every job still waiting, since
+they complete tables whose other jobs are done (a run stopped early then has those whole).
 
 With one worker the jobs run in this process, the ready job earliest in the plan first (which is
 the plan's own order: it lists every job after its needs). With more, each of ``workers``
@@ -159,7 +160,7 @@ def run_plan(jobs: list[Job], run: Callable[[Job], Record], *, workers: int = 1,
     try:
         while pending or executor.busy or laters:
             for x in [x for x in laters if all(n in done for n in x.needs)]:
-                pending += [j for j in x.make(done) if j.name in x.names]
+                pending[:0] = [j for j in x.make(done) if j.name in x.names]  # first: they complete tables
                 laters.remove(x)
             for job in ready(pending, done)[:executor.free]:
                 pending.remove(job)
