@@ -58,7 +58,8 @@ def document(cfg: DictConfig, records, command: str, wall_s: float, figs: list[P
     p = cfg.paper
     tasks = R.task_names(p.tasks)
     t23, t45 = [t for t in tasks if t in ("task1", "task2", "task3")], [t for t in tasks if t in ("task4", "task5")]
-    compute = sum(r.wall_s for r in records if r.wall_s == r.wall_s)
+    runs = {r.run_id or id(r): r for r in records}  # a job reusing another's run (demo_main) counts once
+    compute = sum(r.wall_s for r in runs.values() if r.wall_s == r.wall_s)
     ran = [r for r in records if not r.reused]
     seeds = list(p.seeds)
     L = [
