@@ -46,9 +46,8 @@ class Slow(Callback):
         time.sleep(0.05 * max(1, trainer.global_step - getattr(self, "last", 0)))
         self.last = trainer.global_step
         if trainer.global_step >= 12:
-            # wait here, so the signal lands in this sleep and not in the logger's next MLflow write:
-            # a signal inside a SQLite write left the store locked for the FAILED mark (a CI flake;
-            # the race itself is real for a user's Ctrl-C at that instant and is not fixed here)
+            # wait here, so the signal lands at this known point (a signal inside the logger's
+            # SQLite write is its own case: tests/test_interrupted_write.py)
             MARKER.touch()
             time.sleep(10.0)
 

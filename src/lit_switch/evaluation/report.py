@@ -13,8 +13,6 @@ import json
 
 from omegaconf import DictConfig
 
-from lit_switch.signals import release_unwound
-
 METRICS = ("success_rate", "mean_reward", "ordered_success_rate", "mean_length", "skill_steps", "skill_share")
 
 
@@ -42,7 +40,7 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
     """Log into ``run_id`` (the fine-tuning run) or a new evaluation run; return the run id."""
     from mlflow.entities import Metric, Param, RunTag
 
-    from lit_switch.registry.store import client, experiment_id
+    from lit_switch.registry.store import client, experiment_id, mark_failed
 
     c = client(cfg)
     tags = {"task": result["task"], "task_sequence": ",".join(result["tasks"]), "kind": "evaluation",
@@ -73,8 +71,7 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
             c.log_text(run_id, json.dumps(episodes), "evaluation/episodes.json")
     except BaseException as e:
         if own:
-            release_unwound(e)
-            c.set_terminated(run_id, "FAILED")
+            mark_failed(c, run_id, e)
         raise
     if own:
         c.set_terminated(run_id, "FINISHED")

@@ -39,8 +39,13 @@ from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_l
 from lit_switch.registry.aliases import finetuned_alias
 from lit_switch.registry.load import load_component
 from lit_switch.registry.log import log_and_register, registered_name
-from lit_switch.registry.store import checkpoints_dir, client, ensure_store, experiment_id
-from lit_switch.signals import release_unwound
+from lit_switch.registry.store import (
+    checkpoints_dir,
+    client,
+    ensure_store,
+    experiment_id,
+    mark_failed,
+)
 
 DEMO_ONLY = ("skill_vae", "distance")  # trained on the demo alone (paper C.2); the rest mix in offline data
 FINETUNABLE = ("skill_vae", "distance", "gcbc", "bc", "classifier")
@@ -207,8 +212,7 @@ def finetune(cfg: DictConfig) -> dict:
         c.log_dict(parent, {"components": records}, "finetune/components.json")
         c.set_terminated(parent, "FINISHED")
     except BaseException as e:
-        release_unwound(e)
-        c.set_terminated(parent, "FAILED")
+        mark_failed(c, parent, e)
         raise
     return {"task": name, "alias": alias if n else src, "components": records, "run_id": parent,
             "evaluation": None if evaluation is None else evaluation.result}

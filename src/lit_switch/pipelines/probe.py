@@ -20,7 +20,6 @@ from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.errors import UserError
 from lit_switch.pipelines.trainer import set_threads
-from lit_switch.signals import release_unwound
 
 
 def probe_agents(cfg: DictConfig) -> list[str]:
@@ -48,7 +47,7 @@ def log_probe(cfg: DictConfig, result: dict) -> str:
     from mlflow.entities import Metric, Param
 
     from lit_switch.evaluation.probe import format_probe, plot_probe
-    from lit_switch.registry.store import client, experiment_id
+    from lit_switch.registry.store import client, experiment_id, mark_failed
 
     c = client(cfg)
     exp = experiment_id(cfg, str(cfg.probe.experiment))
@@ -69,8 +68,7 @@ def log_probe(cfg: DictConfig, result: dict) -> str:
             plot_probe(result, png)
             c.log_artifact(run_id, str(png), "probe")
     except BaseException as e:
-        release_unwound(e)
-        c.set_terminated(run_id, "FAILED")
+        mark_failed(c, run_id, e)
         raise
     c.set_terminated(run_id, "FINISHED")
     return run_id

@@ -22,6 +22,7 @@ from omegaconf import DictConfig
 
 from lit_switch.config import project_root
 from lit_switch.errors import UserError
+from lit_switch.signals import release_unwound
 
 SQLITE_PREFIX = "sqlite:///"
 DB_NAME = "mlflow.db"
@@ -131,6 +132,14 @@ def client(cfg: DictConfig):
     from mlflow.tracking import MlflowClient
 
     return MlflowClient(tracking_uri=ensure_store(cfg), registry_uri=registry_uri(cfg))
+
+
+def mark_failed(c, run_id: str, exc: BaseException) -> None:
+    """Mark ``run_id`` FAILED after ``exc`` stopped it; first, for a Ctrl-C / SIGTERM, free the
+    store write the signal may have cut off (``signals.release_unwound``), else that write's
+    SQLite lock makes this mark wait 20 s and fail "database is locked"."""
+    release_unwound(exc)
+    c.set_terminated(run_id, "FAILED")
 
 
 def experiment_id(cfg: DictConfig, name: str) -> str:
