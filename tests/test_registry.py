@@ -11,7 +11,7 @@ from lit_switch.errors import UserError
 from lit_switch.registry import store
 from lit_switch.registry.listing import list_versions
 from lit_switch.registry.load import load_component, model_uri, pull
-from lit_switch.registry.log import log_and_register, registered_name
+from lit_switch.registry.log import log_and_register, registered_name, weights_digest
 
 
 def _net(seed: int) -> torch.nn.Module:
@@ -102,6 +102,20 @@ def test_register_alias_list_and_load(mlflow_store, smoke_cfg, tmp_path):
     assert torch.equal(old[0].weight, _net(1)[0].weight)
     assert (pull("bc", tmp_path / "pulled", alias="pretrained", cfg=cfg) / "MLmodel").is_file()
     assert rows[0]["preset"] == "smoke" and rows[0]["finetuned_from"] is None  # preset: cfg's, by default
+    digests = [r["tags"]["weights_digest"] for r in rows]
+    assert digests[0] == weights_digest(_net(1)) and len(set(digests)) == 3  # bit-identical weights, same digest
+    assert rows[0]["tags"]["torch_cpu"] == torch.backends.cpu.get_cpu_capability()
+
+
+def test_the_weights_digest_sees_one_changed_bit_and_buffers():
+    a, b = _net(1), _net(1)
+    assert weights_digest(a) == weights_digest(b)
+    with torch.no_grad():
+        b[0].weight.view(-1)[0] = torch.nextafter(b[0].weight.view(-1)[0], torch.tensor(9.0))
+    assert weights_digest(a) != weights_digest(b)
+    c = _net(1)
+    c.state_mean += 1
+    assert weights_digest(a) != weights_digest(c)
 
 
 def test_load_missing_model_is_a_user_error(mlflow_store, smoke_cfg):

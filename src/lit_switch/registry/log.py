@@ -10,6 +10,7 @@ non-finite parameter or buffer (a diverged fit) is refused before anything is lo
 from __future__ import annotations
 
 import copy
+import hashlib
 import logging
 import subprocess
 from importlib.metadata import PackageNotFoundError, version
@@ -53,6 +54,18 @@ def pip_requirements() -> list[str]:
     return reqs
 
 
+def weights_digest(module: torch.nn.Module) -> str:
+    """16 hex digits of SHA-256 over the module's state (names, dtypes, shapes, bytes): two versions
+    with the same digest hold bit-identical weights and buffers, which is how two machines' runs of
+    one seed are compared (a seed fixes a CPU run on one kind of CPU; tag ``torch_cpu``)."""
+    h = hashlib.sha256()
+    for name, t in sorted(module.state_dict().items()):
+        t = t.detach().cpu().contiguous()
+        h.update(f"{name}|{t.dtype}|{tuple(t.shape)}|".encode())
+        h.update(t.view(torch.uint8).numpy().tobytes() if t.numel() else b"")
+    return h.hexdigest()[:16]
+
+
 def first_non_finite(module: torch.nn.Module) -> str | None:
     """The name of the first parameter or floating-point buffer with a NaN / inf entry, else None."""
     tensors = [*module.named_parameters(), *module.named_buffers()]
@@ -75,7 +88,7 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
     """Log ``module`` into run ``run_id``, register it, alias it ``cfg.registry.alias``; return the version.
 
     ``tags`` (dataset fingerprint/path/split/task, preset, seed, ...) go on the model version and
-    the run; ``preset`` defaults to ``cfg.preset``, so every version says which preset it came from. Called only after a completed fit, so a failed run never leaves a version behind;
+    the run, with the weights' digest and the CPU kernels torch chose (``torch_cpu``: AVX2, AVX512, ...); ``preset`` defaults to ``cfg.preset``, so every version says which preset it came from. Called only after a completed fit, so a failed run never leaves a version behind;
     a module with a non-finite parameter or buffer raises UserError before anything is logged.
     """
     check_finite(module, component)
@@ -94,7 +107,8 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
                                     pip_requirements=pip_requirements(), await_registration_for=0)
     c = client(cfg)
     ver = int(info.registered_model_version)
-    tags = {"preset": str(cfg.preset), **tags, "component": component, "run_id": run_id}  # models list shows it
+    tags = {"preset": str(cfg.preset), **tags, "component": component, "run_id": run_id,  # models list shows it
+            "weights_digest": weights_digest(model), "torch_cpu": torch.backends.cpu.get_cpu_capability()}
     commit = git_commit()
     if commit:
         tags["git_commit"] = commit
