@@ -116,6 +116,10 @@ def test_the_weights_digest_sees_one_changed_bit_and_buffers():
     c = _net(1)
     c.state_mean += 1
     assert weights_digest(a) != weights_digest(c)
+    bn = torch.nn.BatchNorm1d(3)  # a 0-d int64 buffer (num_batches_tracked)
+    before = weights_digest(bn)
+    bn.train()(torch.randn(4, 3))
+    assert weights_digest(bn) != before
 
 
 def test_load_missing_model_is_a_user_error(mlflow_store, smoke_cfg):

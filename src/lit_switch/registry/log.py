@@ -60,9 +60,9 @@ def weights_digest(module: torch.nn.Module) -> str:
     one seed are compared (a seed fixes a CPU run on one kind of CPU; tag ``torch_cpu``)."""
     h = hashlib.sha256()
     for name, t in sorted(module.state_dict().items()):
-        t = t.detach().cpu().contiguous()
+        t = t.detach().cpu()
         h.update(f"{name}|{t.dtype}|{tuple(t.shape)}|".encode())
-        h.update(t.view(torch.uint8).numpy().tobytes() if t.numel() else b"")
+        h.update(t.contiguous().reshape(-1).view(torch.uint8).numpy().tobytes())  # 0-d buffers too
     return h.hexdigest()[:16]
 
 
