@@ -12,6 +12,8 @@ finetune:
   skill_vae:
     epochs: 500          # passes over the demo's skill windows (Table 7: 500, ten times FIST's 50 for one demo instead of ten)
     batch_size: 128      # windows per batch (FIST: 128); demo windows only (paper C.2: no offline data for the skills)
+    demo_share: 1.0      # share of each batch from the demo: 1.0 = the demo alone (paper C.2); < 1 mixes in offline
+                         # windows (not the paper's), the same steps as the epochs above give
     optimizer: radam     # radam (FIST's fine-tuning optimiser: its rectification starts with small steps; task1 FIST
                          # 0% -> 30% on the development stream, docs/closed-loop.md) | adam | null: the pretrained module's
     lr: null             # null: the pretrained module's (1e-3)

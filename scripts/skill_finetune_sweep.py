@@ -50,6 +50,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--epochs", default="0,50,500", help="comma list; 0 = the pretrained skills")
     ap.add_argument("--lr", default=None, help="finetune.skill_vae.lr for every fine-tuned setting (null: 1e-3)")
+    ap.add_argument("--demo-share", default=None,
+                    help="finetune.skill_vae.demo_share for every fine-tuned setting (null: 1.0, the demo alone)")
     ap.add_argument("--starts", default="reset", help="comma list of reset | demo | demo:<sigma>")
     ap.add_argument("--agents", default=AGENTS)
     ap.add_argument("--seeds", type=int, default=20)
@@ -58,6 +60,7 @@ def main() -> int:
               "evaluate.traces=false", *overrides]
     skill_ft = [str(BIN), "finetune", *common, "finetune.components=[skill_vae]", "finetune.evaluate=false"]
     lr = [f"finetune.skill_vae.lr={args.lr}"] if args.lr else []
+    lr += [f"finetune.skill_vae.demo_share={args.demo_share}"] if args.demo_share else []
     rows = []
     for e in [int(x) for x in args.epochs.split(",")]:
         if e > 0:
@@ -66,7 +69,7 @@ def main() -> int:
             skills = ["finetune_skills=false"] if e == 0 else []
             ev = _run([str(BIN), "evaluate", *common, *skills, *_start(start), "--json"], last_json=True)
             for agent, r in ev["agents"].items():
-                rows.append({"epochs": e, "lr": args.lr, "start": start, "agent": agent,
+                rows.append({"epochs": e, "lr": args.lr, "demo_share": args.demo_share, "start": start, "agent": agent,
                              "success": r["success_rate"], "reward": r["mean_reward"],
                              "skill_share": r["skill_share"], "run_id": ev["run_id"]})
                 print(f"epochs {e:4d}  {start:9s}  {agent:14s} success {r['success_rate']:.2f}  "

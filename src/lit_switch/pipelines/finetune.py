@@ -2,7 +2,8 @@
 
 Paper Sec. 4.3 and App. C.2, per component (``finetune.<component>``):
 - skill VAE with q_psi: all parameters, ``epochs`` passes over the demo's skill windows, demo
-  windows only (Table 7: 500 epochs);
+  windows only (Table 7: 500 epochs); ``demo_share`` < 1 mixes offline windows into each batch
+  (not the paper's: the same number of steps, the demo taking that share of each batch);
 - distance: ``epochs`` passes over the demo's anchor/positive pairs (Table 7: 50);
 - GCBC, BC (and the classifier if listed): ``max_steps`` steps with ``demo_share`` (2%) of each
   batch from the demo and the rest from the offline data.
@@ -60,13 +61,26 @@ def demo_steps(comp: str, demos, batch_size: int, epochs: int, horizon: int, vie
     return int(epochs) * math.ceil(n / int(batch_size))
 
 
+def demo_only(cfg: DictConfig, comp: str) -> bool:
+    """Is ``comp`` fine-tuned on the demo alone? The distance always; the skill VAE unless its
+    ``finetune.skill_vae.demo_share`` is below 1 (offline windows mixed in)."""
+    if comp not in DEMO_ONLY:
+        return False
+    share = float(cfg.finetune[comp].get("demo_share", 1.0))
+    if not 0.0 < share <= 1.0:
+        raise UserError(f"finetune.{comp}.demo_share={share} is outside (0, 1]: use 1.0 (the demo alone, paper C.2) "
+                        "or e.g. 0.5 (half of each batch offline windows)")
+    return share == 1.0
+
+
 def component_cfg(cfg: DictConfig, comp: str, demos) -> DictConfig:
     """cfg with ``cfg[comp]`` set to the fine-tuning batch size, steps, demo share and validation."""
     sec = cfg.finetune[comp]
     if comp in DEMO_ONLY:
         bs = int(sec.batch_size)
         steps = demo_steps(comp, demos, bs, int(sec.epochs), int(cfg.skill_vae.horizon), str(cfg.data.state_view))
-        over = {"max_steps": steps, "batch_size": bs, "demo_share": 0.0, "val_fraction": 0.0, "val_batches": 0}
+        share = 0.0 if demo_only(cfg, comp) else float(sec.demo_share)
+        over = {"max_steps": steps, "batch_size": bs, "demo_share": share, "val_fraction": 0.0, "val_batches": 0}
     else:
         steps = int(sec.max_steps)
         over = {"max_steps": steps, "demo_share": float(sec.demo_share)}
@@ -82,10 +96,19 @@ def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data
     # so it is left out: versions fine-tuned before it existed stay reusable
     trainer = {k: v for k, v in to_container(cfg.trainer).items() if k != "steps_per_call"}
     blob = {"component": comp, "source": source_uri, "demo": demo_fp, "data": data_fp,
-            "finetune": to_container(cfg.finetune[comp]), "section": to_container(sub[comp]),
+            "finetune": _key_settings(cfg, comp), "section": to_container(sub[comp]),
             "view": str(cfg.data.state_view), "trainer": trainer, "seed": int(cfg.seed),
             "demos": int(cfg.demos)}
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def _key_settings(cfg: DictConfig, comp: str) -> dict:
+    """``finetune.<comp>`` for the key; a skill ``demo_share`` of 1.0 (the demo alone, the only
+    behaviour before the setting existed) is left out so that earlier versions stay reusable."""
+    sec = to_container(cfg.finetune[comp])
+    if comp in DEMO_ONLY and float(sec.get("demo_share", 1.0)) == 1.0:
+        sec.pop("demo_share", None)
+    return sec
 
 
 def _reusable(cfg: DictConfig, comp: str, alias: str, key: str) -> int | None:
@@ -113,7 +136,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     module.train()
     for p in module.parameters():
         p.requires_grad_(True)
-    trajs, mix = (demos, None) if comp in DEMO_ONLY else (offline, demos)
+    trajs, mix = (demos, None) if demo_only(cfg, comp) else (offline, demos)
     dm = comps.datamodule_for(comp, sub, trajs, demos=mix)
     tracking = ensure_store(cfg)
     ctags = {**tags, "component": comp, "finetuned_from": source_uri, "mlflow.parentRunId": parent,

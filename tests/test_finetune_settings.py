@@ -1,0 +1,34 @@
+"""The skill VAE's fine-tuning data setting (``finetune.skill_vae.demo_share``): the demo alone by
+default (paper C.2) with the key of versions fine-tuned before the setting existed, offline windows
+mixed in below 1 for the same number of steps, and a one-line error outside (0, 1]."""
+
+from __future__ import annotations
+
+import pytest
+
+from lit_switch.errors import UserError
+from lit_switch.pipelines.finetune import _key_settings, component_cfg, demo_only
+
+
+def test_the_demo_alone_is_the_default_and_keeps_the_earlier_key(smoke_cfg):
+    cfg = smoke_cfg()
+    assert demo_only(cfg, "skill_vae") and demo_only(cfg, "distance") and not demo_only(cfg, "gcbc")
+    assert "demo_share" not in _key_settings(cfg, "skill_vae")          # versions from before stay reusable
+    mixed = smoke_cfg("finetune.skill_vae.demo_share=0.5")
+    assert not demo_only(mixed, "skill_vae") and _key_settings(mixed, "skill_vae")["demo_share"] == 0.5
+
+
+def test_a_mixed_batch_takes_the_same_steps_with_the_demo_share_of_it(smoke_cfg, fake_dataset):
+    from lit_switch.pipelines.finetune import prepare
+
+    demos = prepare(smoke_cfg(f"out={fake_dataset}", "task=task1"))[-1][:1]
+    alone = component_cfg(smoke_cfg(), "skill_vae", demos).skill_vae
+    mixed = component_cfg(smoke_cfg("finetune.skill_vae.demo_share=0.25"), "skill_vae", demos).skill_vae
+    assert alone.demo_share == 0.0 and mixed.demo_share == 0.25          # 0.0: every row is the demo's (no mixing)
+    assert mixed.max_steps == alone.max_steps > 0 and mixed.batch_size == alone.batch_size
+
+
+@pytest.mark.parametrize("share", ["0.0", "1.5", "-0.1"])
+def test_a_share_outside_0_1_is_a_one_line_error(smoke_cfg, share):
+    with pytest.raises(UserError, match=r"demo_share=.* is outside \(0, 1\]: use 1.0"):
+        demo_only(smoke_cfg(f"finetune.skill_vae.demo_share={share}"), "skill_vae")
