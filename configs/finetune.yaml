@@ -12,8 +12,10 @@ finetune:
   skill_vae:
     epochs: 500          # passes over the demo's skill windows (Table 7: 500, ten times FIST's 50 for one demo instead of ten)
     batch_size: 128      # windows per batch (FIST: 128); demo windows only (paper C.2: no offline data for the skills)
-    demo_share: 1.0      # share of each batch from the demo: 1.0 = the demo alone (paper C.2); < 1 mixes in offline
-                         # windows (not the paper's), the same steps as the epochs above give
+    demo_share: 0.1      # share of each batch from the demo, the rest offline windows, for the steps the epochs above
+                         # give: not the paper's (C.2: the demo alone, 1.0, which restores it); chosen on the
+                         # development stream of the five tasks, mean skill-agent success 42% at 1.0 -> 86%
+                         # (docs/imitation.md, "Mixing offline windows into the skill fine-tuning")
     optimizer: radam     # radam (FIST's fine-tuning optimiser: its rectification starts with small steps; task1 FIST
                          # 0% -> 30% on the development stream, docs/closed-loop.md) | adam | null: the pretrained module's
     lr: null             # null: the pretrained module's (1e-3)

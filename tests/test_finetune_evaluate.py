@@ -53,11 +53,12 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     again = finetune(cfg)                                 # same settings: reused, nothing new
     assert all(r["reused"] for r in again["components"]) and len(versions(cfg)) == len(vs)
 
-    mixed = finetune(pretrained("finetune.components=[skill_vae]", "finetune.evaluate=false",
-                                "finetune.skill_vae.demo_share=0.5"))   # offline windows mixed in: a new version
-    rec, = mixed["components"]
+    assert client(cfg).get_run(out["components"][0]["run_id"]).data.params["ft.demo_share"] == "0.1"
+    alone = finetune(pretrained("finetune.components=[skill_vae]", "finetune.evaluate=false",
+                                "finetune.skill_vae.demo_share=1.0"))   # the demo alone (paper C.2): a new version
+    rec, = alone["components"]
     assert not rec["reused"] and rec["version"] == 3
-    assert client(cfg).get_run(rec["run_id"]).data.params["ft.demo_share"] == "0.5"
+    assert client(cfg).get_run(rec["run_id"]).data.params["ft.demo_share"] == "1.0"
 
 
 def test_demos_zero_registers_nothing_and_frozen_skills_use_pretrained(pretrained):

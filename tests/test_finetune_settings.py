@@ -1,6 +1,6 @@
-"""The skill VAE's fine-tuning data setting (``finetune.skill_vae.demo_share``): the demo alone by
-default (paper C.2) with the key of versions fine-tuned before the setting existed, offline windows
-mixed in below 1 for the same number of steps, and a one-line error outside (0, 1]."""
+"""The skill VAE's fine-tuning data setting (``finetune.skill_vae.demo_share``): offline windows
+mixed in below 1 (the default 0.1) for the same number of steps; 1.0, the demo alone (paper C.2),
+with the key of versions fine-tuned before the setting existed; a one-line error outside (0, 1]."""
 
 from __future__ import annotations
 
@@ -10,19 +10,20 @@ from lit_switch.errors import UserError
 from lit_switch.pipelines.finetune import _key_settings, component_cfg, demo_only
 
 
-def test_the_demo_alone_is_the_default_and_keeps_the_earlier_key(smoke_cfg):
+def test_the_default_mixes_and_the_demo_alone_keeps_the_earlier_key(smoke_cfg):
     cfg = smoke_cfg()
-    assert demo_only(cfg, "skill_vae") and demo_only(cfg, "distance") and not demo_only(cfg, "gcbc")
-    assert "demo_share" not in _key_settings(cfg, "skill_vae")          # versions from before stay reusable
-    mixed = smoke_cfg("finetune.skill_vae.demo_share=0.5")
-    assert not demo_only(mixed, "skill_vae") and _key_settings(mixed, "skill_vae")["demo_share"] == 0.5
+    assert not demo_only(cfg, "skill_vae") and demo_only(cfg, "distance") and not demo_only(cfg, "gcbc")
+    assert _key_settings(cfg, "skill_vae")["demo_share"] == 0.1
+    alone = smoke_cfg("finetune.skill_vae.demo_share=1.0")
+    assert demo_only(alone, "skill_vae")
+    assert "demo_share" not in _key_settings(alone, "skill_vae")        # versions from before stay reusable
 
 
 def test_a_mixed_batch_takes_the_same_steps_with_the_demo_share_of_it(smoke_cfg, fake_dataset):
     from lit_switch.pipelines.finetune import prepare
 
     demos = prepare(smoke_cfg(f"out={fake_dataset}", "task=task1"))[-1][:1]
-    alone = component_cfg(smoke_cfg(), "skill_vae", demos).skill_vae
+    alone = component_cfg(smoke_cfg("finetune.skill_vae.demo_share=1.0"), "skill_vae", demos).skill_vae
     mixed = component_cfg(smoke_cfg("finetune.skill_vae.demo_share=0.25"), "skill_vae", demos).skill_vae
     assert alone.demo_share == 0.0 and mixed.demo_share == 0.25          # 0.0: every row is the demo's (no mixing)
     assert mixed.max_steps == alone.max_steps > 0 and mixed.batch_size == alone.batch_size

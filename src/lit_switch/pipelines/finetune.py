@@ -146,7 +146,10 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     c = client(cfg)
     from mlflow.entities import Param
 
-    c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in to_container(sub[comp]).items()]
+    logged = to_container(sub[comp])
+    if comp in DEMO_ONLY:  # the setting as given (1.0: the demo alone), not the datamodule's 0 = no mixing
+        logged["demo_share"] = float(sec.get("demo_share", 1.0))
+    c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in logged.items()]
                 + [Param("ft.source", source_uri), Param("ft.alias", alias), Param("ft.seed", str(cfg.seed))])
     c.log_text(run_id, OmegaConf.to_yaml(sub, resolve=True), "config.yaml")
     reg_cfg = OmegaConf.merge(sub, {"registry": {"alias": alias}})
