@@ -11,7 +11,7 @@ finetune:
   experiment: lit-switch-finetune  # MLflow experiment of the fine-tuning runs
   skill_vae:
     epochs: 500          # passes over the demo's skill windows (Table 7: 500, ten times FIST's 50 for one demo instead of ten)
-    batch_size: 128      # windows per batch (FIST: 128); demo windows only (paper C.2: no offline data for the skills)
+    batch_size: 128      # windows per batch (FIST: 128)
     demo_share: 0.1      # share of each batch from the demo, the rest offline windows, for the steps the epochs above
                          # give: not the paper's (C.2: the demo alone, 1.0, which restores it); chosen on the
                          # development stream of the five tasks, mean skill-agent success 42% at 1.0 -> 86%

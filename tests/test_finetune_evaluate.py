@@ -53,7 +53,8 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     again = finetune(cfg)                                 # same settings: reused, nothing new
     assert all(r["reused"] for r in again["components"]) and len(versions(cfg)) == len(vs)
 
-    assert client(cfg).get_run(out["components"][0]["run_id"]).data.params["ft.demo_share"] == "0.1"
+    skill_params = client(cfg).get_run(out["components"][0]["run_id"]).data.params
+    assert skill_params["ft.demo_share"] == "0.1" and skill_params["ft.optimizer"] == "radam"  # what the module used
     alone = finetune(pretrained("finetune.components=[skill_vae]", "finetune.evaluate=false",
                                 "finetune.skill_vae.demo_share=1.0"))   # the demo alone (paper C.2): a new version
     rec, = alone["components"]
@@ -110,6 +111,12 @@ def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflo
             evaluate(pretrained(bad, "demos=0"))
     with pytest.raises(UserError, match="is a GCBC, not a SkillVAE"):
         evaluate(pretrained("agents=[fist]", "evaluate.models.skills=models:/lit-switch-gcbc/1"))
+    before = len(versions(pretrained()))
+    with pytest.raises(UserError, match=r"finetune.skill_vae.demo_share=1.5 is outside \(0, 1\]"):
+        finetune(pretrained("finetune.skill_vae.demo_share=1.5"))
+    assert len(versions(pretrained())) == before                # nothing fine-tuned or registered
+    exp = client(pretrained()).get_experiment_by_name("lit-switch-finetune")
+    assert exp is None or not client(pretrained()).search_runs([exp.experiment_id])   # no run left behind
 
 
 def test_a_sequence_outside_the_paper_is_recorded_finetuned_and_evaluated(pretrained, fake_dataset):

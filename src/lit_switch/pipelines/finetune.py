@@ -146,7 +146,8 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     c = client(cfg)
     from mlflow.entities import Param
 
-    logged = to_container(sub[comp])
+    logged = to_container(sub[comp])  # the fit's section, with what the fine-tuning set on the module
+    logged.update({k: module.hparams[k] for k in ("lr", "optimizer") if sec.get(k) is not None})
     if comp in DEMO_ONLY:  # the setting as given (1.0: the demo alone), not the datamodule's 0 = no mixing
         logged["demo_share"] = float(sec.get("demo_share", 1.0))
     c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in logged.items()]
@@ -193,6 +194,8 @@ def finetune(cfg: DictConfig) -> dict:
     bad = [c for c in comps if c not in FINETUNABLE]
     if bad:
         raise UserError(f"unknown component(s) {bad} in finetune.components: use {', '.join(FINETUNABLE)}")
+    for comp in comps:  # a bad demo_share fails before data is read, demos recorded or the store touched
+        demo_only(cfg, comp)
     if cfg.finetune.evaluate:  # typos fail before data is read, demos recorded or the store touched
         check_agents(cfg.agents)
         check_settings(cfg)
