@@ -1,5 +1,5 @@
 """Does one-demo skill fine-tuning help the agents that act with the skills? A sweep of the
-skill VAE's fine-tuning (epochs over the demo's windows, learning rate) on the store of
+skill VAE's fine-tuning (epochs over the demo's windows, learning rate, demo share) on the store of
 ``make all`` (+ ``lit-switch finetune task=taskN`` for the other tasks), judged closed loop on
 the **development** stream.
 
@@ -51,7 +51,7 @@ def main() -> int:
     ap.add_argument("--epochs", default="0,50,500", help="comma list; 0 = the pretrained skills")
     ap.add_argument("--lr", default=None, help="finetune.skill_vae.lr for every fine-tuned setting (null: 1e-3)")
     ap.add_argument("--demo-share", default=None,
-                    help="finetune.skill_vae.demo_share for every fine-tuned setting (null: 1.0, the demo alone)")
+                    help="finetune.skill_vae.demo_share for every fine-tuned setting (null: the config's, 0.1; 1.0 = the demo alone)")
     ap.add_argument("--starts", default="reset", help="comma list of reset | demo | demo:<sigma>")
     ap.add_argument("--agents", default=AGENTS)
     ap.add_argument("--seeds", type=int, default=20)
@@ -59,12 +59,11 @@ def main() -> int:
     common = [f"agents={args.agents}", f"seeds={args.seeds}", "evaluate.stream=development", "demos=1",
               "evaluate.traces=false", *overrides]
     skill_ft = [str(BIN), "finetune", *common, "finetune.components=[skill_vae]", "finetune.evaluate=false"]
-    lr = [f"finetune.skill_vae.lr={args.lr}"] if args.lr else []
-    lr += [f"finetune.skill_vae.demo_share={args.demo_share}"] if args.demo_share else []
+    settings = [f"finetune.skill_vae.{k}={v}" for k, v in (("lr", args.lr), ("demo_share", args.demo_share)) if v]
     rows = []
     for e in [int(x) for x in args.epochs.split(",")]:
         if e > 0:
-            _run([*skill_ft, f"finetune.skill_vae.epochs={e}", *lr])
+            _run([*skill_ft, f"finetune.skill_vae.epochs={e}", *settings])
         for start in args.starts.split(","):
             skills = ["finetune_skills=false"] if e == 0 else []
             ev = _run([str(BIN), "evaluate", *common, *skills, *_start(start), "--json"], last_json=True)

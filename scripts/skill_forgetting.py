@@ -7,8 +7,7 @@ action error summed over dimensions, mean over the H steps):
   (how the skill agents act when the subgoal is right);
 - ``recon``: z = q_phi's mean of the window itself (the scan's error).
 The windows are a seeded sample of the task's first demo (the fine-tuning demo) and of the
-offline data, the same for every version. This
-is an offline measure: it says where a fine-tuning moved the skills, not what they do closed
+offline data, the same for every version. This is an offline measure: it says where a fine-tuning moved the skills, not what they do closed
 loop (scripts/skill_finetune_sweep.py).
 
     .venv/bin/python scripts/skill_forgetting.py task=task2 \\
@@ -40,8 +39,7 @@ def window_errors(vae, states: torch.Tensor, actions: torch.Tensor) -> dict[str,
     H, g = actions.shape[1], int(vae.hparams.goal_offset)
     with torch.no_grad():
         z = vae.infer_z(states[:, 0], states[:, g], sample=False)
-        s = vae.normalize(states[:, :H])
-        a_hat = vae.decoder(s, z[:, None].expand(-1, H, -1))
+        a_hat = vae.decode(states[:, :H], z[:, None].expand(-1, H, -1))
         act = ((a_hat - actions) ** 2).sum(-1).mean(-1)
         recon = vae.reconstruction_error(states, actions, sample=False)
     return {"act": float(act.mean()), "recon": float(recon.mean())}

@@ -118,7 +118,7 @@ def _fresh_store(monkeypatch, folder, template) -> None:
     mlflow.set_registry_uri(uri)
 
 
-@pytest.mark.slow  # 248 s, the default run's longest: 21.8 min on this 2-core machine with it (.ci/run runs it after make test)
+@pytest.mark.slow  # 248 s, the default run's longest (docs/benchmarks.md, the test suite); .ci/run runs it after make test
 def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_of_one(
         mlflow_store, mlflow_template, smoke_cfg, fake_dataset, tmp_path, capsys, monkeypatch):
     """Store A: two job processes, then a rerun in one (all reused) and report=true; store B: one

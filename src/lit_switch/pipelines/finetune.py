@@ -1,9 +1,9 @@
 """``lit-switch finetune``: adapt the pretrained components to the target demo(s), then evaluate.
 
 Paper Sec. 4.3 and App. C.2, per component (``finetune.<component>``):
-- skill VAE with q_psi: all parameters, ``epochs`` passes over the demo's skill windows, demo
-  windows only (Table 7: 500 epochs); ``demo_share`` < 1 mixes offline windows into each batch
-  (not the paper's: the same number of steps, the demo taking that share of each batch);
+- skill VAE with q_psi: all parameters, the steps of ``epochs`` passes over the demo's skill
+  windows (Table 7: 500 epochs), ``demo_share`` of each batch from the demo and the rest offline
+  windows (default 0.1, not the paper's; 1.0: the demo's windows only, paper C.2);
 - distance: ``epochs`` passes over the demo's anchor/positive pairs (Table 7: 50);
 - GCBC, BC (and the classifier if listed): ``max_steps`` steps with ``demo_share`` (2%) of each
   batch from the demo and the rest from the offline data.
@@ -48,7 +48,8 @@ from lit_switch.registry.store import (
     mark_failed,
 )
 
-DEMO_ONLY = ("skill_vae", "distance")  # trained on the demo alone (paper C.2); the rest mix in offline data
+DEMO_ONLY = ("skill_vae", "distance")  # epochs over the demo (paper C.2: the demo alone; the skill VAE mixes offline
+                                       # windows in below demo_share 1); the rest mix in offline data for max_steps
 FINETUNABLE = ("skill_vae", "distance", "gcbc", "bc", "classifier")
 
 
@@ -61,16 +62,21 @@ def demo_steps(comp: str, demos, batch_size: int, epochs: int, horizon: int, vie
     return int(epochs) * math.ceil(n / int(batch_size))
 
 
-def demo_only(cfg: DictConfig, comp: str) -> bool:
-    """Is ``comp`` fine-tuned on the demo alone? The distance always; the skill VAE unless its
-    ``finetune.skill_vae.demo_share`` is below 1 (offline windows mixed in)."""
-    if comp not in DEMO_ONLY:
-        return False
+def skill_demo_share(cfg: DictConfig, comp: str) -> float:
+    """The demo's share of each fine-tuning batch of a DEMO_ONLY component, as configured: the skill
+    VAE's ``finetune.skill_vae.demo_share`` (checked to lie in (0, 1]); 1.0 (the demo alone) for
+    the distance, which has no such setting."""
     share = float(cfg.finetune[comp].get("demo_share", 1.0))
     if not 0.0 < share <= 1.0:
         raise UserError(f"finetune.{comp}.demo_share={share} is outside (0, 1]: use 1.0 (the demo alone, paper C.2) "
                         "or e.g. 0.5 (half of each batch offline windows)")
-    return share == 1.0
+    return share
+
+
+def demo_only(cfg: DictConfig, comp: str) -> bool:
+    """Is ``comp`` fine-tuned on the demo alone? The distance always; the skill VAE unless its
+    ``finetune.skill_vae.demo_share`` is below 1 (offline windows mixed in)."""
+    return comp in DEMO_ONLY and skill_demo_share(cfg, comp) == 1.0
 
 
 def component_cfg(cfg: DictConfig, comp: str, demos) -> DictConfig:
@@ -79,7 +85,8 @@ def component_cfg(cfg: DictConfig, comp: str, demos) -> DictConfig:
     if comp in DEMO_ONLY:
         bs = int(sec.batch_size)
         steps = demo_steps(comp, demos, bs, int(sec.epochs), int(cfg.skill_vae.horizon), str(cfg.data.state_view))
-        share = 0.0 if demo_only(cfg, comp) else float(sec.demo_share)
+        share = skill_demo_share(cfg, comp)
+        share = 0.0 if share == 1.0 else share  # the datamodule's 0: its trajectories are the demo's, nothing mixed in
         over = {"max_steps": steps, "batch_size": bs, "demo_share": share, "val_fraction": 0.0, "val_batches": 0}
     else:
         steps = int(sec.max_steps)
@@ -106,7 +113,7 @@ def _key_settings(cfg: DictConfig, comp: str) -> dict:
     """``finetune.<comp>`` for the key; a skill ``demo_share`` of 1.0 (the demo alone, the only
     behaviour before the setting existed) is left out so that earlier versions stay reusable."""
     sec = to_container(cfg.finetune[comp])
-    if comp in DEMO_ONLY and float(sec.get("demo_share", 1.0)) == 1.0:
+    if demo_only(cfg, comp):
         sec.pop("demo_share", None)
     return sec
 
@@ -149,7 +156,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     logged = to_container(sub[comp])  # the fit's section, with what the fine-tuning set on the module
     logged.update({k: module.hparams[k] for k in ("lr", "optimizer") if sec.get(k) is not None})
     if comp in DEMO_ONLY:  # the setting as given (1.0: the demo alone), not the datamodule's 0 = no mixing
-        logged["demo_share"] = float(sec.get("demo_share", 1.0))
+        logged["demo_share"] = skill_demo_share(cfg, comp)
     c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in logged.items()]
                 + [Param("ft.source", source_uri), Param("ft.alias", alias), Param("ft.seed", str(cfg.seed))])
     c.log_text(run_id, OmegaConf.to_yaml(sub, resolve=True), "config.yaml")
@@ -194,9 +201,10 @@ def finetune(cfg: DictConfig) -> dict:
     bad = [c for c in comps if c not in FINETUNABLE]
     if bad:
         raise UserError(f"unknown component(s) {bad} in finetune.components: use {', '.join(FINETUNABLE)}")
-    for comp in comps:  # a bad demo_share fails before data is read, demos recorded or the store touched
-        demo_only(cfg, comp)
-    if cfg.finetune.evaluate:  # typos fail before data is read, demos recorded or the store touched
+    # typos and a bad demo_share fail before data is read, demos recorded or the store touched
+    for comp in set(comps) & set(DEMO_ONLY):
+        skill_demo_share(cfg, comp)
+    if cfg.finetune.evaluate:
         check_agents(cfg.agents)
         check_settings(cfg)
     name, tasks, offline, data_tags, demos = prepare(cfg)
