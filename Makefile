@@ -7,6 +7,7 @@ ARGS    ?=
 TASK    ?= task1
 AGENTS  ?= [replay,nn,bc,gcbc,fist,switch_cls,switch_vae,switch_oldvae]
 SEEDS   ?= 20
+TEST_WORKERS ?= auto
 export MLFLOW_DISABLE_TELEMETRY := true
 export MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR := false
 export PYTHONWARNINGS := ignore
@@ -61,8 +62,8 @@ paper: $(STAMP) ## the paper's Tables 1-5, Figures 4-5 and our extra studies -> 
 walkthrough: $(STAMP) ## a newcomer's walk: every README command as printed on a fresh clone, timed (ARGS="--skip 'make all'")
 	$(BIN)/python scripts/walkthrough.py $(ARGS)
 
-test: $(STAMP) ## the default test run (slow tests excluded)
-	$(BIN)/pytest -q
+test: $(STAMP) ## the default test run (slow tests excluded), in one pytest process per core (TEST_WORKERS=0: in this process)
+	$(BIN)/pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 test-slow: $(STAMP) ## only the slow tests (DDP, long rollouts)
 	$(BIN)/pytest -q -m slow
