@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from lit_switch.errors import UserError
-from lit_switch.pipelines.finetune import _key_settings, component_cfg, demo_only
+from lit_switch.pipelines.finetune import _key_settings, component_cfg, demo_only, finetune_key
 
 
 def test_the_default_mixes_and_the_demo_alone_keeps_the_earlier_key(smoke_cfg):
@@ -17,6 +17,17 @@ def test_the_default_mixes_and_the_demo_alone_keeps_the_earlier_key(smoke_cfg):
     alone = smoke_cfg("finetune.skill_vae.demo_share=1.0")
     assert demo_only(alone, "skill_vae")
     assert "demo_share" not in _key_settings(alone, "skill_vae")        # versions from before stay reusable
+
+
+def test_the_progress_bar_does_not_change_the_key_and_a_fit_setting_does(smoke_cfg):
+    def key(*overrides):
+        return finetune_key(smoke_cfg(*overrides), "gcbc", "models:/lit-switch-gcbc/1", "demo", "data")
+
+    # the CLI draws the bar, paper jobs do not: the same fit, so one version serves both
+    assert key("trainer.progress_bar=true") == key("trainer.progress_bar=false")
+    assert key("trainer.steps_per_call=1") == key()
+    assert key("trainer.precision=bf16-mixed") != key()
+    assert key("finetune.gcbc.max_steps=7") != key()
 
 
 def test_a_mixed_batch_takes_the_same_steps_with_the_demo_share_of_it(smoke_cfg, fake_dataset):

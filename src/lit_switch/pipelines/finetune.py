@@ -100,8 +100,11 @@ def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data
     """What makes two fine-tunings the same: source, demo, offline data, every setting of the fit, seed."""
     sub = component_cfg(cfg, comp, None) if comp not in DEMO_ONLY else cfg
     # steps_per_call changes how Lightning groups the steps, not the fit (tests/test_chunked_training.py),
-    # so it is left out: versions fine-tuned before it existed stay reusable
+    # so it is left out: versions fine-tuned before it existed stay reusable. The progress bar only
+    # draws the terminal: keyed as off, the value paper jobs run with, so that `make paper` reuses a
+    # fine-tuning `lit-switch finetune` (`make all`) registered with the bar on, and keeps its own
     trainer = {k: v for k, v in to_container(cfg.trainer).items() if k != "steps_per_call"}
+    trainer["progress_bar"] = False
     blob = {"component": comp, "source": source_uri, "demo": demo_fp, "data": data_fp,
             "finetune": _key_settings(cfg, comp), "section": to_container(sub[comp]),
             "view": str(cfg.data.state_view), "trainer": trainer, "seed": int(cfg.seed),
