@@ -1,7 +1,9 @@
 # lit-switch paper (make paper): the paper's Tables 1-5 and Figures 4-5 from our own runs, plus
 # the questions it left open, written to ${paper.out}/results.md (docs/results.md). Every job
 # is a fine-tuning or an evaluation logged to MLflow and tagged paper.key: a rerun reuses what
-# is registered and evaluated, so an interrupted `make paper` continues where it stopped.
+# is registered and evaluated, so an interrupted `make paper` continues where it stopped
+# (paper.key: the job, the data, the pretrained versions and every setting that changes its result,
+# so a changed default runs the job again instead of reusing a stale one; paper/runner.py).
 # `workers` (configs/base.yaml; 0 = all cores) runs that many jobs side by side, each on its
 # share of the cores; the results are the same with any number (tests/test_paper.py; the episodes' blocks
 # do not depend on the env-process count, evaluation/envs.py; docs/benchmarks.md, paper_workers).

@@ -44,3 +44,40 @@ def test_a_mixed_batch_takes_the_same_steps_with_the_demo_share_of_it(smoke_cfg,
 def test_a_share_outside_0_1_is_a_one_line_error(smoke_cfg, share):
     with pytest.raises(UserError, match=r"demo_share=.* is outside \(0, 1\]: use 1.0"):
         demo_only(smoke_cfg(f"finetune.skill_vae.demo_share={share}"), "skill_vae")
+
+
+def _traj(still: int, T: int = 12, step: float = 0.05):
+    """Arm joints still for ``still`` steps (0.001 rad jitter, under PAUSE_TOL), then moving ``step`` rad a step."""
+    import numpy as np
+
+    from lit_switch.data.trajectory import Trajectory
+
+    obs = np.zeros((T + 1, 59), dtype=np.float32)
+    for t in range(1, T + 1):
+        obs[t, :7] = obs[t - 1, :7] + (0.001 * (-1) ** t if t <= still else step)
+    return Trajectory(observations=obs, actions=np.arange(T * 9, dtype=np.float32).reshape(T, 9) / (T * 9),
+                      rewards=np.zeros(T, np.float32), completions=np.zeros((T, 7), bool), object_state=None,
+                      tasks=("microwave", "kettle", "light switch", "slide cabinet"))
+
+
+def test_the_start_pause_is_the_leading_still_steps_and_is_left_out_of_the_fit_when_asked(smoke_cfg):
+    from lit_switch.data.targets import demo_fingerprint
+    from lit_switch.data.trajectory import start_pause, without_start_pause
+    from lit_switch.pipelines.finetune import fit_demos
+
+    assert start_pause(_traj(4)) == 4 and start_pause(_traj(0)) == 0
+    assert start_pause(_traj(12)) == 0                                   # never moves: nothing to cut
+    d = _traj(4)
+    cut = without_start_pause(d)
+    assert len(cut) == len(d) - 4 and cut.meta["start_pause"] == 4
+    assert (cut.observations == d.observations[4:]).all() and (cut.actions == d.actions[4:]).all()
+    assert without_start_pause(_traj(0)) is not None and len(without_start_pause(_traj(0))) == 12
+
+    off, on = smoke_cfg(), smoke_cfg("finetune.gcbc.skip_start_pause=true")
+    assert fit_demos(off, "gcbc", [d])[0] is d                           # the default fits the demo as recorded
+    assert len(fit_demos(on, "gcbc", [d])[0]) == len(d) - 4
+    assert fit_demos(on, "bc", [d])[0] is d                              # per component
+    # the key changes through the fitted demos' fingerprint, not the setting: no pause, same key
+    assert demo_fingerprint(fit_demos(on, "gcbc", [d])) != demo_fingerprint([d])
+    assert demo_fingerprint(fit_demos(on, "gcbc", [_traj(0)])) == demo_fingerprint([_traj(0)])
+    assert "skip_start_pause" not in _key_settings(on, "gcbc")

@@ -140,3 +140,19 @@ def test_the_smoke_plan_fits_the_smoke_data_and_the_default_plan_does_not():
         check_demos(plan(load_config()), held, "data/smoke")
     manifest = {"splits": {"play": {"episodes": 12}, "targets-task1": {"episodes": 2}}}
     assert held_demos(manifest) == {"task1": 2} and held_demos(None) == {}
+
+
+def test_a_job_key_follows_the_settings_that_change_its_result_and_not_how_it_runs():
+    from lit_switch.paper.runner import job_key
+
+    job = J.Job("main", "finetune", ("task=task1", "demos=1", "seed=0"))
+    base = ["preset=smoke"]
+    k = job_key(base, job, "w")
+    # a changed default (here given on the command line) is another result: not reused
+    assert job_key([*base, "finetune.skill_vae.demo_share=1.0"], job, "w") != k
+    assert job_key([*base, "evaluate.max_steps=100"], job, "w") != k
+    # how it runs and where the report goes are not
+    for run_only in ("workers=2", "evaluate.workers=1", "trainer.progress_bar=true", "paper.out=/tmp/x",
+                     "paper.poll_s=5"):
+        assert job_key([*base, run_only], job, "w") == k, run_only
+    assert job_key(base, job, "other world") != k

@@ -17,6 +17,7 @@ from lit_switch.kitchen.env import OBJECT_QPOS, OBS_DIM, ROBOT_QPOS
 from lit_switch.kitchen.tasks import SUBTASKS
 
 STATE_VIEWS = ("positions", "full")
+PAUSE_TOL = 0.02  # rad per step: an arm with every joint moving less than this stands still
 
 
 @dataclass
@@ -76,3 +77,18 @@ def state_view(observations: np.ndarray, view: str = "positions", *, has_velocit
             raise UserError("state_view=full needs velocities, which this data has none of (D4RL): use data.state_view=positions")
         return observations
     raise UserError(f"unknown state view {view!r}: use one of {', '.join(STATE_VIEWS)}")
+
+
+def start_pause(traj: Trajectory, tol: float = PAUSE_TOL) -> int:
+    """Leading steps in which the arm stands still (every arm joint moves less than ``tol`` rad to
+    the next state): the expert's reaction-time pause at the reset (``START_PAUSE``), or a
+    human's. 0 where the arm moves at once, or never."""
+    q = traj.observations[:, ROBOT_QPOS][:, :7]
+    moving = np.flatnonzero(np.abs(np.diff(q, axis=0)).max(axis=1) >= tol)
+    return int(moving[0]) if moving.size else 0
+
+
+def without_start_pause(traj: Trajectory, tol: float = PAUSE_TOL) -> Trajectory:
+    """``traj`` from the first step its arm moves (``meta['start_pause']``: the steps left out)."""
+    k = start_pause(traj, tol)
+    return traj.slice(k, len(traj), start_pause=k) if k else traj

@@ -41,8 +41,9 @@ class Job:
     def name(self) -> str:
         return f"{self.group}/" + "/".join(f"{k}={v}" for k, v in self.labels.items())
 
-    def key(self, world: str) -> str:
-        blob = {"kind": self.kind, "overrides": sorted(self.overrides), "world": world}
+    def key(self, world: str, settings: str = "") -> str:
+        """``settings``: the digest of the job's resolved config (``runner.settings_digest``)."""
+        blob = {"kind": self.kind, "overrides": sorted(self.overrides), "world": world, "settings": settings}
         return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -1,8 +1,9 @@
 """Run a paper job, or reuse the finished MLflow run that already holds its result.
 
 The "world" a job runs in is the dataset's fingerprint plus the pretrained version of every
-component: re-generating the data or re-pretraining changes every key, so nothing stale is
-reused. A finished job's run is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``);
+component, and its settings are its whole resolved config but what only says how it runs
+(``NOT_SETTINGS``): re-generating the data, re-pretraining or a changed default (a fine-tuning
+recipe, an episode budget) changes the key, so nothing stale is reused. A finished job's run is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``);
 a rerun finds it with one search and reads its ``evaluation/results.json`` and
 ``evaluation/episodes.json`` back. An interrupted job leaves no tag (its run is FAILED), so the
 rerun runs it again, reusing the versions it had already fine-tuned (``finetune_key``).
@@ -25,7 +26,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from lit_switch.config import load_config
+from lit_switch.config import load_config, to_container
 from lit_switch.paper.jobs import Job
 
 QUIET = ("trainer.progress_bar=false",)
@@ -63,6 +64,27 @@ def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
     blob = {"data": dataset_fingerprint(data_dir), "alias": alias,
             "versions": {c: aliases(cfg, c).get(alias) for c in cfg.components}}
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# config entries that say how a job runs or where its report goes, not what it computes
+NOT_SETTINGS = ("paper", "shard", "report", "workers", "paths", "trainer.progress_bar", "evaluate.workers")
+
+
+def settings_digest(cfg: DictConfig) -> str:
+    """16 hex digits over the resolved config less ``NOT_SETTINGS``."""
+    blob = to_container(cfg)
+    for path in NOT_SETTINGS:
+        *up, last = path.split(".")
+        node = blob
+        for k in up:
+            node = node.get(k, {})
+        node.pop(last, None)
+    return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def job_key(base: list[str], job: Job, world: str) -> str:
+    """``paper.key`` of ``job``: its kind, overrides, world and settings (without the run-only extras)."""
+    return job.key(world, settings_digest(job_config(base, job)))
 
 
 def job_config(base: list[str], job: Job, extra: tuple[str, ...] = ()) -> DictConfig:
@@ -112,8 +134,8 @@ def _pretrain_record(cfg: DictConfig, job: Job, fits: list[dict], reused: bool) 
     return Record(job, fits[0]["run_id"], None, None, round(fit, 1), reused)
 
 
-def _stored(cfg: DictConfig, job: Job, world: str) -> Record | None:
-    run = find_run(cfg, job.key(world))
+def _stored(cfg: DictConfig, key: str, job: Job) -> Record | None:
+    run = find_run(cfg, key)
     if run is None:
         return None
     res, eps = read_evaluation(cfg, run.info.run_id, job.kind)
@@ -126,7 +148,7 @@ def find_record(base: list[str], job: Job, world: str, stages: Stages) -> Record
     if job.kind == "pretrain":
         fits = stages.registered(cfg)
         return None if fits is None else _pretrain_record(cfg, job, fits, True)
-    return _stored(cfg, job, world)
+    return _stored(cfg, job_key(base, job, world), job)
 
 
 def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[str, ...] = ()) -> Record:
@@ -137,8 +159,8 @@ def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[
     if job.kind == "pretrain":
         out = stages.pretrain(cfg)  # resume=true: a registered component is skipped
         return _pretrain_record(cfg, job, out, all(r["skipped"] for r in out))
-    key = job.key(world)
-    rec = _stored(cfg, job, world)
+    key = job_key(base, job, world)
+    rec = _stored(cfg, key, job)
     if rec is not None:
         print(f"paper: {job.name}: reused run {rec.run_id}", file=sys.stderr)
         return rec

@@ -32,6 +32,7 @@ from lit_switch.config import to_container
 from lit_switch.data import samplers as S
 from lit_switch.data.datamodule import FlatBuffer
 from lit_switch.data.targets import demo_fingerprint, target_demos
+from lit_switch.data.trajectory import without_start_pause
 from lit_switch.errors import UserError
 from lit_switch.evaluation.assemble import aliases, check_view, source_alias
 from lit_switch.evaluation.charts import log_curves
@@ -112,10 +113,21 @@ def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:12]
 
 
+def fit_demos(cfg: DictConfig, comp: str, demos: list) -> list:
+    """The demos ``comp`` is fitted on: without their leading stand-still steps where
+    ``finetune.<comp>.skip_start_pause`` (a single-step policy cannot tell the pause's "wait" from
+    the "go" that follows in the same state); the agents' reference demo keeps them."""
+    if not cfg.finetune[comp].get("skip_start_pause", False):
+        return demos
+    return [without_start_pause(d) for d in demos]
+
+
 def _key_settings(cfg: DictConfig, comp: str) -> dict:
     """``finetune.<comp>`` for the key; a skill ``demo_share`` of 1.0 (the demo alone, the only
-    behaviour before the setting existed) is left out so that earlier versions stay reusable."""
+    behaviour before the setting existed) is left out so that earlier versions stay reusable,
+    and so is ``skip_start_pause``: the key's demo fingerprint is that of the demos fitted."""
     sec = to_container(cfg.finetune[comp])
+    sec.pop("skip_start_pause", None)
     if demo_only(cfg, comp):
         sec.pop("demo_share", None)
     return sec
@@ -234,18 +246,19 @@ def finetune(cfg: DictConfig) -> dict:
             if src not in have:
                 raise UserError(f"{registered_name(cfg, comp)} has no version @{src} to fine-tune: run `lit-switch pretrain` first")
             uri = f"models:/{registered_name(cfg, comp)}/{have[src]}"
-            key = finetune_key(cfg, comp, uri, fp, data_tags["dataset_fingerprint"])
+            fit = fit_demos(cfg, comp, used)
+            key = finetune_key(cfg, comp, uri, demo_fingerprint(fit), data_tags["dataset_fingerprint"])
             ver = _reusable(cfg, comp, alias, key)
             if ver is not None:
                 print(f"{comp}: {registered_name(cfg, comp)} version {ver} @{alias} already fine-tuned with these "
                       "settings; reused", file=sys.stderr)
                 records.append({"component": comp, "version": ver, "reused": True, "finetuned_from": uri})
             else:
-                todo.append((comp, uri, key))
-        for i, (comp, uri, key) in enumerate(todo):
+                todo.append((comp, uri, key, fit))
+        for i, (comp, uri, key, fit) in enumerate(todo):
             last = i == len(todo) - 1
             cbs = [evaluation] if (last and evaluation is not None) else []
-            records.append(finetune_one(cfg, comp, offline=offline, demos=used, alias=alias, source_uri=uri,
+            records.append(finetune_one(cfg, comp, offline=offline, demos=fit, alias=alias, source_uri=uri,
                                         tags={**tags, "finetune_key": key}, parent=parent, callbacks=cbs))
         if evaluation is not None and not todo:
             evaluation.run()  # nothing to fit (demos=0 or all reused): evaluate alone
