@@ -27,7 +27,8 @@ finetune:
                          # task1 over 3 fine-tuning seeds, the seed decides (docs/closed-loop.md)
     demo_share: 0.02     # share of each batch from the demo(s), the rest offline (paper C.2: 2%)
     skip_start_pause: false  # true: fit the demo from the first step its arm moves (data/trajectory.py, start_pause),
-                         # without the leading steps where it stands still at the reset
+                         # without the leading steps where it stands still at the reset; measured no better on the
+                         # unseen orders (docs/imitation.md, "What stops GCBC on the unseen orders")
   bc:
     max_steps: 5000      # as GCBC
     demo_share: 0.02     # as GCBC
