@@ -3,10 +3,11 @@
 The "world" a job runs in is the dataset's fingerprint plus the pretrained version of every
 component, and its settings are its whole resolved config but what only says how it runs
 (``NOT_SETTINGS``): re-generating the data, re-pretraining or a changed default (a fine-tuning
-recipe, an episode budget) changes the key, so nothing stale is reused. A finished job's run is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``);
-a rerun finds it with one search and reads its ``evaluation/results.json`` and
-``evaluation/episodes.json`` back. An interrupted job leaves no tag (its run is FAILED), so the
-rerun runs it again, reusing the versions it had already fine-tuned (``finetune_key``).
+recipe, an episode budget) changes the key, so nothing stale is reused. A finished job's run
+is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``); a rerun finds it with one
+search and reads its ``evaluation/results.json`` and ``evaluation/episodes.json`` back. An
+interrupted job leaves no tag (its run is FAILED), so the rerun runs it again, reusing the
+versions it had already fine-tuned (``finetune_key``).
 
 The pipeline functions a job calls come in as ``Stages`` (from ``pipelines.paper``): this
 package sits below the pipelines and imports none of them. ``find_record`` reads a job's result
