@@ -71,7 +71,7 @@ def test_the_start_pause_is_the_leading_still_steps_and_is_left_out_of_the_fit_w
     cut = without_start_pause(d)
     assert len(cut) == len(d) - 4 and cut.meta["start_pause"] == 4
     assert (cut.observations == d.observations[4:]).all() and (cut.actions == d.actions[4:]).all()
-    assert without_start_pause(_traj(0)) is not None and len(without_start_pause(_traj(0))) == 12
+    assert len(without_start_pause(_traj(0))) == 12                      # moves at once: nothing cut
 
     off, on = smoke_cfg(), smoke_cfg("finetune.gcbc.skip_start_pause=true")
     assert fit_demos(off, "gcbc", [d])[0] is d                           # the default fits the demo as recorded

@@ -67,8 +67,9 @@ def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
 
 
-# config entries that say how a job runs or where its report goes, not what it computes
-NOT_SETTINGS = ("paper", "shard", "report", "workers", "paths", "trainer.progress_bar", "evaluate.workers")
+# config entries that say how a job runs or where its report goes, not what it computes (the
+# progress bar needs none: job_config always turns it off)
+NOT_SETTINGS = ("paper", "shard", "report", "workers", "paths", "evaluate.workers")
 
 
 def settings_digest(cfg: DictConfig) -> str:

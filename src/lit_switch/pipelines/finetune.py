@@ -190,19 +190,33 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
             "run_id": run_id, "finetuned_from": source_uri, "reused": False}
 
 
-def prepare(cfg: DictConfig):
-    """(task name, subtasks, offline trajectories, data tags, target demos (>= 1)) for a config."""
-    from lit_switch.pipelines.generate import output_dir
-    from lit_switch.pipelines.pretrain import load_dataset
-
-    name, tasks = resolve_task(cfg.task)
+def _demo_count(cfg: DictConfig) -> int:
     n = int(cfg.demos)
     if n < 0:
         raise UserError(f"demos={n}: give 0 (no fine-tuning) or more")
+    return n
+
+
+def target_demos_of(cfg: DictConfig):
+    """(task name, subtasks, target demos (>= 1)) for a config, without reading the offline data."""
+    from lit_switch.pipelines.generate import output_dir
+
+    name, tasks = resolve_task(cfg.task)
+    demos = target_demos(output_dir(cfg), name, tasks, max(1, _demo_count(cfg)), demo_path=cfg.demo,
+                         seed=int(cfg.seed), arm_std=float(cfg.kitchen.reset.arm_std),
+                         max_steps=int(cfg.data.play.max_steps))
+    return name, tasks, demos
+
+
+def prepare(cfg: DictConfig):
+    """(task name, subtasks, offline trajectories, data tags, target demos (>= 1)) for a config."""
+    from lit_switch.pipelines.pretrain import load_dataset
+
+    name, _ = resolve_task(cfg.task)
+    _demo_count(cfg)  # bad input fails before the offline data is read
     data_cfg = OmegaConf.merge(cfg, {"task": name}) if str(cfg.dataset) == "ideal" else cfg
     offline, data_tags = load_dataset(data_cfg)
-    demos = target_demos(output_dir(cfg), name, tasks, max(1, n), demo_path=cfg.demo, seed=int(cfg.seed),
-                         arm_std=float(cfg.kitchen.reset.arm_std), max_steps=int(cfg.data.play.max_steps))
+    name, tasks, demos = target_demos_of(cfg)
     return name, tasks, offline, data_tags, demos
 
 
@@ -247,7 +261,8 @@ def finetune(cfg: DictConfig) -> dict:
                 raise UserError(f"{registered_name(cfg, comp)} has no version @{src} to fine-tune: run `lit-switch pretrain` first")
             uri = f"models:/{registered_name(cfg, comp)}/{have[src]}"
             fit = fit_demos(cfg, comp, used)
-            key = finetune_key(cfg, comp, uri, demo_fingerprint(fit), data_tags["dataset_fingerprint"])
+            key = finetune_key(cfg, comp, uri, fp if fit is used else demo_fingerprint(fit),
+                               data_tags["dataset_fingerprint"])
             ver = _reusable(cfg, comp, alias, key)
             if ver is not None:
                 print(f"{comp}: {registered_name(cfg, comp)} version {ver} @{alias} already fine-tuned with these "
