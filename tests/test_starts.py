@@ -29,9 +29,10 @@ def test_a_target_demo_keeps_its_states_and_phases_a_play_demo_only_its_phases(d
     assert record_to_trajectory(rec, "play").sim_state is None
     ph = tr.meta["phases"]
     assert set(ph) == set(TASKS)
-    for t in TASKS:  # plan <= approach <= contact < reward < end
+    for t in TASKS:  # plan <= approach, contact < reward < end (a push plan closes before its approach)
         p = ph[t]
-        assert p["plan"] <= p["approach"] <= p["contact"] < rec.reward_steps[t] < p["end"], (t, p)
+        assert p["plan"] <= min(p["approach"], p["contact"]), (t, p)
+        assert max(p["approach"], p["contact"]) < rec.reward_steps[t] < p["end"], (t, p)
 
 
 def test_restoring_a_state_steps_like_the_recording(demo):

@@ -54,6 +54,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="std of the expert's arm action noise; default data.play.noise of configs/data.yaml")
     ev.add_argument("--grasp", choices=("visible", "timer"), default=None,
                     help="when the gripper closes (kitchen/expert/style.py); default data.expert.grasp")
+    ev.add_argument("--push", choices=("approach", "transit"), default=None,
+                    help="where the push plans close the fingers (kitchen/expert/style.py); default data.expert.push")
     ev.add_argument("--json", action="store_true")
 
     pre = sub.add_parser("pretrain", help="train and register the components: key=value overrides")
@@ -125,8 +127,9 @@ def _run(args) -> int:
         arm_std = float(cfg.kitchen.reset.arm_std) if args.arm_std is None else args.arm_std
         noise = float(cfg.data.play.noise) if args.noise is None else args.noise
         grasp = str(cfg.data.expert.grasp) if args.grasp is None else args.grasp
+        push = str(cfg.data.expert.push) if args.push is None else args.push
         expert_eval(episodes=args.episodes, chains=args.chains, workers=args.workers,
-                    seed=args.seed, as_json=args.json, arm_std=arm_std, noise=noise, grasp=grasp)
+                    seed=args.seed, as_json=args.json, arm_std=arm_std, noise=noise, grasp=grasp, push=push)
         return 0
     if args.cmd == "pretrain":
         from lit_switch.config import load_config

@@ -83,7 +83,8 @@ def _fmt(x, spec: str) -> str:
 def _table(summary: dict, episodes: int, wall: float) -> str:
     style = summary.get("style") or {}
     lines = [f"expert eval: {episodes} episodes per entry, reset arm_std {summary['arm_std']} rad, action noise "
-             f"{style.get('noise', 0.05)}, grasp {style.get('grasp', 'visible')}, {wall:.1f} s wall", "",
+             f"{style.get('noise', 0.05)}, grasp {style.get('grasp', 'visible')}, push {style.get('push', 'approach')}, "
+             f"{wall:.1f} s wall", "",
              f"{'subtask':<16}{'success':>9}{'steps to reward':>17}"]
     for task, s in summary["subtasks"].items():
         lines.append(f"{task:<16}{s['success_rate']:>9.2f}"
@@ -98,15 +99,16 @@ def _table(summary: dict, episodes: int, wall: float) -> str:
 
 
 def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
-                as_json: bool, arm_std: float | None = None, noise: float = 0.05, grasp: str = "visible") -> dict:
+                as_json: bool, arm_std: float | None = None, noise: float = 0.05, grasp: str = "visible",
+                push: str = "approach") -> dict:
     """Evaluate the expert; print a table (and the JSON summary last); return the summary.
 
     ``arm_std``: the reset perturbation (rad); None = ``kitchen.reset.DEFAULT_ARM_STD``.
-    ``noise``, ``grasp``: the expert's action noise and grasp style (``kitchen.expert.style``).
+    ``noise``, ``grasp``, ``push``: the expert's action noise, grasp and push style (``kitchen.expert.style``).
     """
     from lit_switch.kitchen.expert.style import Style
 
-    style = Style(noise=float(noise), grasp=str(grasp)).to_dict()
+    style = Style(noise=float(noise), grasp=str(grasp), push=str(push)).to_dict()
     if arm_std is None:
         from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 

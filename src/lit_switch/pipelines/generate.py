@@ -30,7 +30,8 @@ def style_of(cfg: DictConfig, stream: str) -> dict:
     from lit_switch.kitchen.expert.style import Style
 
     d = cfg.data
-    return Style(noise=float(d[stream].noise), labels=str(d[stream].labels), grasp=str(d.expert.grasp)).to_dict()
+    return Style(noise=float(d[stream].noise), labels=str(d[stream].labels), grasp=str(d.expert.grasp),
+                 push=str(d.expert.get("push", "approach"))).to_dict()
 
 
 def generate(cfg: DictConfig, recorder=None) -> Path:

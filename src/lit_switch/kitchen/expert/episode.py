@@ -156,7 +156,7 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
             rec.hold(int(rng.integers(START_PAUSE[0], START_PAUSE[1] + 1)))
             prev = None
             for task in tasks:
-                plan = build_plan(task, rec.ctrl, rng, style.grasp)
+                plan = build_plan(task, rec.ctrl, rng, style.grasp, style.push)
                 kind = transit(rec, prev, plan)
                 log.append((task, kind, rec.t))
                 log.append((task, run_plan(plan, rec), rec.t))
@@ -165,7 +165,7 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
                     # fresh jitter, no transit (the plan's retreat left the arm in front).
                     if rec.done(task):
                         break
-                    plan = build_plan(task, rec.ctrl, rng, style.grasp)
+                    plan = build_plan(task, rec.ctrl, rng, style.grasp, style.push)
                     log.append((task, "retry", rec.t))
                     log.append((task, run_plan(plan, rec), rec.t))
                 prev = task
@@ -202,12 +202,13 @@ def phases_of(log: list, grip: np.ndarray | None = None) -> dict[str, dict[str, 
 
     ``plan``: first step after the transit; ``approach``: first step of the final approach to
     the object (after the pre-point); ``contact``: the first step of the grip or push/sweep/door/
-    roll segment that touches the object, or earlier, the first step from the approach on whose
+    roll segment that touches the object, or earlier, the first step from the plan's start on whose
     gripper command (``grip``, the executed actions' dim 7) closes a gripper that was open
-    (grasp="visible" closes during the approach); ``end``: the step after the plan (release
-    and retreat included). Where a plan was retried, the retry's approach and contact count.
+    (grasp="visible" closes during the approach, push="approach" on the way into the
+    pre-point); ``end``: the step after the plan (release and retreat included). Where a plan was retried, the retry's approach and contact count.
     """
     out: dict[str, dict[str, int]] = {}
+    start: dict[str, int] = {}  # where the close is searched from: the (last) attempt's first step
     for task, entry, t_end in log:
         if entry == "retry" and task in out:
             out[task].pop("approach", None)
@@ -215,6 +216,7 @@ def phases_of(log: list, grip: np.ndarray | None = None) -> dict[str, dict[str, 
         if not isinstance(entry, list):
             continue
         ph = out.setdefault(task, {"plan": entry[0][2] if entry else t_end})
+        start[task] = entry[0][2] if entry else t_end
         for role, _status, t0, _t1 in entry:
             if role == "approach" and "approach" not in ph:
                 ph["approach"] = t0
@@ -222,10 +224,12 @@ def phases_of(log: list, grip: np.ndarray | None = None) -> dict[str, dict[str, 
                 ph["contact"] = t0
         ph["end"] = t_end
     if grip is not None:
-        for ph in out.values():
-            a = ph.get("approach")
-            if a is None or a >= len(grip) or grip[a] < 0:
-                continue  # no approach, or one made with a closed gripper (switch, slide)
+        for task, ph in out.items():
+            # from the attempt's start: the push plans close on the way into the pre-point
+            # (push="approach"), the grasps on the approach (grasp="visible")
+            a = start[task]
+            if "approach" not in ph or a >= len(grip) or grip[a] < 0:
+                continue  # no approach, or a plan made with a closed gripper (switch, slide with push="transit")
             closes = np.flatnonzero(grip[a:ph["end"]] < 0)
             if closes.size and a + int(closes[0]) < ph.get("contact", ph["end"]):
                 ph["contact"] = a + int(closes[0])

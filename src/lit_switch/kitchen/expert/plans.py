@@ -23,6 +23,7 @@ EXTRA_RANGE: dict[str, tuple[int, int]] = {
 }
 SPEED_RANGE = (0.8, 1.2)
 CLOSE_WITHIN = 0.012  # grasp="visible": the gripper closes once the hand is this close to the grasp point
+PUSH_CLOSE_WITHIN = 0.06  # push="approach": the fingers close once the hand is this close to the pre-point
 KETTLE_GOAL = np.array([-0.23, 0.75, 1.62])  # kettle body goal (kitchen_env.py)
 R_MICROWAVE = rot_z(0.3) @ R_FWD  # approach along the microwave door normal
 R_KETTLE = rot_y(-np.pi / 2) @ R_FWD  # fingers vertical; +pi/2 runs joint 7 past its limit
@@ -37,9 +38,10 @@ def _u(rng: np.random.Generator, a: float, n: int = 3) -> np.ndarray:
 
 
 def _pre(target: np.ndarray, rot: np.ndarray, grip: float, sp: float, tol: float = 0.02,
-         jitter: float = 0.01) -> Move:
+         jitter: float = 0.01, close_within: float | None = None) -> Move:
     """A pre-point: fast, and re-orientation must finish before the approach (rtol 0.2)."""
-    return Move(target, rot, grip, tol, 0.05 * sp, 0.2, rtol=0.2, role="pre", jitter=jitter)
+    return Move(target, rot, grip, tol, 0.05 * sp, 0.2, rtol=0.2, role="pre", jitter=jitter,
+                close_within=close_within)
 
 
 def _retreat_y(grip: float, tol: float = 0.05) -> Move:
@@ -73,30 +75,49 @@ def _extra(task: str, rng: np.random.Generator) -> int:
     return int(rng.integers(lo, hi + 1))
 
 
-def light_switch(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+def _push_grips(push: str) -> tuple[float, float | None, float]:
+    """(transit, pre-point move's close distance, retreat) finger commands of a push plan.
+
+    The push and sweep are made with closed fingers. ``push="approach"``: open through the
+    transit, closed on the way into the pre-point once the hand is within ``PUSH_CLOSE_WITHIN``
+    of it (so they are shut before the approach: open fingers straddle the light switch and
+    stall on it), opened again on the retreat. Both switches are a function of the state (hand
+    near the object, fingers) and lie inside the subtask's crop (the close is its contact
+    onset, ``episode.phases_of``). ``"transit"``: the expert before the unseen-orders work,
+    which closes at the start of the transit (outside every crop) and keeps them closed into the
+    next transit; a policy cloned from the crops never learns that close.
+    """
+    if push == "approach":
+        return OPEN, PUSH_CLOSE_WITHIN, OPEN
+    return CLOSED, None, CLOSED
+
+
+def light_switch(sim, rng: np.random.Generator, sp: float, grasp: str, push: str = "approach") -> Plan:
     s = _site(sim, "light_site")
     dz = rng.uniform(-0.01, 0.01)
     pre = s + np.array([0.06, -0.12, 0.0]) + _u(rng, 0.01)
+    g_pre, close, g_out = _push_grips(push)
     segs = [
-        _pre(pre, R_FWD, CLOSED, sp),
+        _pre(pre, R_FWD, g_pre, sp, close_within=close),
         Move(s + [0.045, -0.01, dz], R_FWD, CLOSED, 0.012, 0.035 * sp, role="approach"),
         Move(s + [-0.10, -0.01, dz], R_FWD, CLOSED, 0.01, 0.03 * sp, work=True, role="sweep"),
-        Move(s + [-0.06, -0.12, dz], R_FWD, CLOSED, 0.03, 0.05, role="retreat"),
+        Move(s + [-0.06, -0.12, dz], R_FWD, g_out, 0.03, 0.05, role="retreat"),
     ]
-    return Plan("light switch", segs, _extra("light switch", rng), pre, R_FWD, CLOSED)
+    return Plan("light switch", segs, _extra("light switch", rng), pre, R_FWD, g_pre)
 
 
-def slide_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+def slide_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str, push: str = "approach") -> Plan:
     s = _site(sim, "slide_site")
     dz = rng.uniform(-0.08, -0.02)
     pre = s + np.array([-0.05, -0.12, dz]) + _u(rng, 0.01)
+    g_pre, close, g_out = _push_grips(push)
     segs = [
-        _pre(pre, R_FWD, CLOSED, sp),
+        _pre(pre, R_FWD, g_pre, sp, close_within=close),
         Move(s + [-0.045, 0.0, dz], R_FWD, CLOSED, 0.012, 0.035 * sp, role="approach"),
         Move(s + [0.22, 0.0, dz], R_FWD, CLOSED, 0.01, 0.03 * sp, work=True, role="push"),
-        _retreat_y(CLOSED),
+        _retreat_y(g_out),
     ]
-    return Plan("slide cabinet", segs, _extra("slide cabinet", rng), pre, R_FWD, CLOSED)
+    return Plan("slide cabinet", segs, _extra("slide cabinet", rng), pre, R_FWD, g_pre)
 
 
 def _door(sim, joint: str, grasp: np.ndarray, end: float, lead: float, vmax: float,
@@ -199,12 +220,17 @@ BUILDERS = {
 }
 
 
-def build_plan(task: str, sim, rng: np.random.Generator, grasp: str = "visible") -> Plan:
+PUSHES = ("light switch", "slide cabinet")
+
+
+def build_plan(task: str, sim, rng: np.random.Generator, grasp: str = "visible", push: str = "approach") -> Plan:
     """The plan of ``task`` from the current scene, with its own speed factor sp ~ U(0.8, 1.2).
 
-    ``grasp``: "visible" (close on arrival) or "timer" (the earlier expert); see ``style.Style``.
+    ``grasp``: "visible" (close on arrival) or "timer" (the earlier expert); ``push``: where the
+    push plans close their fingers, "approach" or "transit" (the earlier expert); see ``style.Style``.
     """
     sp = float(rng.uniform(*SPEED_RANGE))
-    plan = BUILDERS[task](sim, rng, sp, grasp)
+    builder = BUILDERS[task]
+    plan = builder(sim, rng, sp, grasp, push) if task in PUSHES else builder(sim, rng, sp, grasp)
     plan.info["speed"] = sp
     return plan

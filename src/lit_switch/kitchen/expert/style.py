@@ -14,6 +14,12 @@
   is the earlier expert: the approach converges to a few mm, then two or three steps of
   "close" at a standstill (the kettle: three), which a policy of the state cannot tell from the
   "open" steps just before them (it stalls at the handle).
+- ``push``: when the light-switch and slide-cabinet plans (made with closed fingers) close them.
+  ``approach`` closes on the final approach, once the hand is within ``PUSH_CLOSE_WITHIN`` of the
+  push's start, and opens them on the retreat: inside the subtask's crop, a function of the
+  state. ``transit`` is the expert before the unseen-orders work: it closes at the start of the
+  transit to the pre-point (outside every crop, so no cloned policy learns it) and keeps them
+  closed into the next transit (docs/closed-loop.md section 8).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from lit_switch.errors import UserError
 
 LABELS = ("executed", "intended")
 GRASPS = ("visible", "timer")
+PUSHES = ("approach", "transit")
 
 
 @dataclass(frozen=True)
@@ -31,6 +38,7 @@ class Style:
     noise: float = 0.05
     labels: str = "executed"
     grasp: str = "visible"
+    push: str = "approach"
 
     def __post_init__(self):
         if not 0.0 <= float(self.noise) <= 0.5:
@@ -39,9 +47,11 @@ class Style:
             raise UserError(f"expert labels={self.labels!r}: use one of {', '.join(LABELS)}")
         if self.grasp not in GRASPS:
             raise UserError(f"expert grasp={self.grasp!r}: use one of {', '.join(GRASPS)}")
+        if self.push not in PUSHES:
+            raise UserError(f"expert push={self.push!r}: use one of {', '.join(PUSHES)}")
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
-TIMER = Style(noise=0.05, labels="executed", grasp="timer")  # the expert before the closed-loop issue
+TIMER = Style(noise=0.05, labels="executed", grasp="timer", push="transit")  # the expert before the closed-loop issue
