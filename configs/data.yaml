@@ -17,9 +17,9 @@ data:
   expert:
     grasp: visible       # visible: the gripper closes on arrival at the handle, a function of the state | timer: the
                          # earlier expert (closes after a standstill, counted in steps; a Markov policy stalls there)
-    push: approach       # approach: the light-switch and slide plans close the fingers on the final approach and open them on
-                         # the retreat, inside the crops | transit: the earlier expert (closes them at the start of the
-                         # transit, outside every crop: GCBC never learns it and stalls on the unseen orders, closed-loop.md s. 8)
+    push: approach       # approach: the light-switch and slide plans close the fingers on the way into the pre-point and open
+                         # them on the retreat, inside the crops | transit: the earlier expert (closes them at the start of
+                         # the transit, outside every crop: GCBC never learns it and stalls on the unseen orders, closed-loop.md s. 7)
   crop:
     windows: fitted      # fitted: subtask-local windows from the expert's phase log (data/crop.py) | table6: the paper's
     coverage: 0.99       # fitted windows hold the contact-to-release of this share of the play demos ...

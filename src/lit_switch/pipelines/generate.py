@@ -31,7 +31,7 @@ def style_of(cfg: DictConfig, stream: str) -> dict:
 
     d = cfg.data
     return Style(noise=float(d[stream].noise), labels=str(d[stream].labels), grasp=str(d.expert.grasp),
-                 push=str(d.expert.get("push", "approach"))).to_dict()
+                 push=str(d.expert.push)).to_dict()
 
 
 def generate(cfg: DictConfig, recorder=None) -> Path:

@@ -205,7 +205,8 @@ def phases_of(log: list, grip: np.ndarray | None = None) -> dict[str, dict[str, 
     roll segment that touches the object, or earlier, the first step from the plan's start on whose
     gripper command (``grip``, the executed actions' dim 7) closes a gripper that was open
     (grasp="visible" closes during the approach, push="approach" on the way into the
-    pre-point); ``end``: the step after the plan (release and retreat included). Where a plan was retried, the retry's approach and contact count.
+    pre-point); ``end``: the step after the plan (release and retreat included). Where a plan
+    was retried, the retry's approach and contact count (its close is searched from its start).
     """
     out: dict[str, dict[str, int]] = {}
     start: dict[str, int] = {}  # where the close is searched from: the (last) attempt's first step
@@ -215,8 +216,8 @@ def phases_of(log: list, grip: np.ndarray | None = None) -> dict[str, dict[str, 
             out[task].pop("contact", None)
         if not isinstance(entry, list):
             continue
-        ph = out.setdefault(task, {"plan": entry[0][2] if entry else t_end})
         start[task] = entry[0][2] if entry else t_end
+        ph = out.setdefault(task, {"plan": start[task]})
         for role, _status, t0, _t1 in entry:
             if role == "approach" and "approach" not in ph:
                 ph["approach"] = t0

@@ -92,7 +92,7 @@ def _push_grips(push: str) -> tuple[float, float | None, float]:
     return CLOSED, None, CLOSED
 
 
-def light_switch(sim, rng: np.random.Generator, sp: float, grasp: str, push: str = "approach") -> Plan:
+def light_switch(sim, rng: np.random.Generator, sp: float, grasp: str, push: str) -> Plan:
     s = _site(sim, "light_site")
     dz = rng.uniform(-0.01, 0.01)
     pre = s + np.array([0.06, -0.12, 0.0]) + _u(rng, 0.01)
@@ -106,7 +106,7 @@ def light_switch(sim, rng: np.random.Generator, sp: float, grasp: str, push: str
     return Plan("light switch", segs, _extra("light switch", rng), pre, R_FWD, g_pre)
 
 
-def slide_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str, push: str = "approach") -> Plan:
+def slide_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str, push: str) -> Plan:
     s = _site(sim, "slide_site")
     dz = rng.uniform(-0.08, -0.02)
     pre = s + np.array([-0.05, -0.12, dz]) + _u(rng, 0.01)
@@ -128,7 +128,7 @@ def _door(sim, joint: str, grasp: np.ndarray, end: float, lead: float, vmax: flo
                      float(sim.data.qpos[qadr]), end, lead, vmax, rot)
 
 
-def microwave(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+def microwave(sim, rng: np.random.Generator, sp: float, grasp: str, push: str) -> Plan:
     n = R_MICROWAVE[:, 2]  # door normal (-0.296, 0.955, 0)
     hp = _site(sim, "microhandle_site") + np.array([0.0, 0.0, rng.uniform(-0.04, 0.04)])
     gp = hp + 0.01 * n  # 1 cm past the handle centre: short of it slips off
@@ -146,7 +146,7 @@ def microwave(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
     return Plan("microwave", segs, _extra("microwave", rng), pre, R_MICROWAVE, OPEN)
 
 
-def hinge_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+def hinge_cabinet(sim, rng: np.random.Generator, sp: float, grasp: str, push: str) -> Plan:
     hp = _site(sim, "hinge_site2") + np.array([0.0, 0.0, -0.05 + rng.uniform(-0.04, 0.04)])
     gp = hp + np.array([0.0, 0.01, 0.0])
     pre = hp + np.array([0.0, -0.12, 0.0]) + _u(rng, 0.015)
@@ -177,15 +177,15 @@ def _burner(task: str, site: str, sim, rng: np.random.Generator, sp: float, gras
     return Plan(task, segs, _extra(task, rng), pre, R_FWD, OPEN)
 
 
-def bottom_burner(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+def bottom_burner(sim, rng: np.random.Generator, sp: float, grasp: str, push: str) -> Plan:
     return _burner("bottom burner", "knob2_site", sim, rng, sp, grasp)
 
 
-def top_burner(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+def top_burner(sim, rng: np.random.Generator, sp: float, grasp: str, push: str) -> Plan:
     return _burner("top burner", "knob4_site", sim, rng, sp, grasp)
 
 
-def kettle(sim, rng: np.random.Generator, sp: float, grasp: str) -> Plan:
+def kettle(sim, rng: np.random.Generator, sp: float, grasp: str, push: str) -> Plan:
     s = _site(sim, "kettle_site")
     off = s - sim.data.qpos[23:26]  # handle site relative to the kettle body
     dx = rng.uniform(-0.02, 0.02)
@@ -220,17 +220,14 @@ BUILDERS = {
 }
 
 
-PUSHES = ("light switch", "slide cabinet")
-
-
 def build_plan(task: str, sim, rng: np.random.Generator, grasp: str = "visible", push: str = "approach") -> Plan:
     """The plan of ``task`` from the current scene, with its own speed factor sp ~ U(0.8, 1.2).
 
-    ``grasp``: "visible" (close on arrival) or "timer" (the earlier expert); ``push``: where the
-    push plans close their fingers, "approach" or "transit" (the earlier expert); see ``style.Style``.
+    ``grasp``: "visible" (close on arrival) or "timer" (the earlier expert), read by the grasp
+    plans; ``push``: where the push plans close their fingers, "approach" or "transit" (the
+    earlier expert), read by light_switch and slide_cabinet; see ``style.Style``.
     """
     sp = float(rng.uniform(*SPEED_RANGE))
-    builder = BUILDERS[task]
-    plan = builder(sim, rng, sp, grasp, push) if task in PUSHES else builder(sim, rng, sp, grasp)
+    plan = BUILDERS[task](sim, rng, sp, grasp, push)  # a builder reads the style it has a phase for
     plan.info["speed"] = sp
     return plan

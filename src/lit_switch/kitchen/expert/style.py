@@ -15,11 +15,11 @@
   "close" at a standstill (the kettle: three), which a policy of the state cannot tell from the
   "open" steps just before them (it stalls at the handle).
 - ``push``: when the light-switch and slide-cabinet plans (made with closed fingers) close them.
-  ``approach`` closes on the final approach, once the hand is within ``PUSH_CLOSE_WITHIN`` of the
-  push's start, and opens them on the retreat: inside the subtask's crop, a function of the
-  state. ``transit`` is the expert before the unseen-orders work: it closes at the start of the
-  transit to the pre-point (outside every crop, so no cloned policy learns it) and keeps them
-  closed into the next transit (docs/closed-loop.md section 8).
+  ``approach`` closes on the way into the pre-point, once the hand is within
+  ``plans.PUSH_CLOSE_WITHIN`` of it, and opens them on the retreat: inside the subtask's crop,
+  a function of the state. ``transit`` is the expert before the unseen-orders work: it closes
+  at the start of the transit (outside every crop, so no cloned policy learns it) and keeps
+  them closed into the next transit (docs/closed-loop.md section 7).
 """
 
 from __future__ import annotations
