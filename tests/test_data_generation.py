@@ -11,7 +11,7 @@ import pytest
 from lit_switch.data import generation as gen
 from lit_switch.data.store import available_splits, load_split, read_manifest
 from lit_switch.errors import UserError
-from lit_switch.kitchen.tasks import SUBTASKS, TARGET_TASKS, canonical_chains
+from lit_switch.kitchen.tasks import SUBTASKS, TARGET_TASKS, canonical_chains, parse_sequence
 
 
 def fake_record(tasks, seed, *, max_steps=320, noise=0.05, arm_std=0.0):
@@ -54,6 +54,16 @@ def test_plan_sets_includes_targets_and_is_seeded():
         gen.plan_sets(0, 6, ["microwave,kettle,oven,hinge cabinet"])
     with pytest.raises(UserError, match="repeats kettle"):
         gen.plan_sets(0, 6, ["MW-K-K-HC"])
+
+
+def test_plan_sets_draws_no_second_order_of_a_chains_set():
+    chains = ["TB-SC-LS-HC", "K-SC-BB-HC"]
+    for seed in range(20):
+        a = gen.plan_sets(seed, 24, chains)
+        assert len({frozenset(c) for c in a}) == 24, seed
+        assert a[-2:] == [parse_sequence(c) for c in chains]
+    with pytest.raises(UserError, match="use 7..35"):
+        gen.plan_sets(0, 36, chains)
 
 
 def test_spread_is_even():

@@ -59,12 +59,16 @@ def episode_seed(seed: int, stream: int, group: int, attempt: int) -> int:
 def plan_sets(seed: int, n_sets: int, chains=()) -> list[tuple[str, ...]]:
     """The play sets: the 5 targets, the user's ``chains``, then seeded canonical chains.
 
-    Returned in canonical-chain order (explicit non-canonical chains last, as given).
+    Returned in canonical-chain order (explicit non-canonical chains last, as given). The seeded
+    picks are sets no chain already covers in any order, so a non-canonical chain (TB-SC-LS-HC)
+    does not also bring its canonical twin (TB-LS-SC-HC) in by draw; a chain that reorders a
+    target's set adds an order, not a set.
     """
     targets = list(TARGET_TASKS.values())
     extra = [parse_sequence(c) if isinstance(c, str) else parse_sequence(",".join(c)) for c in chains]
     chosen = list(dict.fromkeys(targets + extra))
-    pool = [c for c in canonical_chains(4) if c not in chosen]
+    covered = {frozenset(c) for c in chosen}
+    pool = [c for c in canonical_chains(4) if frozenset(c) not in covered]
     if not len(chosen) <= n_sets <= len(chosen) + len(pool):
         raise UserError(f"data.play.sets={n_sets} is out of range: use {len(chosen)}..{len(chosen) + len(pool)} "
                         "(the 5 target sets and any data.play.chains are always included)")
