@@ -30,8 +30,10 @@ def main() -> int:
     ap.add_argument("--subtask", required=True, choices=SUBTASKS)
     ap.add_argument("--before", type=int, default=30)
     ap.add_argument("--every", type=int, default=10)
-    ap.add_argument("tasks", nargs="+", help="task1..task5 or a sequence such as MW-SC-BB-K")
-    args, overrides = ap.parse_known_args()
+    ap.add_argument("tasks", nargs="+", help="task1..task5 or a sequence such as MW-SC-BB-K; key=value: config overrides")
+    args, rest = ap.parse_known_args()
+    overrides = [a for a in args.tasks if "=" in a] + rest
+    args.tasks = [a for a in args.tasks if "=" not in a]
     j = SUBTASKS.index(args.subtask)
     cfg = load_config(overrides)
     view = str(cfg.data.state_view)
