@@ -34,19 +34,18 @@ def main() -> int:
     args, rest = ap.parse_known_args()
     overrides = [a for a in args.tasks if "=" in a] + rest
     args.tasks = [a for a in args.tasks if "=" not in a]
-    j = SUBTASKS.index(args.subtask)
     cfg = load_config(overrides)
     view = str(cfg.data.state_view)
-    crops = [t for t in load_split(output_dir(cfg), "subtask_local") if t.completions[:, j].any()]
+    crops = [t for t in load_split(output_dir(cfg), "subtask_local") if args.subtask in t.reward_steps()]
     play = np.concatenate([state_view(t.observations, view, has_velocities=t.has_velocities) for t in crops])
     out = {}
     for task in args.tasks:
         _, _, demos = target_demos_of(load_config([*overrides, f"task={task}"]))
         demo = demos[0]
-        if not demo.completions[:, j].any():
+        r = demo.reward_steps().get(args.subtask)
+        if r is None:
             raise SystemExit(f"{task}'s demo never completes {args.subtask}: pick a task that has it")
         states = state_view(demo.observations, view, has_velocities=demo.has_velocities)
-        r = int(np.argmax(demo.completions[:, j]))
         rows = []
         for i in range(max(0, r - args.before), r + 1, args.every):
             d = np.abs(play - states[i])

@@ -13,16 +13,22 @@ import numpy as np
 import pytest
 
 from lit_switch.config import load_config
+from lit_switch.data.store import load_split
 from lit_switch.kitchen.tasks import SUBTASKS
 from lit_switch.pipelines.finetune import target_demos_of
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "subtask_state_distance.py"
 
 
-def _run(monkeypatch, capsys, *argv):
+def _script():
     spec = importlib.util.spec_from_file_location("subtask_state_distance", SCRIPT)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
+    return mod
+
+
+def _run(monkeypatch, capsys, *argv, mod=None):
+    mod = mod or _script()
     monkeypatch.setattr(sys, "argv", [str(SCRIPT), *argv])
     rc = mod.main()
     return rc, capsys.readouterr().out.strip().splitlines()
@@ -38,6 +44,18 @@ def test_distances_of_task1_bottom_burner(fake_dataset, monkeypatch, capsys):
     assert got["reward_index"] == r
     assert [x["index"] for x in got["rows"]] == list(range(r - 20, r + 1, 5))
     assert all(0 <= x["arm"] <= x["state"] for x in got["rows"])
+
+
+def test_a_play_crop_as_the_demo_is_at_distance_zero(fake_dataset, monkeypatch, capsys):
+    """A demo whose states are in the play crops the script searches is at 0 from them."""
+    crop = next(t for t in load_split(fake_dataset, "subtask_local") if "bottom burner" in t.reward_steps())
+    mod = _script()
+    monkeypatch.setattr(mod, "target_demos_of", lambda cfg: (None, None, [crop]))
+    rc, lines = _run(monkeypatch, capsys, "--subtask", "bottom burner", "--every", "3", "task1",
+                     f"out={fake_dataset}", mod=mod)
+    got = json.loads(lines[-1])["tasks"]["task1"]
+    assert rc == 0 and got["reward_index"] == crop.reward_steps()["bottom burner"]
+    assert got["rows"] and all(x["state"] == x["arm"] == 0.0 for x in got["rows"])
 
 
 def test_a_task_without_the_subtask_is_refused(fake_dataset, monkeypatch, capsys):
