@@ -138,6 +138,17 @@ def fake_recorder(tasks, seed, *, max_steps=320, arm_std=0.0, style=None):
         tasks=tuple(tasks), seed=seed, reward_steps=steps, success=True, held=False, length=T)
 
 
+def load_script(name: str):
+    """The module of ``scripts/<name>.py`` (scripts are not a package), freshly executed."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 @pytest.fixture(scope="session")
 def fake_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A generated-format dataset folder (manifest, Minari splits, npz cache) from ``fake_recorder``:

@@ -4,13 +4,13 @@ one-line error."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import load_script
 
 from lit_switch.config import load_config
 from lit_switch.data.store import load_split
@@ -21,10 +21,7 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "subtask_state_distan
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("subtask_state_distance", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("subtask_state_distance")
 
 
 def _run(monkeypatch, capsys, *argv, mod=None):
