@@ -60,6 +60,9 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     rec, = alone["components"]
     assert not rec["reused"] and rec["version"] == 3
     assert client(cfg).get_run(rec["run_id"]).data.params["ft.demo_share"] == "1.0"
+    slow = finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.lr=5e-5"))
+    rec, = slow["components"]                             # another lr: a new version, fitted at that lr
+    assert not rec["reused"] and client(cfg).get_run(rec["run_id"]).data.params["ft.lr"] == "5e-05"
 
 
 def test_demos_zero_registers_nothing_and_frozen_skills_use_pretrained(pretrained):

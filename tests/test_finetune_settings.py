@@ -81,3 +81,18 @@ def test_the_start_pause_is_the_leading_still_steps_and_is_left_out_of_the_fit_w
     assert demo_fingerprint(fit_demos(on, "gcbc", [d])) != demo_fingerprint([d])
     assert demo_fingerprint(fit_demos(on, "gcbc", [_traj(0)])) == demo_fingerprint([_traj(0)])
     assert "skip_start_pause" not in _key_settings(on, "gcbc")
+
+
+def test_a_gcbc_lr_of_null_keeps_the_earlier_key_and_a_set_one_reaches_the_module(smoke_cfg, fake_dataset):
+    from omegaconf import open_dict
+
+    def key(cfg):
+        return finetune_key(cfg, "gcbc", "models:/lit-switch-gcbc/1", "demo", "data")
+
+    before = smoke_cfg()
+    with open_dict(before):
+        del before.finetune.gcbc["lr"]  # the config before finetune.gcbc.lr existed
+    assert key(smoke_cfg()) == key(before)
+    assert key(smoke_cfg("finetune.gcbc.lr=5e-5")) != key(smoke_cfg())
+    assert _key_settings(smoke_cfg("finetune.gcbc.lr=5e-5"), "gcbc")["lr"] == 5e-5
+    assert "lr" in _key_settings(smoke_cfg(), "skill_vae")  # its null lr was always keyed

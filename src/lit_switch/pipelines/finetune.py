@@ -52,6 +52,7 @@ from lit_switch.registry.store import (
 DEMO_ONLY = ("skill_vae", "distance")  # epochs over the demo (paper C.2: the demo alone; the skill VAE mixes offline
                                        # windows in below demo_share 1); the rest mix in offline data for max_steps
 FINETUNABLE = ("skill_vae", "distance", "gcbc", "bc", "classifier")
+LR_ADDED = ("gcbc", "bc")  # finetune.<comp>.lr added after versions were registered: null stays out of their key
 
 
 def demo_steps(comp: str, demos, batch_size: int, epochs: int, horizon: int, view: str) -> int:
@@ -125,9 +126,12 @@ def fit_demos(cfg: DictConfig, comp: str, demos: list) -> list:
 def _key_settings(cfg: DictConfig, comp: str) -> dict:
     """``finetune.<comp>`` for the key; a skill ``demo_share`` of 1.0 (the demo alone, the only
     behaviour before the setting existed) is left out so that earlier versions stay reusable,
-    and so is ``skip_start_pause``: the key's demo fingerprint is that of the demos fitted."""
+    and so is ``skip_start_pause``: the key's demo fingerprint is that of the demos fitted; an
+    ``lr`` of null for the components that gained the setting later (``LR_ADDED``) likewise."""
     sec = to_container(cfg.finetune[comp])
     sec.pop("skip_start_pause", None)
+    if comp in LR_ADDED and sec.get("lr") is None:  # the pretrained lr, as before the setting existed
+        sec.pop("lr", None)
     if demo_only(cfg, comp):
         sec.pop("demo_share", None)
     return sec
