@@ -65,6 +65,28 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     assert not rec["reused"] and client(cfg).get_run(rec["run_id"]).data.params["ft.lr"] == "5e-05"
 
 
+def test_gcbc_ema_registers_the_average_and_a_vanishing_decay_the_last_weights(pretrained):
+    import torch
+
+    from lit_switch.registry.load import load_component
+
+    def fit(*extra):
+        out = finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.max_steps=20",
+                                  "trainer.steps_per_call=1", *extra))
+        rec, = out["components"]
+        mod = load_component(f"models:/lit-switch-gcbc/{rec['version']}", cfg=pretrained())
+        return rec, torch.cat([p.detach().flatten() for p in mod.parameters()])
+
+    _, last = fit()
+    rec, avg = fit("finetune.gcbc.ema=0.5")
+    _, tiny = fit("finetune.gcbc.ema=1e-9")
+    assert torch.isfinite(avg).all() and not torch.allclose(avg, last)   # the average of the last steps, not the last
+    assert torch.allclose(tiny, last, atol=1e-6)                            # decay -> 0: the average is the last step
+    assert client(pretrained()).get_run(rec["run_id"]).data.params["ft.ema"] == "0.5"
+    with pytest.raises(UserError, match=r"finetune.gcbc.ema=1.5: give a decay in \(0, 1\)"):
+        finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.ema=1.5"))
+
+
 def test_demos_zero_registers_nothing_and_frozen_skills_use_pretrained(pretrained):
     out = finetune(pretrained("demos=0", "agents=[fist,switch_vae]"))
     assert out["components"] == [] and all(v == 1 for _, v in versions(pretrained()))

@@ -83,7 +83,7 @@ def test_the_start_pause_is_the_leading_still_steps_and_is_left_out_of_the_fit_w
     assert "skip_start_pause" not in _key_settings(on, "gcbc")
 
 
-def test_a_gcbc_lr_of_null_keeps_the_earlier_key_and_a_set_one_reaches_the_module(smoke_cfg, fake_dataset):
+def test_a_gcbc_lr_or_ema_of_null_keeps_the_earlier_key(smoke_cfg, fake_dataset):
     from omegaconf import open_dict
 
     def key(cfg):
@@ -91,8 +91,12 @@ def test_a_gcbc_lr_of_null_keeps_the_earlier_key_and_a_set_one_reaches_the_modul
 
     before = smoke_cfg()
     with open_dict(before):
-        del before.finetune.gcbc["lr"]  # the config before finetune.gcbc.lr existed
+        del before.finetune.gcbc["lr"]  # the config before finetune.gcbc.lr and .ema existed
+        del before.finetune.gcbc["ema"]
     assert key(smoke_cfg()) == key(before)
     assert key(smoke_cfg("finetune.gcbc.lr=5e-5")) != key(smoke_cfg())
+    assert key(smoke_cfg("finetune.gcbc.ema=0.999")) != key(smoke_cfg())
+    ema = smoke_cfg("finetune.gcbc.ema=0.999")   # the average is updated per chunk: the chunk is then part of the fit
+    assert key(ema) != key(smoke_cfg("finetune.gcbc.ema=0.999", "trainer.steps_per_call=1"))
     assert _key_settings(smoke_cfg("finetune.gcbc.lr=5e-5"), "gcbc")["lr"] == 5e-5
     assert "lr" in _key_settings(smoke_cfg(), "skill_vae")  # its null lr was always keyed

@@ -28,6 +28,7 @@ import time
 import lightning as L
 from omegaconf import DictConfig, OmegaConf
 
+from lit_switch.components.chunking import steps_per_call
 from lit_switch.config import to_container
 from lit_switch.data import samplers as S
 from lit_switch.data.datamodule import FlatBuffer
@@ -52,7 +53,8 @@ from lit_switch.registry.store import (
 DEMO_ONLY = ("skill_vae", "distance")  # epochs over the demo (paper C.2: the demo alone; the skill VAE mixes offline
                                        # windows in below demo_share 1); the rest mix in offline data for max_steps
 FINETUNABLE = ("skill_vae", "distance", "gcbc", "bc", "classifier")
-LR_ADDED = ("gcbc", "bc")  # finetune.<comp>.lr added after versions were registered: null stays out of their key
+ADDED_LATER = {"gcbc": ("lr", "ema"), "bc": ("lr", "ema")}  # finetune.<comp> settings added after versions were
+                                                            # registered: null stays out of their key
 
 
 def demo_steps(comp: str, demos, batch_size: int, epochs: int, horizon: int, view: str) -> int:
@@ -106,6 +108,8 @@ def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data
     # draws the terminal: keyed as off, the value paper jobs run with, so that `make paper` reuses a
     # fine-tuning `lit-switch finetune` (`make all`) registered with the bar on, and keeps its own
     trainer = {k: v for k, v in to_container(cfg.trainer).items() if k != "steps_per_call"}
+    if cfg.finetune[comp].get("ema") is not None:  # the average is updated once per chunk: the chunk is the fit's
+        trainer["steps_per_call"] = steps_per_call(sub, comp)
     trainer["progress_bar"] = False
     blob = {"component": comp, "source": source_uri, "demo": demo_fp, "data": data_fp,
             "finetune": _key_settings(cfg, comp), "section": to_container(sub[comp]),
@@ -130,8 +134,9 @@ def _key_settings(cfg: DictConfig, comp: str) -> dict:
     ``lr`` of null for the components that gained the setting later (``LR_ADDED``) likewise."""
     sec = to_container(cfg.finetune[comp])
     sec.pop("skip_start_pause", None)
-    if comp in LR_ADDED and sec.get("lr") is None:  # the pretrained lr, as before the setting existed
-        sec.pop("lr", None)
+    for key in ADDED_LATER.get(comp, ()):  # null: the fit as before the setting existed
+        if sec.get(key) is None:
+            sec.pop(key, None)
     if demo_only(cfg, comp):
         sec.pop("demo_share", None)
     return sec
@@ -174,6 +179,8 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
 
     logged = to_container(sub[comp])  # the fit's section, with what the fine-tuning set on the module
     logged.update({k: module.hparams[k] for k in ("lr", "optimizer") if sec.get(k) is not None})
+    if sec.get("ema") is not None:
+        logged["ema"] = float(sec.ema)
     if comp in DEMO_ONLY:  # the setting as given (1.0: the demo alone), not the datamodule's 0 = no mixing
         logged["demo_share"] = skill_demo_share(cfg, comp)
     c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in logged.items()]
@@ -182,7 +189,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     reg_cfg = OmegaConf.merge(sub, {"registry": {"alias": alias}})
     reg = RegisterOnFitEnd(lambda m: log_and_register(reg_cfg, m, comp, run_id, ctags))
     ckpt = checkpoints_dir(cfg) / f"finetune-{alias}-{comp}"
-    trainer = build_trainer(sub, comp, ckpt, logger, [reg, *callbacks])
+    trainer = build_trainer(sub, comp, ckpt, logger, [*weight_average(sub, comp, sec), reg, *callbacks])
     t0 = time.perf_counter()
     trainer.fit(module, datamodule=dm)
     fit_s = time.perf_counter() - t0
@@ -192,6 +199,20 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
           f"{registered_name(cfg, comp)} version {reg.version} @{alias}", file=sys.stderr)
     return {"component": comp, "version": reg.version, "steps": int(trainer.global_step), "fit_s": round(fit_s, 1),
             "run_id": run_id, "finetuned_from": source_uri, "reused": False}
+
+
+def weight_average(cfg: DictConfig, comp: str, sec) -> list:
+    """``[EMAWeightAveraging]`` when ``finetune.<comp>.ema`` is set (a decay per optimiser step,
+    applied once per chunk of ``steps_per_call`` steps as decay ** steps), else ``[]``. Lightning
+    puts the average into the module when training ends, before ``RegisterOnFitEnd`` registers it."""
+    ema = sec.get("ema")
+    if ema is None:
+        return []
+    if not 0.0 < float(ema) < 1.0:
+        raise UserError(f"finetune.{comp}.ema={ema}: give a decay in (0, 1), e.g. 0.999, or null for the last weights")
+    from lightning.pytorch.callbacks import EMAWeightAveraging
+
+    return [EMAWeightAveraging(decay=float(ema) ** steps_per_call(cfg, comp))]
 
 
 def _demo_count(cfg: DictConfig) -> int:
