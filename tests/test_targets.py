@@ -72,6 +72,9 @@ def test_other_sequence_is_recorded_once_then_read_from_the_cache(tmp_path, fake
     assert demo_fingerprint(again) == demo_fingerprint(got)
     other = target_demos(folder, "SC-MW-K-LS", seq, 1, demo_path=None, seed=0, arm_std=0.05, max_steps=200, recorder=recorder)
     assert len(calls) == 3 and len(other) == 1                 # another arm_std is another recording
+    run_seed = target_demos(folder, "SC-MW-K-LS", seq, 2, demo_path=None, seed=1, arm_std=0.1, max_steps=200,
+                            recorder=refuse)                  # the run's seed (a fine-tuning seed) keeps the demo
+    assert demo_fingerprint(run_seed) == demo_fingerprint(got)
 
 
 def test_demo_file_keeps_only_demos_of_the_sequence(tmp_path):

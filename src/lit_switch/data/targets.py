@@ -4,8 +4,9 @@ Where they come from, in this order:
 1. ``demo=PATH``: a D4RL hdf5 or Minari dataset; its demos whose rewarded subtasks, in reward
    order, are exactly the target sequence;
 2. the generated dataset's ``targets-<task>`` split (the paper's five tasks);
-3. otherwise the scripted expert records them from the custom-target seed stream
-   (``custom_target_seed``: apart from play, targets and evaluation), cached beside the dataset
+3. otherwise the scripted expert records them from the custom-target seed stream of the dataset's
+   seed (``custom_target_seed``: apart from play, targets and evaluation; the run's ``seed`` only
+   where the folder has no manifest), cached beside the dataset
    in ``<dataset>/targets-cache/<SEQ>-<fingerprint>.npz`` so a second call reads them back.
 ``demos=N`` takes the first N; the rest stay held out.
 """
@@ -113,7 +114,10 @@ def target_demos(folder: Path, name: str, tasks: tuple[str, ...], n: int, *, dem
             got, where = load_split(folder, split), f"{folder} split {split}"
         else:
             style = ((man or {}).get("spec", {}).get("style") or {}).get("targets")
-            got, where = cached_recording(Path(folder), tasks, n, seed=seed, arm_std=arm_std,
+            # the dataset's seed, not the run's: a fine-tuning seed must not swap the demo it imitates
+            # (the paper's five tasks read theirs from the dataset whatever the run's seed)
+            data_seed = int(man["seed"]) if man is not None and "seed" in man else seed
+            got, where = cached_recording(Path(folder), tasks, n, seed=data_seed, arm_std=arm_std,
                                           max_steps=max_steps, recorder=recorder, style=style)
     if len(got) < n:
         raise UserError(f"demos={n} but {where} holds {len(got)} demo(s) of {short_name(tasks)}: use demos<={len(got)}")
