@@ -130,8 +130,8 @@ def fit_demos(cfg: DictConfig, comp: str, demos: list) -> list:
 def _key_settings(cfg: DictConfig, comp: str) -> dict:
     """``finetune.<comp>`` for the key; a skill ``demo_share`` of 1.0 (the demo alone, the only
     behaviour before the setting existed) is left out so that earlier versions stay reusable,
-    and so is ``skip_start_pause``: the key's demo fingerprint is that of the demos fitted; an
-    ``lr`` of null for the components that gained the setting later (``LR_ADDED``) likewise."""
+    and so is ``skip_start_pause``: the key's demo fingerprint is that of the demos fitted; a null
+    setting that a component gained later (``ADDED_LATER``) likewise."""
     sec = to_container(cfg.finetune[comp])
     sec.pop("skip_start_pause", None)
     for key in ADDED_LATER.get(comp, ()):  # null: the fit as before the setting existed
@@ -258,6 +258,8 @@ def finetune(cfg: DictConfig) -> dict:
     # typos and a bad demo_share fail before data is read, demos recorded or the store touched
     for comp in set(comps) & set(DEMO_ONLY):
         skill_demo_share(cfg, comp)
+    for comp in comps:  # a bad ema decay likewise
+        weight_average(cfg, comp, cfg.finetune[comp])
     if cfg.finetune.evaluate:
         check_agents(cfg.agents)
         check_settings(cfg)
