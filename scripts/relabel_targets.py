@@ -19,17 +19,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from lit_switch.data.generation import config_fingerprint, record_to_trajectory
-from lit_switch.data.minari_io import dataset_id, write_minari
-from lit_switch.data.store import MANIFEST, fingerprint, load_split, read_manifest, save_cache
+from lit_switch.data.derived import write_derived
+from lit_switch.data.generation import record_to_trajectory
+from lit_switch.data.store import MANIFEST, load_split, read_manifest
+from lit_switch.data.targets import CACHE_DIR
 from lit_switch.errors import UserError
 
 
@@ -49,39 +47,28 @@ def relabel_dataset(src: Path, dst: Path, recorder=None) -> dict:
     style["labels"] = "intended"
     if recorder is None:
         from lit_switch.kitchen.expert import record_episode as recorder
-    arm_std = float(spec["reset"]["arm_std"])
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dst.name}.partial-", dir=dst.parent))
-    summary = {}
-    try:
-        shutil.copytree(src, tmp, dirs_exist_ok=True, ignore=shutil.ignore_patterns("targets-cache", ".*"))
-        for split in sorted(s for s in man["splits"] if s.startswith("targets-")):
-            old = load_split(src, split)
-            new = []
-            for tr in old:
-                rec = recorder(tr.tasks, int(tr.meta["seed"]), max_steps=int(tr.meta["recorded_steps"]),
-                               arm_std=arm_std, style=Style(**style))
-                nt = record_to_trajectory(rec, "targets")
-                if nt.observations.shape != tr.observations.shape or not np.array_equal(nt.observations, tr.observations):
-                    raise UserError(f"{split} demo seed {tr.meta['seed']} records other states than {src} holds: "
-                                    "the expert changed since the dataset was made; regenerate it with "
-                                    "`lit-switch data generate data.targets.labels=intended`")
-                nt.meta = dict(tr.meta)
-                new.append(nt)
-            diff = np.concatenate([np.abs(n.actions - o.actions)[:, :7] for n, o in zip(new, old, strict=True)])
-            summary[split] = {"demos": len(new), "arm_label_change_mean": round(float(diff.mean()), 4)}
-            print(f"{split}: {len(new)} demos relabelled, mean |intended - executed| on the arm "
-                  f"{summary[split]['arm_label_change_mean']}", flush=True)
-            save_cache(new, tmp / man["splits"][split]["cache"])
-            shutil.rmtree(tmp / dataset_id(split), ignore_errors=True)
-            write_minari(new, tmp, split, f"lit-switch {split} split, intended labels (relabelled from {src.name})")
-        spec = {**spec, "style": {**(spec.get("style") or {"play": None}), "targets": style}}
-        man = {**man, "spec": spec, "fingerprint": fingerprint(spec), "config_fingerprint": config_fingerprint(spec)}
-        (tmp / MANIFEST).write_text(json.dumps(man, indent=1))
-        os.replace(tmp, dst)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    arm_std, target_style = float(spec["reset"]["arm_std"]), Style(**style)
+    summary, splits = {}, {}
+    for split in sorted(s for s in man["splits"] if s.startswith("targets-")):
+        old = load_split(src, split)
+        new = []
+        for tr in old:
+            rec = recorder(tr.tasks, int(tr.meta["seed"]), max_steps=int(tr.meta["recorded_steps"]),
+                           arm_std=arm_std, style=target_style)
+            nt = record_to_trajectory(rec, "targets")
+            if not np.array_equal(nt.observations, tr.observations):  # shapes included
+                raise UserError(f"{split} demo seed {tr.meta['seed']} records other states than {src} holds: "
+                                "the expert changed since the dataset was made; regenerate it with "
+                                "`lit-switch data generate data.targets.labels=intended`")
+            nt.meta = dict(tr.meta)
+            new.append(nt)
+        diff = np.concatenate([np.abs(n.actions - o.actions)[:, :7] for n, o in zip(new, old, strict=True)])
+        summary[split] = {"demos": len(new), "arm_label_change_mean": round(float(diff.mean()), 4)}
+        print(f"{split}: {len(new)} demos relabelled, mean |intended - executed| on the arm "
+              f"{summary[split]['arm_label_change_mean']}", flush=True)
+        splits[split] = new
+    spec = {**spec, "style": {**(spec.get("style") or {"play": None}), "targets": style}}
+    write_derived(src, dst, man, spec, splits, f"intended labels (relabelled from {src.name})", skip=(CACHE_DIR,))
     return summary
 
 

@@ -4,22 +4,18 @@ The subtask-local split is derived from the play demos; recording them is what c
 15 minutes of both cores for the default preset). A recrop copies a generated folder's play
 and target splits and cuts ``subtask_local`` again with ``crop`` (fitted with another
 ``coverage`` / ``lead``, or Table 6), under a spec and fingerprint of its own, so a model
-trained on it names exactly what it saw. Written to a temporary folder beside ``out`` and moved
-into place at the end, like ``data generate``.
+trained on it names exactly what it saw. Written like ``data generate``: in a temporary folder
+beside ``out``, moved into place at the end (``data.derived.write_derived``).
 """
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import tempfile
 import time
 from pathlib import Path
 
 from lit_switch.data.crop import subtask_local
-from lit_switch.data.minari_io import dataset_id, write_minari
-from lit_switch.data.store import MANIFEST, fingerprint, load_split, read_manifest, save_cache
+from lit_switch.data.derived import write_derived
+from lit_switch.data.store import MANIFEST, fingerprint, load_split, read_manifest
 from lit_switch.errors import UserError
 
 SPLIT = "subtask_local"
@@ -28,7 +24,7 @@ SPLIT = "subtask_local"
 def recrop_dataset(src: Path, out: Path, crop: dict) -> tuple[Path, bool]:
     """Write ``out``: ``src`` with its subtask_local split cut with ``crop``; (out, False) if
     ``out`` already holds exactly that."""
-    from lit_switch.data.generation import config_fingerprint, crop_windows
+    from lit_switch.data.generation import crop_windows
 
     src, out = Path(src).resolve(), Path(out).resolve()
     man = read_manifest(src)
@@ -45,29 +41,10 @@ def recrop_dataset(src: Path, out: Path, crop: dict) -> tuple[Path, bool]:
     play = load_split(src, "play")
     windows, fitted_on = crop_windows(play, crop)
     crops = subtask_local(play, str(src), windows=windows)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
-    try:
-        skip = {f"cache/{SPLIT}.npz", dataset_id(SPLIT), MANIFEST}
-        for item in src.rglob("*"):
-            rel = item.relative_to(src).as_posix()
-            if any(rel == s or rel.startswith(s + "/") for s in skip) or item.is_dir():
-                continue
-            dst = tmp / rel
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(item, dst)
-        (tmp / "cache").mkdir(exist_ok=True)
-        write_minari(crops, tmp, SPLIT, f"lit-switch {SPLIT} split, recropped from {src.name}")
-        save_cache(crops, tmp / "cache" / f"{SPLIT}.npz")
-        new = {**man, "fingerprint": fp, "config_fingerprint": config_fingerprint(spec), "spec": spec,
-               "crop": {**crop, "table": {s: list(w) for s, w in windows.items()}, "fitted_on": fitted_on},
-               "recropped_from": {"path": str(src), "fingerprint": man["fingerprint"]},
-               "seconds": round(time.time() - t0, 1)}
-        new["splits"] = {**man["splits"], SPLIT: {**man["splits"][SPLIT], "episodes": len(crops),
-                                                  "steps": int(sum(len(c) for c in crops))}}
-        (tmp / MANIFEST).write_text(json.dumps(new, indent=1))
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    write_derived(src, out, man, spec, {SPLIT: crops}, f"recropped from {src.name}", manifest={
+        "crop": {**crop, "table": {s: list(w) for s, w in windows.items()}, "fitted_on": fitted_on},
+        "recropped_from": {"path": str(src), "fingerprint": man["fingerprint"]},
+        "seconds": round(time.time() - t0, 1),
+        "splits": {**man["splits"], SPLIT: {**man["splits"][SPLIT], "episodes": len(crops),
+                                            "steps": int(sum(len(c) for c in crops))}}})
     return out, True
