@@ -82,11 +82,16 @@ def test_gcbc_ema_registers_the_average_and_a_vanishing_decay_the_last_weights(p
     _, tiny = fit("finetune.gcbc.ema=1e-9")
     assert torch.isfinite(avg).all() and not torch.allclose(avg, last)   # the average of the last steps, not the last
     assert torch.allclose(tiny, last, atol=1e-6)                            # decay -> 0: the average is the last step
-    assert client(pretrained()).get_run(rec["run_id"]).data.params["ft.ema"] == "0.5"
-    runs = len(client(pretrained()).search_runs([e.experiment_id for e in client(pretrained()).search_experiments()]))
+    c = client(pretrained())
+    assert c.get_run(rec["run_id"]).data.params["ft.ema"] == "0.5"
+
+    def runs():
+        return len(c.search_runs([e.experiment_id for e in c.search_experiments()]))
+
+    before = runs()
     with pytest.raises(UserError, match=r"finetune.gcbc.ema=1.5: give a decay in \(0, 1\)"):
         finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.ema=1.5"))
-    assert len(client(pretrained()).search_runs([e.experiment_id for e in client(pretrained()).search_experiments()])) == runs
+    assert runs() == before                                  # refused before the store is touched
 
 
 def test_demos_zero_registers_nothing_and_frozen_skills_use_pretrained(pretrained):

@@ -179,8 +179,8 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
 
     logged = to_container(sub[comp])  # the fit's section, with what the fine-tuning set on the module
     logged.update({k: module.hparams[k] for k in ("lr", "optimizer") if sec.get(k) is not None})
-    if sec.get("ema") is not None:
-        logged["ema"] = float(sec.ema)
+    if ema_decay(sec, comp) is not None:
+        logged["ema"] = ema_decay(sec, comp)
     if comp in DEMO_ONLY:  # the setting as given (1.0: the demo alone), not the datamodule's 0 = no mixing
         logged["demo_share"] = skill_demo_share(cfg, comp)
     c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in logged.items()]
@@ -205,14 +205,20 @@ def weight_average(cfg: DictConfig, comp: str, sec) -> list:
     """``[EMAWeightAveraging]`` when ``finetune.<comp>.ema`` is set (a decay per optimiser step,
     applied once per chunk of ``steps_per_call`` steps as decay ** steps), else ``[]``. Lightning
     puts the average into the module when training ends, before ``RegisterOnFitEnd`` registers it."""
-    ema = sec.get("ema")
+    ema = ema_decay(sec, comp)
     if ema is None:
         return []
-    if not 0.0 < float(ema) < 1.0:
-        raise UserError(f"finetune.{comp}.ema={ema}: give a decay in (0, 1), e.g. 0.999, or null for the last weights")
     from lightning.pytorch.callbacks import EMAWeightAveraging
 
-    return [EMAWeightAveraging(decay=float(ema) ** steps_per_call(cfg, comp))]
+    return [EMAWeightAveraging(decay=ema ** steps_per_call(cfg, comp))]
+
+
+def ema_decay(sec, comp: str) -> float | None:
+    """``finetune.<comp>.ema`` checked to lie in (0, 1); None where unset."""
+    ema = sec.get("ema")
+    if ema is not None and not 0.0 < float(ema) < 1.0:
+        raise UserError(f"finetune.{comp}.ema={ema}: give a decay in (0, 1), e.g. 0.999, or null for the last weights")
+    return None if ema is None else float(ema)
 
 
 def _demo_count(cfg: DictConfig) -> int:
@@ -259,7 +265,7 @@ def finetune(cfg: DictConfig) -> dict:
     for comp in set(comps) & set(DEMO_ONLY):
         skill_demo_share(cfg, comp)
     for comp in comps:  # a bad ema decay likewise
-        weight_average(cfg, comp, cfg.finetune[comp])
+        ema_decay(cfg.finetune[comp], comp)
     if cfg.finetune.evaluate:
         check_agents(cfg.agents)
         check_settings(cfg)
