@@ -28,8 +28,9 @@ finetune:
     demo_share: 0.02     # share of each batch from the demo(s), the rest offline (paper C.2: 2%)
     lr: null             # null: the pretrained module's (5e-4, Table 7); 5e-5 measured no better at the bottom-burner knob
                          # of MW-SC-BB-K (docs/closed-loop.md section 8)
-    ema: null            # decay per optimiser step of an exponential moving average of the weights (e.g. 0.999): the
-                         # average is what is registered | null: the last step's weights (docs/closed-loop.md section 8)
+    ema: 0.999           # decay per optimiser step of an exponential moving average of the weights: the average is
+                         # what is registered | null: the last step's weights (before 2026-12-18); chosen on the
+                         # development stream, GCBC over tasks 1-5 x 3 fine-tuning seeds 87% -> 94% (docs/closed-loop.md s. 8)
     skip_start_pause: false  # true: fit the demo from the first step its arm moves (data/trajectory.py, start_pause),
                          # without the leading steps where it stands still at the reset; measured no better on the
                          # unseen orders (docs/imitation.md, "What stops GCBC on the unseen orders")
@@ -37,7 +38,7 @@ finetune:
     max_steps: 5000      # as GCBC
     demo_share: 0.02     # as GCBC
     lr: null             # as GCBC
-    ema: null            # as GCBC
+    ema: 0.999           # as GCBC (the baseline fine-tuned as GCBC is)
     skip_start_pause: false  # as GCBC
   classifier:
     max_steps: 2000      # only when classifier is in finetune.components

@@ -77,7 +77,7 @@ def test_gcbc_ema_registers_the_average_and_a_vanishing_decay_the_last_weights(p
         mod = load_component(f"models:/lit-switch-gcbc/{rec['version']}", cfg=pretrained())
         return rec, torch.cat([p.detach().flatten() for p in mod.parameters()])
 
-    _, last = fit()
+    _, last = fit("finetune.gcbc.ema=null")
     rec, avg = fit("finetune.gcbc.ema=0.5")
     _, tiny = fit("finetune.gcbc.ema=1e-9")
     assert torch.isfinite(avg).all() and not torch.allclose(avg, last)   # the average of the last steps, not the last

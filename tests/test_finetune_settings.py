@@ -25,7 +25,9 @@ def test_the_progress_bar_does_not_change_the_key_and_a_fit_setting_does(smoke_c
 
     # the CLI draws the bar, paper jobs do not: the same fit, so one version serves both
     assert key("trainer.progress_bar=true") == key("trainer.progress_bar=false")
-    assert key("trainer.steps_per_call=1") == key()
+    last = "finetune.gcbc.ema=null"  # the last step's weights: the chunking is not part of the fit
+    assert key("trainer.steps_per_call=1", last) == key(last)
+    assert key("trainer.progress_bar=true", "trainer.steps_per_call=1") != key()  # the default EMA averages per chunk
     assert key("trainer.precision=bf16-mixed") != key()
     assert key("finetune.gcbc.max_steps=7") != key()
 
@@ -89,13 +91,14 @@ def test_a_gcbc_lr_or_ema_of_null_keeps_the_earlier_key(smoke_cfg, fake_dataset)
     def key(cfg):
         return finetune_key(cfg, "gcbc", "models:/lit-switch-gcbc/1", "demo", "data")
 
+    last = smoke_cfg("finetune.gcbc.ema=null")  # the last step's weights, as before .ema existed
     before = smoke_cfg()
     with open_dict(before):
         del before.finetune.gcbc["lr"]  # the config before finetune.gcbc.lr and .ema existed
         del before.finetune.gcbc["ema"]
-    assert key(smoke_cfg()) == key(before)
-    assert key(smoke_cfg("finetune.gcbc.lr=5e-5")) != key(smoke_cfg())
-    assert key(smoke_cfg("finetune.gcbc.ema=0.999")) != key(smoke_cfg())
+    assert key(last) == key(before)
+    assert key(smoke_cfg("finetune.gcbc.ema=null", "finetune.gcbc.lr=5e-5")) != key(last)
+    assert key(smoke_cfg()) != key(last)  # the default averages (0.999): a new fit, not a stale reuse
     ema = smoke_cfg("finetune.gcbc.ema=0.999")   # the average is updated per chunk: the chunk is then part of the fit
     assert key(ema) != key(smoke_cfg("finetune.gcbc.ema=0.999", "trainer.steps_per_call=1"))
     assert _key_settings(smoke_cfg("finetune.gcbc.lr=5e-5"), "gcbc")["lr"] == 5e-5
