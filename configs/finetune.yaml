@@ -6,7 +6,8 @@ demo: null               # a D4RL hdf5 / Minari dataset holding demos of `task`;
 finetune_skills: true    # false: keep the pretrained skill VAE (Tables 3 and 5); GCBC is fine-tuned all the same
 finetune:
   source_alias: null     # alias of the versions fine-tuned from; null = the pretrained alias of this preset and dataset (pretrained, pretrained-smoke, pretrained-ideal-<task>: registry/aliases.py)
-  components: [skill_vae, distance, gcbc, bc]  # what is fine-tuned; add classifier to fine-tune it too (the paper keeps it)
+  components: [skill_vae, distance, gcbc, bc, classifier]  # what is fine-tuned: every component, as the paper does (Sec. 4.3:
+                         # "for every method, we first trained the model with the offline dataset and then fine-tuned it")
   evaluate: true         # run the evaluation callback after fine-tuning (its result lands in the fine-tuning run)
   experiment: lit-switch-finetune  # MLflow experiment of the fine-tuning runs
   skill_vae:
@@ -23,7 +24,7 @@ finetune:
     epochs: 50           # passes over the demo's anchor/positive pairs (Table 7: 50)
     batch_size: 1024     # pairs per batch (Table 7)
   gcbc:
-    max_steps: 5000      # optimiser steps (Table 7: 100k; the paper preset restores it); 20k measured no better on
+    max_steps: 5000      # optimiser steps (Table 7: 100k; the paper preset sets it); 20k measured no better on
                          # task1 over 3 fine-tuning seeds, the seed decides (docs/closed-loop.md)
     demo_share: 0.02     # share of each batch from the demo(s), the rest offline (paper C.2: 2%)
     lr: null             # null: the pretrained module's (5e-4, Table 7); 5e-5 measured no better at the bottom-burner knob
@@ -41,5 +42,5 @@ finetune:
     ema: 0.999           # as GCBC (the baseline fine-tuned as GCBC is)
     skip_start_pause: false  # as GCBC
   classifier:
-    max_steps: 2000      # only when classifier is in finetune.components
+    max_steps: 2000      # optimiser steps (Table 7 gives no fine-tuning budget for it; ~9 ms each, about 20 s)
     demo_share: 0.02     # share of each batch from the demo(s)

@@ -13,33 +13,60 @@ shard: null                  # I/N (shard=1/2): run only shard I of N's jobs (a 
 report: false                # true: write results.md from what the store holds, running nothing; one line naming
                              # the jobs that are missing otherwise. partial: the same from the jobs done so far (a
                              # run still going or interrupted): missing cells read –, the header names what is missing
+dry_run: false               # true: print the plan (every job, its kind and an estimate of its cost) and run nothing
 paper:
-  out: docs                  # results.md and img/*.png (relative to the project root)
+  out: docs                  # results.md, results.json and img/*.png (relative to the project root)
+  readme: null               # a README whose <!-- results:begin/end --> block gets the headline table (the default
+                             # preset: README.md); null = none
   tasks: [task1, task2, task3, task4, task5]  # Tables 2-5 (Tables 2/3: task1-3, Tables 4/5: task4-5)
-  seeds: [0]                 # fine-tuning seeds per cell; >1 (the paper preset) reports the spread across them
+  seed: 0                    # base of the runs' seeds (pretrainings, demos, fine-tuning seeds, test episodes; paper/runs.py),
+                             # apart from `seed`, which fixes the dataset: another base reruns the tables in the same world
+  runs: 5                    # R: runs per cell of Tables 2-5 and the held-out sequences; run r = its own test demo,
+                             # fine-tuning seed and episodes, on pretraining r mod P
+  pretrainings: 2            # P: pretrainings the runs spread over (base 0's first is make pretrain's @pretrained)
+  episodes: 10               # E: test episodes per run (a run's success is the mean over them; the runs are the interval's axis)
+  other_runs: 1              # runs of the other experiments (unseen orders, look-up, start distance, demo-centred tables)
+  declared: switch_vae       # the one Switch variant reported beside the best of three, declared on the development
+                             # protocol before any test table ran (results.md's header says on what)
+  reuse: code                # code: a finished job is reused only when the same code ran it (a digest of src/ and configs/
+                             # is in its key) | any: whatever code ran it (say so when you publish the tables)
+  cost:                      # dry_run's estimate (paper/cost.py): per optimiser step on one CPU thread, per agent-episode
+    step_ms: {skill_vae: 50, distance: 23, gcbc: 8, bc: 9, classifier: 9}  # configs/components/*.yaml
+    episode_s: 1.05          # core-seconds per agent-episode (make all: 8 agents x 20 episodes in 1.4 min on 2 cores)
+    cores: 2                 # the machine the estimate's wall time is for
+  bootstrap:
+    reps: 2000               # stratified-bootstrap resamples per interval (rliable)
+    seed: 0                  # its random state: the same runs give the same intervals
+  heldout:
+    count: 6                 # 4-subtask sequences per protocol, half among the play chains, half not (paper/heldout.py)
+    test_seed: 1             # the test protocol's draw (read only by the final tables)
+    dev_seed: 2              # the development protocol's draw (where agent-side choices are made)
+    check_episodes: 3        # the expert must complete this many of its own episodes of a sequence for it to be drawn
   agents: [replay, nn, bc, gcbc, fist, switch_cls, switch_oldvae, switch_vae]  # Tables 2/4 (replay, nn: no-learning rows)
   frozen_agents: [fist, switch_cls, switch_oldvae, switch_vae]  # Tables 3/5: finetune_skills=false
   table1:
     tasks: [task1, task2, task3]
     demos: [0, 1, 10]        # 0 = the pretrained skills as they are (the paper's 0-shot)
     ideal: true              # the ideal-dataset columns: skills pretrained on ideal-<task> (play minus the target's set)
+    runs: 2                  # runs per cell (on the first pretraining; the 1-demo subtask-local column is Table 2's FIST)
     skill_steps_demos: 1     # the skill VAE gets finetune.skill_vae.epochs x this / demos epochs: 10 demos get
                              # 50 epochs (FIST's setting), the same optimiser steps as 500 epochs of one demo
   unseen: [MW-BB-TB-SC, MW-SC-BB-K, SC-LS-K-MW]  # in no play demo: a canonical set play lacks, and two
-                             # non-canonical orders (transitions play never shows) the expert performs
-  sensitivity:
+                             # non-canonical orders the expert performs; read by earlier choices: development protocol
+  sensitivity:               # on the development protocol, where thresholds are chosen
     tasks: [task2, task4]    # task2 fixed before any result was seen (the paper's best Switch task); task4 added
                              # after task2 showed no success at any setting: there the sweep can show an edge
     alpha_scales: [0.25, 0.5, 1.0, 2.0, 4.0]  # alpha = scale x the calibrated mean error (switch.auto_scale)
     cls_thresholds: [0.1, 0.3, 0.5, 0.7, 0.9]
   lookup:
-    agents: [gcbc, fist]     # plus the Switch variant with the highest mean success in Tables 2/4
+    agents: [gcbc, fist]     # plus the declared Switch variant
   probe:
-    trials: 10               # the closed-loop probe of every task (lit-switch probe; development stream); 0 = none
+    trials: 10               # the closed-loop probe of every task on run 0's models (lit-switch probe; its own
+                             # development-stream episodes); 0 = none
   start:
     sigmas: [0.0, 0.02, 0.05, 0.1]  # success against sigma: episodes from the demo's first state + N(0, sigma^2) on
-                             # the arm (evaluate.start=demo), every agent and task (evaluation stream)
+                             # the arm (evaluate.start=demo), every agent and task (test protocol)
     replay_max: 0.25         # the demo-centred Tables 2-5 use the smallest sigma at which replay succeeds in at
-                             # most this share on every task, measured on the development stream
+                             # most this share on every task, measured on the development protocol
   poll_s: 30                 # shard=I/N: seconds between looks in the store for other shards' results
   wait_s: 86400              # shard=I/N: give up (a one-line error naming the jobs) after this long without progress

@@ -8,24 +8,32 @@ from __future__ import annotations
 
 import shutil
 from collections import Counter
-from types import SimpleNamespace
 
 import pytest
 
 from lit_switch.config import load_config
 from lit_switch.errors import UserError
 from lit_switch.paper import jobs as J
-from lit_switch.paper.cells import cell
-from lit_switch.paper.document import measured_part
+from lit_switch.paper.document import measured_json, measured_part
 from lit_switch.paper.zones import skill_shares, zone_mask
-from lit_switch.pipelines.paper import best_switch, paper, plan
+from lit_switch.pipelines.paper import paper, plan
+
+
+def _draws():
+    """A held-out draw of the default world's play chains, every candidate taken as performable."""
+    from lit_switch.data.generation import plan_sets
+    from lit_switch.paper.heldout import draw_both
+
+    return draw_both(plan_sets(0, 24), 6, 1, 2, lambda seq: True)
 
 
 def test_the_default_plan_has_every_table_once_and_distinct_keys():
     cfg = load_config()
-    jobs = plan(cfg)
+    jobs = plan(cfg, _draws(), seed=0)
     by = Counter(j.group for j in jobs)
-    assert by == {"main": 5, "frozen": 5, "table1": 6 + 3 + 9, "unseen": 3, "sensitivity": 2 * 11,
+    R = 5  # paper.runs
+    assert by == {"pretrain": 1, "main": 5 * R, "frozen": 5 * R, "heldout": 6 * R, "heldout_dev": 6 * R,
+                  "table1": 3 + 2 * (2 * 3 + 3 * 3), "unseen": 3, "sensitivity": 2 * 12, "lookup": 5,
                   "probe": 5, "start": 5 * 4, "start_dev": 5 * 4}
     assert len({j.key("w") for j in jobs}) == len(jobs)
     t1 = [j for j in jobs if j.group == "table1"]
@@ -34,17 +42,35 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
     assert "finetune.skill_vae.epochs=50" in ten.overrides  # the same optimiser steps as one demo's 500 epochs
     assert sum(j.kind == "pretrain" for j in t1) == 3
     assert all("finetune_skills=false" in j.overrides for j in jobs if j.group == "frozen")
+    for grp, protocol in (("main", "test"), ("frozen", "test"), ("heldout", "test"), ("table1", "test"),
+                          ("start", "test"), ("lookup", "test"), ("probe", "test"), ("heldout_dev", "development"),
+                          ("unseen", "development"), ("sensitivity", "development"), ("start_dev", "development")):
+        assert all(J.option(j, "protocol") == protocol for j in jobs if j.group == grp and j.kind != "pretrain"), grp
+
+
+def test_a_cell_holds_runs_of_their_own_demo_seed_and_pretraining():
+    cfg = load_config()
+    mains = [j for j in plan(cfg, _draws(), seed=0) if j.group == "main" and j.labels["task"] == "task1"]
+    runs = [{k: J.option(j, k) for k in ("demo_index", "seed", "pretrain_seed", "evaluate.seed", "test_seed")} for j in mains]
+    assert [r["demo_index"] for r in runs] == ["0", "1", "2", "3", "4"]
+    assert len({r["seed"] for r in runs}) == 5 and {r["test_seed"] for r in runs} == {"0"}
+    assert [r["pretrain_seed"] for r in runs] == ["null", "1", "null", "1", "null"]  # 2 pretrainings, r mod 2
+    other = [j for j in plan(load_config(["paper.seed=1"]), _draws(), seed=0) if j.group == "main"]
+    assert not {J.option(j, "seed") for j in other} & {r["seed"] for r in runs}  # another base: other seeds
+    assert {J.option(j, "pretrain_seed") for j in other} == {"1000", "1001"}
+    assert {J.option(j, "test_seed") for j in other} == {"1"}
 
 
 def test_the_start_jobs_probe_and_the_sigma_choice():
     cfg = load_config()
-    jobs = {j.name: j for j in plan(cfg)}
+    jobs = {j.name: j for j in plan(cfg, _draws(), seed=0)}
     dev = [j for j in jobs.values() if j.group == "start_dev"]
     assert all("evaluate.stream=development" in j.overrides and "agents=[replay]" in j.overrides for j in dev)
+    assert all(j.needs == () for j in dev)  # replay reads the demo alone
     st = [j for j in jobs.values() if j.group == "start"]
-    assert all("evaluate.start=demo" in j.overrides and "evaluate.stream=development" not in j.overrides for j in st)
-    for j in [*st, *dev, *(j for j in jobs.values() if j.group == "probe")]:
-        assert j.needs == (f"main/task={j.labels['task']}/seed=0",)   # the main fine-tuning's models
+    assert all("evaluate.start=demo" in j.overrides and "protocol=test" in j.overrides for j in st)
+    for j in [*st, *(j for j in jobs.values() if j.group == "probe")]:
+        assert j.needs == (f"main/task={j.labels['task']}/run=0",)   # run 0's fine-tuned models
     p = cfg.paper
     tasks = ["task1", "task2"]
     replay = {(t, x): r for t in tasks for x, r in zip([0.0, 0.02, 0.05, 0.1], [1.0, 0.6, 0.2, 0.0], strict=True)}
@@ -52,8 +78,8 @@ def test_the_start_jobs_probe_and_the_sigma_choice():
     replay[("task2", 0.05)] = 0.3
     assert J.choose_sigma(p, replay) == 0.1
     assert J.choose_sigma(p, {("task1", x): 1.0 for x in p.start.sigmas}) == 0.1  # none qualifies: the largest
-    demo = J.demo_table_jobs(p, 0.05)
-    assert [j.name for j in demo] == J.demo_table_names(p) and len(demo) == 10
+    demo = J.demo_table_jobs(p, 0.05, 0)
+    assert [j.name for j in demo] == J.demo_table_names(p, 0) and len(demo) == 10
     assert all("evaluate.start_std=0.05" in j.overrides for j in demo)
 
 
@@ -62,22 +88,6 @@ def test_a_job_key_changes_with_its_world_and_overrides():
     assert a.key("w1") == J.Job("main", "evaluate", ("seed=0", "task=task1")).key("w1")  # order-free
     assert a.key("w1") != a.key("w2")
     assert a.key("w1") != J.Job("main", "evaluate", ("task=task1", "seed=1")).key("w1")
-
-
-def _rec(agent, successes, rewards, run="r"):
-    eps = [{"success": s, "reward": r} for s, r in zip(successes, rewards, strict=True)]
-    return SimpleNamespace(run_id=run, episodes={agent: eps}, result={"agents": {agent: {}}},
-                           job=J.Job("main", "finetune", (), {"task": "task1", "seed": 0}))
-
-
-def test_a_cell_pools_episodes_over_seeds_and_reports_their_spread():
-    c = cell([_rec("gcbc", [1, 1, 0, 0], [4, 4, 2, 2], "a"), _rec("gcbc", [0, 0, 0, 0], [1, 1, 1, 1], "b")], "gcbc")
-    assert c.success == pytest.approx(0.25) and c.episodes == 8 and c.seeds == 2
-    assert c.reward == pytest.approx(2.0) and c.seed_sd == pytest.approx(0.25)
-    assert 0 < c.ci[0] < 0.25 < c.ci[1] < 1 and c.runs == ["a", "b"]
-    one = cell([_rec("gcbc", [1, 0], [4, 3])], "gcbc")
-    assert one.seed_sd is None and "±" not in one.text() and one.text().startswith("50% [")
-    assert cell([_rec("gcbc", [1], [4])], "fist") is None
 
 
 def test_zones_are_the_crop_windows_around_completed_subtasks():
@@ -89,15 +99,9 @@ def test_zones_are_the_crop_windows_around_completed_subtasks():
     assert s["in"] == pytest.approx(5 / 40) and s["out"] == pytest.approx(5 / 20)
 
 
-def test_best_switch_is_the_highest_mean_success():
-    recs = [_rec("switch_vae", [1, 0], [4, 3]), _rec("switch_cls", [0, 0], [3, 3])]
-    for r in recs:
-        r.result = {"agents": dict.fromkeys(r.episodes)}
-    assert best_switch(recs, ["task1"]) == "switch_vae"
-
-
 TINY = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "finetune.gcbc.max_steps=5",
-        "finetune.bc.max_steps=5", "seeds=2", "evaluate.max_steps=12", "evaluate.workers=1",
+        "finetune.bc.max_steps=5", "finetune.classifier.max_steps=5", "evaluate.max_steps=12", "evaluate.workers=1",
+        "paper.heldout.count=0",  # the fake dataset's 6 play sets hold one in-play chain: tests/test_paper_grid.py draws
         "paper.tasks=[task1]", "paper.table1.tasks=[task1]", "paper.table1.demos=[0,1]", "paper.unseen=[]",
         "paper.sensitivity.tasks=[task1]", "paper.sensitivity.alpha_scales=[1.0]",
         "paper.sensitivity.cls_thresholds=[0.5]", "paper.agents=[replay,nn,gcbc,fist,switch_cls,switch_vae]",
@@ -128,12 +132,12 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
 
     pretrain(smoke_cfg(f"out={fake_dataset}"))
     base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", *TINY]
-    with pytest.raises(UserError, match=r"^17 of 17 jobs are not in the store yet \(main/task=task1/seed=0, .*\): run "
-                                        r"them first"):
+    with pytest.raises(UserError, match=r"^(\d+) of \1 jobs are not in the store yet \(pretrain/pretrain_seed=1, .*\): "
+                                        r"run them first"):
         paper([*base, "report=true"])
-    paper([*base, "workers=2", "paper.sensitivity.tasks=[]"])  # every job but the 3 of the sweep
+    paper([*base, "workers=2", "paper.sensitivity.tasks=[]"])  # every job but the 5 of the sweep
     part = paper([*base, "report=partial"]).read_text()
-    assert "**Partial**: 3 of 17 jobs are not done yet" in part
+    assert "**Partial**: 5 jobs are not done yet" in part
     assert "sensitivity/task=task1/param=cls_threshold/value=0.5" in part.split("## Jobs")[0]
     two = paper([*base, "workers=2"]).read_text()  # runs the sweep's 3, reuses the rest
     assert "Partial" not in two
@@ -142,10 +146,21 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
         return text.split(title, 1)[1].split("\n## ", 1)[0]
     for title in ("## Table 2", "## Table 3", "## Table 1", "## Success against the start distance"):
         assert section(part, title) == section(two, title), title  # the same numbers, the same runs
-    assert "| 1.0 |" not in section(part, "## Threshold sensitivity") and "| 1.0 |" in section(two, "## Threshold sensitivity")
+    assert "## Threshold sensitivity" not in part and "| 1.0 |" in section(two, "## Threshold sensitivity")
     for title in ("Table 1", "Table 2", "Table 3", "Figures 4 and 5", "Threshold sensitivity", "Look-up", "## Jobs",
-                  "Tables 2-5 from the demo's own start", "Success against the start distance", "closed-loop probe"):
+                  "Tables 2-5 from the demo's own start", "Success against the start distance", "closed-loop probe",
+                  "IQM and probability of improvement", "Test protocol", "Development protocol"):
         assert title in two
+    import json
+
+    res = json.loads((tmp_path / "docs" / "results.json").read_text())
+    cell = res["tables"]["table2"]["task1"]["gcbc"]
+    assert len(cell["runs"]) == 2 and {r["pretrain_seed"] for r in cell["runs"]} == {None, 1}  # R = 2 over P = 2
+    assert {"pretrain_seed", "demo", "finetune_seed", "run_id", "success", "reward"} <= set(cell["runs"][0])
+    assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1]
+    assert {"iqm", "probability_of_improvement", "best_switch"} <= set(res["aggregates"])
+    assert res["protocol"]["runs"] == 2 and res["commit"]
+    assert (tmp_path / "docs" / "img" / "profile.png").is_file()
     assert (tmp_path / "docs" / "img" / "switching-task1.png").stat().st_size > 1000
     assert (tmp_path / "docs" / "img" / "success.png").is_file()
     assert (tmp_path / "docs" / "img" / "start-distance.png").is_file()
@@ -158,6 +173,7 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     assert "running (" not in err and err.count("reused run") >= 5
     report = paper([*base, "report=true"]).read_text()
     assert measured_part(again) == measured_part(two) == measured_part(report)
+    first = measured_json(json.loads((tmp_path / "docs" / "results.json").read_text()))
 
     _fresh_store(monkeypatch, tmp_path / "b" / "mlruns", mlflow_template)
     pretrain(smoke_cfg(f"out={fake_dataset}"))
@@ -167,19 +183,21 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     # the demo-centred Table 2 at the chosen sigma is the start sweep's evaluation at that sigma: the same job
     assert "running (" in err and reused and all(line.startswith("paper: demo_main/") for line in reused)
     assert "%" in one and measured_part(one) == measured_part(two)
+    assert measured_json(json.loads((tmp_path / "docs-b" / "results.json").read_text())) == first
 
 
-def test_a_plan_the_data_cannot_serve_stops_before_any_job(mlflow_store, fake_dataset, tmp_path):
+def test_a_bad_plan_stops_before_any_job(mlflow_store, fake_dataset, tmp_path):
     from mlflow.tracking import MlflowClient
 
-    base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", "workers=1"]
-    with pytest.raises(UserError, match=r"paper job table1/task=task1/dataset=subtask_local/demos=10/seed=0 needs 10 "
-                                        r"target demo\(s\) of task1 but .* holds 2"):
-        paper([*base, "paper.table1.demos=[0,1,10]"])
+    base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", "workers=1", "paper.heldout.count=0"]
     with pytest.raises(UserError, match=r"has no version @pretrained-smoke: run `lit-switch pretrain preset=smoke"):
         paper(base)
     with pytest.raises(UserError, match=r"report=true writes up every shard's jobs: drop shard=1/2"):
         paper([*base, "report=true", "shard=1/2"])
     with pytest.raises(UserError, match=r"report=maybe is not a report mode: give report=true .* or report=partial"):
         paper([*base, "report=maybe"])
+    for bad, msg in (("paper.runs=0", "give at least 1 run"), ("paper.pretrainings=3", "give 1..paper.runs"),
+                     ("paper.declared=gcbc", "paper.declared=gcbc: give one of"), ("paper.reuse=old", "give code")):
+        with pytest.raises(UserError, match=msg):
+            paper([*base, bad])
     assert not MlflowClient().search_runs([e.experiment_id for e in MlflowClient().search_experiments()])

@@ -26,38 +26,40 @@ def _by_name(jobs):
 
 def test_each_job_needs_the_pretraining_and_the_fine_tuning_whose_models_it_reads():
     cfg = load_config()
-    jobs = plan(cfg)
+    jobs = plan(cfg, seed=0)
     by = _by_name(jobs)
     assert len(by) == len(jobs)  # names are unique: they are what needs refer to
-    assert by["frozen/task=task3/seed=0"].needs == ("main/task=task3/seed=0",)
-    assert by["sensitivity/task=task4/param=cls_threshold/value=0.5"].needs == ("main/task=task4/seed=0",)
-    assert by["table1/task=task2/dataset=ideal/demos=0/seed=0"].needs == ("table1/task=task2/dataset=ideal",)
-    assert by["table1/task=task2/dataset=ideal/demos=10/seed=0"].needs == ("table1/task=task2/dataset=ideal",)
-    for name in ("main/task=task1/seed=0", "unseen/task=MW-BB-TB-SC/seed=0", "table1/task=task1/dataset=ideal",
-                 "table1/task=task1/dataset=subtask_local/demos=0/seed=0",
-                 "table1/task=task1/dataset=subtask_local/demos=10/seed=0"):
+    assert by["frozen/task=task3/run=0"].needs == ("main/task=task3/run=0",)
+    assert by["frozen/task=task3/run=1"].needs == ("pretrain/pretrain_seed=1", "main/task=task3/run=1")
+    assert by["sensitivity/task=task4/param=cls_threshold/value=0.5"].needs == \
+        ("sensitivity/task=task4/param=default/value=default",)  # the development protocol's own fine-tuning
+    assert by["table1/task=task2/dataset=ideal/demos=0/run=0"].needs == ("table1/task=task2/dataset=ideal",)
+    assert by["table1/task=task2/dataset=ideal/demos=10/run=1"].needs == ("table1/task=task2/dataset=ideal",)
+    assert by["main/task=task1/run=1"].needs == ("pretrain/pretrain_seed=1",)
+    for name in ("main/task=task1/run=0", "unseen/task=MW-BB-TB-SC/run=0", "table1/task=task1/dataset=ideal",
+                 "table1/task=task1/dataset=subtask_local/demos=0/run=0",
+                 "table1/task=task1/dataset=subtask_local/demos=10/run=1", "pretrain/pretrain_seed=1"):
         assert by[name].needs == (), name  # pretrained before `paper`, or fine-tunes itself
     seen = set()
     for j in jobs:  # the plan lists every job after what it needs: one process runs it in order
         assert set(j.needs) <= seen, j.name
         seen.add(j.name)
-    lookups = J.lookup_jobs(cfg.paper, cfg, "switch_vae")
-    assert [j.name for j in lookups] == J.lookup_names(cfg.paper, cfg)
-    assert all(set(j.needs) == {n for n in by if n.startswith("main/")} for j in lookups)
-    assert "agents=[gcbc,fist,switch_vae]" in lookups[0].overrides
+    lookups = [j for j in jobs if j.group == "lookup"]
+    assert all(j.needs == (f"main/task={j.labels['task']}/run=0",) for j in lookups)
+    assert "agents=[gcbc,fist,switch_vae]" in lookups[0].overrides  # the declared variant
 
 
 def test_the_demo_centred_main_table_reuses_the_start_job_of_its_sigma_and_waits_for_it():
     cfg = load_config()
-    jobs = plan(cfg)
+    jobs = plan(cfg, seed=0)
     start = {j.key("w") for j in jobs if j.group == "start"}
     for sigma in cfg.paper.start.sigmas:
-        demo = J.demo_table_jobs(cfg.paper, float(sigma))
+        demo = J.demo_table_jobs(cfg.paper, float(sigma), 0)
         mains = [j for j in demo if j.group == "demo_main"]
         assert mains and all(j.key("w") in start for j in mains)  # the same run, found by key
         assert not any(j.key("w") in start for j in demo if j.group == "demo_frozen")
     from lit_switch.pipelines.paper import later_jobs
-    (names, needs, _), = [x for x in later_jobs(cfg, jobs) if x[0] == J.demo_table_names(cfg.paper)]
+    (names, needs, _), = [x for x in later_jobs(cfg, jobs, seed=0) if x[0] == J.demo_table_names(cfg.paper, 0)]
     # queued only once every start job is done: else one could run beside its twin
     assert {j.name for j in jobs if j.group == "start"} <= set(needs)
 
@@ -120,29 +122,33 @@ def test_job_processes_run_ready_jobs_side_by_side_and_raise_a_failed_one():
 
 
 def test_shards_split_every_job_once_and_stably():
-    names = [j.name for j in plan(load_config())]
+    names = [j.name for j in plan(load_config(), seed=0)]
     two = [[n for n in names if in_shard(n, (i, 2))] for i in (1, 2)]
     assert sorted(two[0] + two[1]) == sorted(names) and all(two)
     assert all(in_shard(n, None) for n in names)
-    assert shard_of("main/task=task1/seed=0", 2) == shard_of("main/task=task1/seed=0", 2)
+    assert shard_of("main/task=task1/run=0", 2) == shard_of("main/task=task1/run=0", 2)
     assert parse_shard("2/3") == (2, 3) and parse_shard(None) is None
     for bad in ("3/2", "0/2", "1", "a/b"):
         with pytest.raises(UserError, match="write shard=I/N"):
             parse_shard(bad)
 
 
-def test_the_smoke_plan_fits_the_smoke_data_and_the_default_plan_does_not():
+def test_a_development_job_that_reads_more_demos_than_the_split_holds_stops_the_plan():
     smoke = load_config(["preset=smoke"])
     held = {t: int(smoke.data.targets.demos) for t in TARGET_TASKS}  # what `data generate preset=smoke` writes
-    check_demos(plan(smoke), held, "data/smoke")
-    with pytest.raises(UserError, match=r"paper job table1/task=task1/dataset=subtask_local/demos=10/seed=0 needs 10 "
-                                        r"target demo\(s\) of task1 but data/smoke holds 2: lower paper.table1.demos"):
-        check_demos(plan(load_config()), held, "data/smoke")
+    check_demos(plan(smoke, seed=0), held, "data/smoke")
+    check_demos(plan(load_config(), seed=0), held, "data/smoke")  # the test protocol records its demos on demand
+    late = J.Job("x", "finetune", ("task=task1", "demos=1", "demo_index=2", "protocol=development"), {"task": "task1"})
+    with pytest.raises(UserError, match=r"paper job x/task=task1 needs 3 target demo\(s\) of task1 but data/smoke "
+                                        r"holds 2: lower the demos it reads"):
+        check_demos([late], held, "data/smoke")
+    check_demos([J.Job("x", "finetune", ("task=task1", "demos=1", "demo_index=2", "protocol=test"), {"task": "task1"})],
+                held, "data/smoke")
     manifest = {"splits": {"play": {"episodes": 12}, "targets-task1": {"episodes": 2}}}
     assert held_demos(manifest) == {"task1": 2} and held_demos(None) == {}
 
 
-def test_a_job_key_follows_the_settings_that_change_its_result_and_not_how_it_runs():
+def test_a_job_key_follows_the_settings_that_change_its_result_and_not_how_it_runs(mlflow_store):
     from lit_switch.paper.runner import job_key
 
     job = J.Job("main", "finetune", ("task=task1", "demos=1", "seed=0"))

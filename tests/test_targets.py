@@ -83,3 +83,39 @@ def test_demo_file_keeps_only_demos_of_the_sequence(tmp_path):
     assert len(got) == 1 and len(got[0]) == 49
     with pytest.raises(UserError, match=r"holds no demo of K-MW \(it holds: MW-K \(1\)\)"):
         from_file(str(tmp_path / "k.hdf5"), ("kettle", "microwave"))
+
+
+def test_the_test_protocol_reads_held_out_demos_of_their_own_seeds_each_cached(tmp_path, fake_dataset):
+    import shutil
+
+    from lit_switch.data.protocol import heldout_demo_seeds
+
+    folder = tmp_path / "ds"
+    shutil.copytree(fake_dataset, folder)
+    seq = TARGET_TASKS["task1"]
+    calls = []
+
+    def recorder(tasks, seed, **kw):
+        calls.append(seed)
+        return fake_recorder(tasks, seed % 1000, max_steps=kw.get("max_steps", 320))
+
+    def read(first, n, test_seed=0, rec=recorder):
+        return target_demos(folder, "task1", seq, n, demo_path=None, seed=0, arm_std=0.1, max_steps=200, recorder=rec,
+                            first=first, protocol="test", test_seed=test_seed)
+
+    two = read(3, 2)
+    assert calls == [heldout_demo_seeds(0, "MW-K-BB-HC", 3)[0], heldout_demo_seeds(0, "MW-K-BB-HC", 4)[0]]
+    split = target_demos(folder, "task1", seq, 2, demo_path=None, seed=0, arm_std=0.1, max_steps=200)
+    assert not {demo_fingerprint([d]) for d in two} & {demo_fingerprint([d]) for d in split}  # not the dataset's demos
+    assert len(list((folder / CACHE_DIR).glob("test-MW-K-BB-HC-*.npz"))) == 2   # one cache file per demo
+
+    def refuse(*a, **k):
+        raise AssertionError("recorded again instead of reading the cache")
+
+    refuse.__name__ = "recorder"
+    assert demo_fingerprint(read(4, 1, rec=refuse)) == demo_fingerprint(two[1:])  # demo 4 alone: the same demo
+    read(3, 1, test_seed=1)
+    assert calls[-1] == heldout_demo_seeds(1, "MW-K-BB-HC", 3)[0]                   # another base: another demo
+    with pytest.raises(UserError, match=r"demos=1 from demo_index=2 but .* holds 2 demo\(s\) of MW-K-BB-HC: use "
+                                        r"demo_index \+ demos <= 2"):
+        target_demos(folder, "task1", seq, 1, demo_path=None, seed=0, arm_std=0.1, max_steps=200, first=2)

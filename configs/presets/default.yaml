@@ -10,3 +10,6 @@ data:
 trainer:
   log_every_n_steps: 50        # train/* curve resolution in MLflow
   checkpoint_every_n_steps: 500  # at most 500 steps lost to an interruption (resume=true)
+# make paper on this preset writes the README's headline table (paper/headline.py)
+paper:
+  readme: README.md

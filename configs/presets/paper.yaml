@@ -23,6 +23,18 @@ bc:
   max_steps: 2000000           # as GCBC
 classifier:
   max_steps: 200000            # 200k steps (Table 7)
-# make paper PRESET=paper: every cell over 5 fine-tuning seeds (the spread across them is reported)
+# Fine-tuning at Table 7's budgets (skill VAE 500 epochs and distance 50 are the defaults already).
+finetune:
+  gcbc:
+    max_steps: 100000          # 100k steps (Table 7)
+  bc:
+    max_steps: 100000          # as GCBC
+# make paper PRESET=paper: the paper's 20 seeds as 20 runs per cell over 4 pretrainings, 20 episodes each.
+# Weeks of CPU at these budgets: `lit-switch paper preset=paper dry_run=true` prints the plan and its cost.
 paper:
-  seeds: [0, 1, 2, 3, 4]
+  runs: 20
+  pretrainings: 4
+  episodes: 20
+  table1:
+    runs: 5
+  other_runs: 5

@@ -2,7 +2,7 @@
 data:
   play:
     demos: 12            # 12 + 5 x 2 targets = 22 expert episodes: under a minute on 2 cores
-    sets: 6
+    sets: 7              # the 5 targets + 2: a held-out in-play chain for each protocol
   targets:
     demos: 2
 # Training (lit-switch pretrain preset=smoke): all five components in well under 3 minutes on
@@ -51,8 +51,17 @@ finetune:
   classifier:
     max_steps: 20
 paper:
+  runs: 2                      # the default's grid, small: 2 runs over 2 pretrainings, 2 episodes each
+  pretrainings: 2
+  episodes: 2
+  bootstrap:
+    reps: 200
+  heldout:
+    count: 2                   # one in play, one not, per protocol
+    check_episodes: 1
   table1:
-    demos: [0, 1, 2]           # the 2 target demos this preset generates (the default's 10 do not fit)
+    demos: [0, 1, 2]
+    runs: 1
   unseen: [MW-BB-TB-SC]        # one unseen order (its demo recorded by the expert)
   sensitivity:
     alpha_scales: [0.5, 2.0]

@@ -8,7 +8,9 @@ Where they come from, in this order:
    seed (``custom_target_seed``: apart from play, targets and evaluation; the run's ``seed`` only
    where the folder has no manifest), cached beside the dataset
    in ``<dataset>/targets-cache/<SEQ>-<fingerprint>.npz`` so a second call reads them back.
-``demos=N`` takes the first N; the rest stay held out.
+``demos=N`` takes N from ``demo_index`` on (the first N by default); the rest stay held out.
+``protocol=test`` reads instead the held-out test demos (``heldout_demos``: each from seeds of its own,
+``data.protocol``), cached as ``targets-cache/test-<SEQ>-<fingerprint>.npz``.
 """
 
 from __future__ import annotations
@@ -73,17 +75,18 @@ def from_file(path: str, tasks: tuple[str, ...]) -> list[Trajectory]:
 
 
 def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_steps: int, recorder=None,
-           style: dict | None = None) -> list[Trajectory]:
-    """The first ``n`` successful expert demos of ``tasks`` from the custom-target stream, recorded
-    with the expert's ``style`` (a ``kitchen.expert.style.Style`` dict; None: the recorder's default)."""
+           style: dict | None = None, attempt_seeds=None) -> list[Trajectory]:
+    """The first ``n`` successful expert demos of ``tasks`` from the custom-target stream (or from
+    ``attempt_seeds``, in order), recorded with the expert's ``style`` (a
+    ``kitchen.expert.style.Style`` dict; None: the recorder's default)."""
     from lit_switch.data.generation import attempt_budget, record_to_trajectory
 
     if recorder is None:
         from lit_switch.kitchen.expert import record_episode as recorder
     out: list[Trajectory] = []
-    attempts = min(attempt_budget(n), 1000)  # custom_target_seed holds 1000 attempts per sequence
-    for a in range(attempts):
-        s = custom_target_seed(seed, tasks, a)
+    if attempt_seeds is None:  # custom_target_seed holds 1000 attempts per sequence
+        attempt_seeds = [custom_target_seed(seed, tasks, a) for a in range(min(attempt_budget(n), 1000))]
+    for a, s in enumerate(attempt_seeds):
         if style is None:
             rec = recorder(tasks, s, max_steps=max_steps, arm_std=arm_std)
         else:
@@ -97,52 +100,93 @@ def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_ste
             if len(out) == n:
                 return out
     raise UserError(f"the scripted expert completed only {len(out)} of {n} demos of {short_name(tasks)} in "
-                    f"{attempts} attempts: choose another order (docs/expert.md, 'Other orders') or give demo=PATH")
+                    f"{len(attempt_seeds)} attempts: choose another order (docs/expert.md, 'Other orders') or give demo=PATH")
+
+
+def _manifest_style_seed(folder: Path, seed: int) -> tuple[dict | None, dict | None, int]:
+    """(manifest or None, the dataset's target-demo style, the dataset's seed: the run's ``seed`` only
+    where the folder has no manifest)."""
+    man = read_manifest(folder) if (Path(folder) / MANIFEST).is_file() else None
+    style = ((man or {}).get("spec", {}).get("style") or {}).get("targets")
+    # the dataset's seed, not the run's: a fine-tuning seed must not swap the demo it imitates
+    # (the paper's five tasks read theirs from the dataset whatever the run's seed)
+    return man, style, int(man["seed"]) if man is not None and "seed" in man else int(seed)
 
 
 def target_demos(folder: Path, name: str, tasks: tuple[str, ...], n: int, *, demo_path: str | None,
-                 seed: int, arm_std: float, max_steps: int = 320, recorder=None) -> list[Trajectory]:
-    """The first ``n`` demos of the target (see the module docstring)."""
+                 seed: int, arm_std: float, max_steps: int = 320, recorder=None, first: int = 0,
+                 protocol: str = "development", test_seed: int = 0) -> list[Trajectory]:
+    """Demos ``first .. first + n - 1`` of the target (see the module docstring); ``protocol=test``:
+    the held-out test demos of ``test_seed`` (``heldout_demos``), whatever the dataset holds."""
     if n < 1:
         raise UserError(f"demos={n}: target_demos needs at least 1")
+    if protocol == "test" and not demo_path:
+        _, style, data_seed = _manifest_style_seed(Path(folder), seed)
+        return heldout_demos(Path(folder), tasks, first, n, data_seed=data_seed, test_seed=test_seed, arm_std=arm_std,
+                          max_steps=max_steps, recorder=recorder, style=style)
+    need = first + n
     if demo_path:
         got, where = from_file(str(demo_path), tasks), str(demo_path)
     else:
-        man = read_manifest(folder) if (Path(folder) / MANIFEST).is_file() else None
+        man, style, data_seed = _manifest_style_seed(Path(folder), seed)
         split = f"targets-{name}"
         if man is not None and split in man["splits"]:
             got, where = load_split(folder, split), f"{folder} split {split}"
         else:
-            style = ((man or {}).get("spec", {}).get("style") or {}).get("targets")
-            # the dataset's seed, not the run's: a fine-tuning seed must not swap the demo it imitates
-            # (the paper's five tasks read theirs from the dataset whatever the run's seed)
-            data_seed = int(man["seed"]) if man is not None and "seed" in man else seed
-            got, where = cached_recording(Path(folder), tasks, n, seed=data_seed, arm_std=arm_std,
+            got, where = cached_recording(Path(folder), tasks, need, seed=data_seed, arm_std=arm_std,
                                           max_steps=max_steps, recorder=recorder, style=style)
-    if len(got) < n:
-        raise UserError(f"demos={n} but {where} holds {len(got)} demo(s) of {short_name(tasks)}: use demos<={len(got)}")
-    return got[:n]
+    if len(got) < need:
+        what = f"demos={n}" + (f" from demo_index={first}" if first else "")
+        raise UserError(f"{what} but {where} holds {len(got)} demo(s) of {short_name(tasks)}: use demo_index + demos <= {len(got)}")
+    return got[first:need]
+
+
+def heldout_demos(folder: Path, tasks: tuple[str, ...], first: int, n: int, *, data_seed: int, test_seed: int,
+               arm_std: float, max_steps: int, recorder=None, style: dict | None = None) -> list[Trajectory]:
+    """Test demos ``first .. first + n - 1`` of ``tasks``: demo k is the expert's first success over
+    ``data.protocol.heldout_demo_seeds(test_seed, sequence, k)`` (each demo its own seeds, so demo k is
+    the same whichever others a run reads), cached like the custom targets (``data_seed`` names
+    the cache's dataset only)."""
+    from lit_switch.data.protocol import heldout_demo_seeds
+
+    out = []
+    for k in range(int(first), int(first) + int(n)):
+        seeds = heldout_demo_seeds(test_seed, short_name(tasks), k)
+        stream = {"protocol": "test", "test_seed": int(test_seed), "index": k}
+        got, _ = cached_recording(folder, tasks, 1, seed=data_seed, arm_std=arm_std, max_steps=max_steps,
+                                  recorder=recorder, style=style, attempt_seeds=seeds, stream=stream)
+        tr = got[0]
+        tr.meta["test_index"] = k
+        out.append(tr)
+    return out
 
 
 def cached_recording(folder: Path, tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float,
-                     max_steps: int, recorder=None, style: dict | None = None) -> tuple[list[Trajectory], str]:
+                     max_steps: int, recorder=None, style: dict | None = None, attempt_seeds=None,
+                     stream: dict | None = None) -> tuple[list[Trajectory], str]:
     """Expert demos of ``tasks``, read from / written to ``<folder>/targets-cache`` (recorded with
-    the dataset's target-demo ``style``, so they are demos like its own targets splits)."""
+    the dataset's target-demo ``style``, so they are demos like its own targets splits).
+    ``attempt_seeds`` (with ``stream``, what names them in the cache's key): the seeds to try in
+    order instead of the custom-target stream's."""
     spec = {"tasks": list(tasks), "seed": int(seed), "arm_std": float(arm_std), "max_steps": int(max_steps),
             "recorder": "expert" if recorder is None else getattr(recorder, "__name__", "custom")}
     if style is not None:
         spec["style"] = style
+    if stream is not None:
+        spec["stream"] = stream
     if recorder is None:
         from lit_switch.data.generation import expert_version
 
         spec["expert"] = expert_version()  # a changed expert records new demos
-    cache = folder / CACHE_DIR / f"{short_name(tasks)}-{fingerprint(spec)}.npz"
+    prefix = "" if stream is None else f"{stream['protocol']}-"
+    cache = folder / CACHE_DIR / f"{prefix}{short_name(tasks)}-{fingerprint(spec)}.npz"
     if cache.is_file():
         got = load_cache(cache)
         if len(got) >= n:
             return got, str(cache)
     print(f"recording {n} expert demo(s) of {short_name(tasks)} (cached in {cache})", file=sys.stderr)
-    got = record(tasks, n, seed=seed, arm_std=arm_std, max_steps=max_steps, recorder=recorder, style=style)
+    got = record(tasks, n, seed=seed, arm_std=arm_std, max_steps=max_steps, recorder=recorder, style=style,
+                 attempt_seeds=attempt_seeds)
     cache.parent.mkdir(parents=True, exist_ok=True)
     tmp = cache.with_name(f"{cache.name}.{os.getpid()}.partial.npz")  # one per process (torchrun ranks)
     save_cache(got, tmp)

@@ -3,8 +3,9 @@
 ``EvaluationCallback(cfg, task_name, tasks, demo, offline)`` runs after a fit (``on_fit_end``:
 ``finetune`` attaches it, so its result lands in the fine-tuning run) or alone (``run()``:
 ``lit-switch evaluate``). It loads the versions named by the config (``assemble``), builds each
-agent of ``cfg.agents`` and runs ``cfg.seeds`` episodes per agent from the evaluation seed
-stream, ``evaluate.workers`` env processes at a time. Under ``torch.distributed`` (Lightning
+agent of ``cfg.agents`` and runs ``cfg.seeds`` episodes per agent from the seeds of the protocol
+(``protocol_seeds``: ``evaluate.stream`` on the development protocol, the held-out test episodes on
+the test protocol), ``evaluate.workers`` env processes at a time. Under ``torch.distributed`` (Lightning
 DDP, or ``torchrun ... lit-switch evaluate``) the episodes are sharded across ranks (block i
 of ``evaluate.block`` episodes on rank i mod world) and gathered on rank 0, which summarises and logs.
 """
@@ -23,6 +24,7 @@ from omegaconf import DictConfig
 from lit_switch.agents.build import build_agent, check_agents, roles_of
 from lit_switch.agents.scan import windows
 from lit_switch.data.generation import episode_seed
+from lit_switch.data.protocol import check_protocol, heldout_episode_seeds
 from lit_switch.data.trajectory import Trajectory, state_view
 from lit_switch.errors import UserError
 from lit_switch.evaluation.assemble import load_models, offline_windows, resolve_uris, scan_alphas
@@ -30,6 +32,7 @@ from lit_switch.evaluation.envs import KitchenEnvs, block_sizes, spans
 from lit_switch.evaluation.metrics import summarize
 from lit_switch.evaluation.probe import demo_start, dev_seeds
 from lit_switch.evaluation.rollout import run_episodes
+from lit_switch.kitchen.tasks import short_name
 
 EVAL_STREAM = 2  # episode seeds seed * 10^7 + 2 * 10^6 + i: apart from play (0), targets (1), custom targets (3)
 
@@ -39,10 +42,18 @@ STARTS = ("reset", "demo")
 
 
 def eval_seeds(seed: int, n: int, stream: str = "evaluation") -> list[int]:
-    """The episodes' seeds: the evaluation stream (nothing is tuned on it) or the development one."""
+    """The development protocol's episode seeds: the evaluation stream or the development one."""
     if stream == "development":
         return dev_seeds(seed, 0, n)
     return [episode_seed(int(seed), EVAL_STREAM, 0, i) for i in range(int(n))]
+
+
+def protocol_seeds(cfg: DictConfig, tasks: tuple[str, ...]) -> list[int]:
+    """The episodes' seeds of ``cfg.protocol``: ``evaluate.stream``'s (development), or the held-out
+    test episodes of ``test_seed`` (``data.protocol``), group ``evaluate.seed``, for ``tasks``."""
+    if str(cfg.protocol) == "test":
+        return heldout_episode_seeds(int(cfg.test_seed), short_name(tasks), int(cfg.evaluate.seed), int(cfg.seeds))
+    return eval_seeds(cfg.evaluate.seed, cfg.seeds, str(cfg.evaluate.stream))
 
 
 def episode_starts(cfg: DictConfig, demo: Trajectory, n: int) -> tuple[list | None, float]:
@@ -98,6 +109,7 @@ def check_settings(cfg: DictConfig) -> None:
     for ok, msg in checks:
         if not ok:
             raise UserError(msg)
+    check_protocol(cfg.protocol, cfg.demo_index)
 
 
 class EvaluationCallback(Callback):
@@ -150,7 +162,7 @@ class EvaluationCallback(Callback):
         cfg = self.cfg
         rank, world = dist_info()
         uris, models, alphas, view = self.models()
-        seeds = eval_seeds(cfg.evaluate.seed, cfg.seeds, str(cfg.evaluate.stream))
+        seeds = protocol_seeds(cfg, self.tasks)
         mine = rank_share(seeds, int(cfg.evaluate.block), rank, world)
         starts, arm_std = episode_starts(cfg, self.demo, len(mine))
         max_steps = int(cfg.evaluate.max_steps)
@@ -181,7 +193,8 @@ class EvaluationCallback(Callback):
             "task": self.task_name, "tasks": list(self.tasks), "seeds": len(seeds),
             "agents": {name: summarize(eps) for name, eps in merged.items()},
             "alpha": alphas, "models": uris, "retrieval": str(cfg.retrieval.metric),
-            "arm_std": arm_std, "start": str(cfg.evaluate.start), "stream": str(cfg.evaluate.stream),
+            "arm_std": arm_std, "start": str(cfg.evaluate.start),
+            "stream": "test" if str(cfg.protocol) == "test" else str(cfg.evaluate.stream), "protocol": str(cfg.protocol),
             "finetune_skills": bool(cfg.finetune_skills),
             "demos": int(cfg.demos), "demo_fingerprint": self.demo_fingerprint,
             "wall_s": round(time.perf_counter() - t0, 1), "world_size": world,

@@ -15,8 +15,8 @@ from lit_switch.paper.jobs import Job, option
 def held_demos(manifest: dict | None) -> dict[str, int]:
     """Target demos per task in a generated dataset's manifest (``targets-<task>`` splits); {} if none.
 
-    Tasks without a split (the unseen orders) get their demos recorded by the expert on demand,
-    so they have no limit here.
+    Tasks without a split (the unseen orders, the held-out sequences) and the test protocol's demos
+    are recorded by the expert on demand, so they have no limit here.
     """
     splits = (manifest or {}).get("splits", {})
     return {k[len("targets-"):]: int(v["episodes"]) for k, v in splits.items() if k.startswith("targets-")}
@@ -25,11 +25,12 @@ def held_demos(manifest: dict | None) -> dict[str, int]:
 def check_demos(jobs: list[Job], held: dict[str, int], where: str) -> None:
     """UserError naming the first job that needs more target demos than ``held`` has for its task."""
     for j in jobs:
-        if j.kind == "pretrain":
-            continue
-        need = max(1, int(option(j, "demos", "1")))  # demos=0 still reads the first demo (retrieval)
+        if j.kind == "pretrain" or option(j, "protocol", "development") == "test":
+            continue  # the test protocol's demos are recorded on demand (data.targets.test_demos)
+        # demos=0 still reads one demo (retrieval), from demo_index on
+        need = int(option(j, "demo_index", "0")) + max(1, int(option(j, "demos", "1")))
         have = held.get(j.labels.get("task"))
         if have is not None and have < need:
             raise UserError(f"paper job {j.name} needs {need} target demo(s) of {j.labels['task']} but {where} holds "
-                            f"{have}: lower paper.table1.demos to values <= {have}, or generate a dataset with "
-                            f"data.targets.demos>={need}")
+                            f"{have}: lower the demos it reads (paper.table1.demos, paper.runs) to fit {have}, or "
+                            f"generate a dataset with data.targets.demos>={need}")

@@ -4,7 +4,11 @@
   Switch variant over time (classifier output f(s, g) for CLS; the scan's reconstruction error
   at the retrieved demo window for VAE and OldVAE), the steps the skills acted marked, the
   threshold drawn, and each completed subtask's zone shaded (Figures 4 and 5);
-- ``success_bars``: success rate with its 95% interval per agent and task.
+- ``success_bars``: success rate with its 95% interval per agent and task;
+- ``start_curves``: success against the start distance;
+- ``profile_figure``: rliable's performance profiles (score distributions over runs and tasks).
+
+A cell is a ``results.json`` cell: ``mean`` over runs and its ``ci95``.
 """
 
 from __future__ import annotations
@@ -64,15 +68,15 @@ def success_bars(cells: dict, tasks: list[str], agents: list[str], path: Path) -
             if c is None:
                 continue
             xs.append(i + (j - (len(agents) - 1) / 2) * width)
-            ys.append(100 * c.success)
-            lo.append(100 * (c.success - c.ci[0]))
-            hi.append(100 * (c.ci[1] - c.success))
+            ys.append(100 * c["mean"])
+            lo.append(100 * (c["mean"] - c["ci95"][0]))
+            hi.append(100 * (c["ci95"][1] - c["mean"]))
         ax.bar(xs, ys, width, yerr=[lo, hi], capsize=2, label=LABELS.get(a, a))
     ax.set_xticks(range(len(tasks)), tasks)
     ax.set_ylabel("success (%)")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=7, ncol=4, loc="upper left")
-    ax.set_title("Success rate, 95% Wilson interval (one-shot, fine-tuned)", fontsize=10)
+    ax.set_title("Success rate, mean over runs with its 95% interval (one-shot, fine-tuned)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -82,7 +86,7 @@ def success_bars(cells: dict, tasks: list[str], agents: list[str], path: Path) -
 def start_curves(curves: dict, tasks: list[str], agents: list[str], path: Path, chosen: float | None = None) -> Path:
     """Success against the start distance sigma, one panel per task, one line per agent.
 
-    ``curves[(task, agent)]`` = [(sigma, cell), ...] with ``cell.success`` and ``cell.ci``;
+    ``curves[(task, agent)]`` = [(sigma, cell), ...] (results.json cells);
     the episodes start at the demo's own first state + N(0, sigma^2) on the arm joints. ``chosen``
     (the sigma of the demo-centred tables) is marked.
     """
@@ -93,8 +97,9 @@ def start_curves(curves: dict, tasks: list[str], agents: list[str], path: Path, 
             if not pts:
                 continue
             style = {"ls": "--", "color": "black"} if a == "replay" else {}
-            ax.errorbar([p[0] for p in pts], [100 * p[1].success for p in pts],
-                        yerr=[[100 * (p[1].success - p[1].ci[0]) for p in pts], [100 * (p[1].ci[1] - p[1].success) for p in pts]],
+            ax.errorbar([p[0] for p in pts], [100 * p[1]["mean"] for p in pts],
+                        yerr=[[100 * (p[1]["mean"] - p[1]["ci95"][0]) for p in pts],
+                              [100 * (p[1]["ci95"][1] - p[1]["mean"]) for p in pts]],
                         marker=".", capsize=2, lw=1, label=LABELS.get(a, a), **style)
         if chosen is not None:
             ax.axvline(chosen, color="grey", lw=0.8, ls=":")
@@ -106,6 +111,28 @@ def start_curves(curves: dict, tasks: list[str], agents: list[str], path: Path, 
     axes[0, -1].legend(fontsize=6, loc="upper right")
     fig.suptitle("Success against the start distance (episodes start at the demo's first state + N(0, sigma^2) on the arm)",
                  fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def profile_figure(profile: dict, path: Path, title: str) -> Path:
+    """rliable's performance profiles: per agent, the share of runs (over every task) whose success
+    exceeds tau, with its 95% band; ``profile = {"taus": [...], agent: {"profile", "lo", "hi"}}``."""
+    taus = profile["taus"]
+    fig, ax = plt.subplots(figsize=(5.5, 3.4))
+    for a, v in profile.items():
+        if a == "taus":
+            continue
+        style = {"ls": "--", "color": "black"} if a == "replay" else {}
+        line, = ax.plot(taus, v["profile"], lw=1.2, label=LABELS.get(a, a), **style)
+        ax.fill_between(taus, v["lo"], v["hi"], color=line.get_color(), alpha=0.15, lw=0)
+    ax.set_xlabel("success rate of a run (tau)")
+    ax.set_ylabel("share of runs with success > tau")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=6, ncol=2, loc="upper right")
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

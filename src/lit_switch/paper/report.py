@@ -1,180 +1,153 @@
-"""docs/results.md from the job records: the paper's tables with our numbers beside its own.
+"""The markdown tables of results.md, each written from a table of ``results.json`` (``paper.results``).
 
-Every cell is ``ours / paper``: ours = success [95% Wilson interval] (mean reward 0-4), over
-the evaluation episodes of every fine-tuning seed (pooled; ``±sd`` across seeds when there are
-several); paper = its printed success (reward). Each table names the MLflow runs it comes from.
+A cell reads ``mean [95% interval] (mean reward)`` over its runs (``paper.aggregate``: rliable's
+stratified bootstrap over runs; a one-run cell keeps its Wilson interval over episodes);
+``/ paper`` adds the paper's printed success (reward) where it has one.
 """
 
 from __future__ import annotations
 
-from collections import defaultdict
-
 from lit_switch.kitchen.tasks import resolve_task
 from lit_switch.paper import reference as ref
-from lit_switch.paper.cells import cell, paper_text
-from lit_switch.paper.jobs import other_metric
-from lit_switch.paper.zones import skill_shares
 
 
-def group(records, name: str, **match) -> list:
-    return [r for r in records if r.job.group == name and r.result is not None
-            and all(r.job.labels.get(k) == v for k, v in match.items())]
-
-
-def _runs(rs) -> str:
-    return ", ".join(f"`{r.run_id}`" for r in rs) or "–"
-
-
-def _text(c) -> str:
-    return "–" if c is None else c.text()
-
-
-def main_table(records, tasks: list[str], agents: list[str], frozen: bool, prefix: str = "") -> list[str]:
-    """Tables 2/4 (fine-tuned skills) or 3/5 (``frozen``) for ``tasks``; ``prefix="demo_"``: the
-    same tables with the episodes started from the demo's own first state (``demo_main`` / ``demo_frozen``)."""
-    grp, table = ("frozen", ref.FROZEN) if frozen else ("main", ref.FINETUNED)
-    grp = prefix + grp
-    head = "| task | " + " | ".join(ref.LABELS[a] for a in agents) + " |"
-    rows = [head, "|---" * (len(agents) + 1) + "|"]
-    used = []
-    for t in tasks:
-        rs = group(records, grp, task=t)
-        used += rs
-        cells = []
-        for a in agents:
-            p = paper_text(table, a, t) if a in table else "n/a"
-            cells.append(f"{_text(cell(rs, a))} / {p}")
-        rows.append(f"| {t} | " + " | ".join(cells) + " |")
-    return rows + ["", f"Runs: {_runs(used)}."]
-
-
-def table1(records, tasks: list[str], demos: list[int], ideal: bool) -> list[str]:
-    """Table 1: FIST over datasets x demos; the subtask-local 1-demo cell is Table 2's FIST."""
-    cols = [(ds, d) for ds in ["subtask_local"] + (["ideal"] if ideal else []) for d in demos]
-    head = "| task | " + " | ".join(f"{d} demo{'s' if d != 1 else ''}{' (ideal)' if ds == 'ideal' else ''}"
-                                    for ds, d in cols) + " |"
-    rows, used = [head, "|---" * (len(cols) + 1) + "|"], []
-    for t in tasks:
-        cells = []
-        for ds, d in cols:
-            rs = group(records, "main", task=t) if (ds, d) == ("subtask_local", 1) else \
-                group(records, "table1", task=t, dataset=ds, demos=d)
-            used += rs
-            cells.append(f"{_text(cell(rs, 'fist'))} / {paper_text(ref.TABLE1, (ds, d), t)}")
-        rows.append(f"| {t} | " + " | ".join(cells) + " |")
-    return rows + ["", f"Runs: {_runs(used)}."]
-
-
-def agents_table(records, grp: str, tasks: list[str], agents: list[str]) -> list[str]:
-    """Our numbers only (no paper counterpart): unseen orders."""
-    rows = ["| sequence | " + " | ".join(ref.LABELS[a] for a in agents) + " |", "|---" * (len(agents) + 1) + "|"]
-    used = []
-    for t in tasks:
-        rs = group(records, grp, task=t)
-        used += rs
-        rows.append(f"| {t} | " + " | ".join(_text(cell(rs, a)) for a in agents) + " |")
-    return rows + ["", f"Runs: {_runs(used)}."]
-
-
-def sensitivity_table(records, task: str) -> list[str]:
-    out = []
-    for param, agents in (("alpha_scale", ["switch_oldvae", "switch_vae"]), ("cls_threshold", ["switch_cls"])):
-        rs = [r for r in group(records, "sensitivity", task=task) if r.job.labels["param"] == param]
-        if not rs:
-            continue
-        if param == "alpha_scale":
-            head = "| alpha / calibrated | " + " | ".join(f"{ref.LABELS[a]} alpha | {ref.LABELS[a]}" for a in agents)
-            ncol = 2 * len(agents) + 1
-        else:
-            head = "| classifier threshold | " + " | ".join(ref.LABELS[a] for a in agents)
-            ncol = len(agents) + 1
-        out += [head + " |", "|---" * ncol + "|"]
-        for r in rs:
-            vals = []
-            for a in agents:
-                alpha = r.result.get("alpha", {}).get(a, {}).get("used")
-                vals.append(f"{alpha:.4g}" if alpha is not None else "–") if param == "alpha_scale" else None
-                vals.append(_text(cell([r], a)))
-            vals = [v for v in vals if v is not None]
-            rows_label = r.job.labels["value"]
-            out.append(f"| {rows_label} | " + " | ".join(vals) + " |")
-        out += ["", f"Runs: {_runs(rs)}.", ""]
-    return out
-
-
-def lookup_table(records, tasks: list[str], agents: list[str], base_metric: str) -> list[str]:
-    other = other_metric(base_metric)
-    rows = ["| task | " + " | ".join(f"{ref.LABELS[a]} {m}" for a in agents for m in (base_metric, other)) + " |",
-            "|---" * (2 * len(agents) + 1) + "|"]
-    used = []
-    for t in tasks:
-        base, alt = group(records, "main", task=t), group(records, "lookup", task=t)
-        used += base + alt
-        rows.append(f"| {t} | " + " | ".join(f"{_text(cell(base, a))} | {_text(cell(alt, a))}" for a in agents) + " |")
-    return rows + ["", f"Runs: {_runs(used)}."]
-
-
-def share_table(records, tasks: list[str], agents: list[str]) -> list[str]:
-    rows = ["| task | " + " | ".join(f"{ref.LABELS[a]} in / out" for a in agents) + " |", "|---" * (len(agents) + 1) + "|"]
-    for t in tasks:
-        rs = group(records, "main", task=t) + group(records, "unseen", task=t)
-        eps = defaultdict(list)
-        for r in rs:
-            for a in agents:
-                eps[a] += (r.episodes or {}).get(a, [])
-        cells = []
-        for a in agents:
-            s = skill_shares(eps[a]) if eps[a] else None
-            cells.append("–" if s is None else
-                         f"{_pct(s['in'])} / {_pct(s['out'])} ({s['steps_in']} / {s['steps_out']} steps)")
-        rows.append(f"| {t} | " + " | ".join(cells) + " |")
-    return rows
-
-
-def _pct(x) -> str:
+def pct(x) -> str:
     return "–" if x is None else f"{100 * x:.0f}%"
 
 
-def task_names(tasks) -> list[str]:
-    return [resolve_task(t)[0] for t in tasks]
+def text(c: dict | None) -> str:
+    if c is None:
+        return "–"
+    lo, hi = c["ci95"]
+    return f"{100 * c['mean']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] ({c['reward']:.2f})"
 
 
-def probe_table(records, task: str) -> list[str]:
-    """The closed-loop probe of ``task``: agent x subtask, success [95% Wilson] of its trials."""
-    rs = group(records, "probe", task=task)
-    if not rs:
+def paper_text(table: dict, key, task: str) -> str:
+    got = table.get(key, {}).get(task)
+    return "–" if got is None else f"{got[0]:.0f}% ({got[1]:.2f})"
+
+
+def _head(first: str, cols: list[str]) -> list[str]:
+    return [f"| {first} | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
+
+
+def runs_line(*tables: dict) -> str:
+    n = {len(c["runs"]) for t in tables for row in t.values() for c in row.values() if isinstance(c, dict) and "runs" in c}
+    return f"Runs per cell: {', '.join(str(x) for x in sorted(n)) or '–'}."
+
+
+def agent_table(table: dict, agents: list[str], paper: dict | None = None, best: dict | None = None) -> list[str]:
+    """Rows: the tasks of ``table``; columns: ``agents`` (+ the paper's best Switch where ``best``)."""
+    cols = [ref.LABELS.get(a, a) for a in agents] + (["best Switch (max of 3)"] if best is not None else [])
+    rows = _head("task", cols)
+    for t, row in table.items():
+        cells = []
+        for a in agents:
+            ours = text(row.get(a))
+            cells.append(f"{ours} / {paper_text(paper, a, t) if a in paper else 'n/a'}" if paper is not None else ours)
+        if best is not None:
+            v = best.get(t)
+            cells.append("–" if v is None else f"{text(row.get(v))} ({ref.LABELS[v]})")
+        rows.append(f"| {t} | " + " | ".join(cells) + " |")
+    return rows + ["", runs_line(table)]
+
+
+def table1(table: dict, demos: list[int], ideal: bool) -> list[str]:
+    cols = [(ds, d) for ds in ["subtask_local"] + (["ideal"] if ideal else []) for d in demos]
+    rows = _head("task", [f"{d} demo{'s' if d != 1 else ''}{' (ideal)' if ds == 'ideal' else ''}" for ds, d in cols])
+    for t, row in table.items():
+        rows.append(f"| {t} | " + " | ".join(f"{text(row.get(f'{ds}/{d}'))} / {paper_text(ref.TABLE1, (ds, d), t)}"
+                                             for ds, d in cols) + " |")
+    return rows + ["", runs_line(table)]
+
+
+def sensitivity_table(rows: dict) -> list[str]:
+    out = []
+    for param, agents in (("alpha_scale", ["switch_oldvae", "switch_vae"]), ("cls_threshold", ["switch_cls"])):
+        keys = [k for k in rows if k.startswith(f"{param}=")]
+        if not keys:
+            continue
+        if param == "alpha_scale":
+            out += _head("alpha / calibrated", [f"{ref.LABELS[a]} {x}" for a in agents for x in ("alpha", "success")])
+        else:
+            out += _head("classifier threshold", [ref.LABELS[a] for a in agents])
+        for k in keys:
+            vals = []
+            for a in agents:
+                c = rows[k].get(a)
+                if param == "alpha_scale":
+                    alpha = None if c is None else c.get("alpha")
+                    vals.append("–" if alpha is None else f"{alpha:.4g}")
+                vals.append(text(c))
+            out.append(f"| {k.partition('=')[2]} | " + " | ".join(vals) + " |")
+        out.append("")
+    return out
+
+
+def lookup_table(table: dict) -> list[str]:
+    keys = list(dict.fromkeys(k for row in table.values() for k in row))
+    rows = _head("task", [k.replace("/", " ") for k in keys])
+    for t, row in table.items():
+        rows.append(f"| {t} | " + " | ".join(text(row.get(k)) for k in keys) + " |")
+    return rows + ["", runs_line(table)]
+
+
+def start_table(rows: dict, agents: list[str]) -> list[str]:
+    """Per agent (rows) and sigma (columns)."""
+    sig = list(rows)
+    out = _head("agent", [f"sigma {x}" for x in sig])
+    for a in agents:
+        out.append(f"| {ref.LABELS.get(a, a)} | " + " | ".join(text(rows[x].get(a)) for x in sig) + " |")
+    return out
+
+
+def probe_table(res: dict | None) -> list[str]:
+    """The closed-loop probe of a task: agent x subtask, success [95% Wilson] of its trials."""
+    if not res:
         return ["(not run)"]
-    res = rs[0].result
     subs = [s["subtask"] for s in res["starts"]]
-    rows = ["| agent | " + " | ".join(subs) + " |", "|---" * (len(subs) + 1) + "|"]
+    rows = _head("agent", subs)
     for a, cells in res["agents"].items():
         rows.append(f"| {ref.LABELS.get(a, a)} | " + " | ".join(
             f"{100 * cells[s]['success_rate']:.0f}% [{100 * cells[s]['success_ci95'][0]:.0f}, "
             f"{100 * cells[s]['success_ci95'][1]:.0f}]" for s in subs) + " |")
     where = "; ".join(f"{s['subtask']} from step {s['start']} (reward at {s['reward']}, budget {s['budget']})"
                       for s in res["starts"])
-    return rows + ["", f"{res['trials']} trials per cell, arm noise {res['arm_std']} rad; {where}. Run `{rs[0].run_id}`."]
+    return rows + ["", f"{res['trials']} trials per cell, arm noise {res['arm_std']} rad; {where}."]
 
 
-def start_curves(records, tasks: list[str], agents: list[str], grp: str = "start") -> dict:
-    """{(task, agent): [(sigma, cell), ...]} of the start-distance jobs of group ``grp``."""
-    out: dict = defaultdict(list)
-    for t in tasks:
-        for r in group(records, grp, task=t):
-            for a in agents:
-                c = cell([r], a)
-                if c is not None:
-                    out[(t, a)].append((float(r.job.labels["sigma"]), c))
-    return out
+def share_table(table: dict, agents: list[str]) -> list[str]:
+    rows = _head("task", [f"{ref.LABELS[a]} in / out" for a in agents])
+    for t, row in table.items():
+        cells = []
+        for a in agents:
+            s = row.get(a)
+            cells.append("–" if s is None else
+                         f"{pct(s['in'])} / {pct(s['out'])} ({s['steps_in']} / {s['steps_out']} steps)")
+        rows.append(f"| {t} | " + " | ".join(cells) + " |")
+    return rows
 
 
-def start_table(records, task: str, agents: list[str]) -> list[str]:
-    """Success [95% CI] (reward) per agent (rows) and sigma (columns) from the demo's own start."""
-    rs = sorted(group(records, "start", task=task), key=lambda r: float(r.job.labels["sigma"]))
-    if not rs:
-        return ["(not run)"]
-    sig = [float(r.job.labels["sigma"]) for r in rs]
-    rows = ["| agent | " + " | ".join(f"sigma {x:g}" for x in sig) + " |", "|---" * (len(sig) + 1) + "|"]
-    for a in agents:
-        rows.append(f"| {ref.LABELS.get(a, a)} | " + " | ".join(_text(cell([r], a)) for r in rs) + " |")
-    return rows + ["", f"Runs: {_runs(rs)}."]
+def iqm_table(iqm: dict) -> list[str]:
+    rows = _head("agent", ["IQM of success [95% CI]"])
+    for a, v in iqm.items():
+        rows.append(f"| {ref.LABELS.get(a, a)} | {pct(v['value'])} [{pct(v['ci95'][0])}, {pct(v['ci95'][1])}] |")
+    return rows
+
+
+def improvement_table(poi: dict, per_task: dict | None = None) -> list[str]:
+    """P(X > Y) with its interval, over all tasks and (``per_task``) per task."""
+    tasks = list(per_task or {})
+    rows = _head("comparison", ["all tasks", *tasks])
+    for k, v in poi.items():
+        x, _, y = k.partition(">")
+        cells = [f"{v['value']:.2f} [{v['ci95'][0]:.2f}, {v['ci95'][1]:.2f}]"]
+        for t in tasks:
+            w = per_task[t].get(k)
+            cells.append("–" if w is None else f"{w['value']:.2f} [{w['ci95'][0]:.2f}, {w['ci95'][1]:.2f}]")
+        rows.append(f"| {ref.LABELS.get(x, x)} > {ref.LABELS.get(y, y)} | " + " | ".join(cells) + " |")
+    return rows
+
+
+def task_names(tasks) -> list[str]:
+    return [resolve_task(t)[0] for t in tasks]

@@ -1,9 +1,12 @@
 """Run a paper job, or reuse the finished MLflow run that already holds its result.
 
 The "world" a job runs in is the dataset's fingerprint plus the pretrained version of every
-component, and its settings are its whole resolved config but what only says how it runs
-(``NOT_SETTINGS``): re-generating the data, re-pretraining or a changed default (a fine-tuning
-recipe, an episode budget) changes the key, so nothing stale is reused. A finished job's run
+component (those of the job's own pretraining, ``job_world``), and its settings are its whole
+resolved config but what only says how it runs (``NOT_SETTINGS``), with the code's digest
+(``provenance.code_digest``; ``paper.reuse=any`` leaves it out): re-generating the data,
+re-pretraining, a changed default (a fine-tuning recipe, an episode budget) or changed code
+changes the key, so nothing stale is reused. Each run is tagged with the commit that made it
+(``paper.commit``). A finished job's run
 is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``); a rerun finds it with one
 search and reads its ``evaluation/results.json`` and ``evaluation/episodes.json`` back. An
 interrupted job leaves no tag (its run is FAILED), so the rerun runs it again, reusing the
@@ -29,6 +32,7 @@ from omegaconf import DictConfig
 
 from lit_switch.config import load_config, to_container
 from lit_switch.paper.jobs import Job
+from lit_switch.provenance import code_digest, git_commit
 
 QUIET = ("trainer.progress_bar=false",)
 
@@ -46,7 +50,8 @@ class Stages:
 
 @dataclass
 class Record:
-    """What a job produced: its MLflow run, the evaluation result and episodes (None for pretrain)."""
+    """What a job produced: its MLflow run, the evaluation result and episodes (None for pretrain),
+    and the commit of the code that ran it (None where unknown)."""
 
     job: Job
     run_id: str | None
@@ -54,6 +59,7 @@ class Record:
     episodes: dict | None
     wall_s: float
     reused: bool
+    commit: str | None = None
 
 
 def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
@@ -69,12 +75,15 @@ def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
 
 # config entries that say how a job runs or where its report goes, not what it computes (the
 # progress bar needs none: job_config always turns it off)
-NOT_SETTINGS = ("paper", "shard", "report", "workers", "paths", "evaluate.workers")
+NOT_SETTINGS = ("paper", "shard", "report", "dry_run", "workers", "paths", "evaluate.workers")
+REUSE = ("code", "any")
 
 
 def settings_digest(cfg: DictConfig) -> str:
-    """16 hex digits over the resolved config less ``NOT_SETTINGS``."""
+    """16 hex digits over the resolved config less ``NOT_SETTINGS``, and the code's digest unless
+    ``paper.reuse=any``."""
     blob = to_container(cfg)
+    blob["_code"] = code_digest() if str(cfg.paper.reuse) == "code" else "any"
     for path in NOT_SETTINGS:
         *up, last = path.split(".")
         node = blob
@@ -84,9 +93,24 @@ def settings_digest(cfg: DictConfig) -> str:
     return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def job_world(cfg: DictConfig, world: str) -> str:
+    """``world`` with the versions the job's own pretraining registered (its ``pretrain_seed`` or ideal
+    dataset: ``source_alias``), so a re-pretraining makes its jobs run again."""
+    from lit_switch.evaluation.assemble import aliases, source_alias
+    from lit_switch.kitchen.tasks import resolve_task
+
+    task = resolve_task(cfg.task)[0] if cfg.task is not None else None
+    alias = source_alias(cfg, task)
+    versions = {str(c): aliases(cfg, str(c)).get(alias) for c in cfg.components}
+    return hashlib.sha256(json.dumps({"world": world, "alias": alias, "versions": versions},
+                                     sort_keys=True).encode()).hexdigest()[:16]
+
+
 def job_key(base: list[str], job: Job, world: str) -> str:
-    """``paper.key`` of ``job``: its kind, overrides, world and settings (without the run-only extras)."""
-    return job.key(world, settings_digest(job_config(base, job)))
+    """``paper.key`` of ``job``: its kind, overrides, world (with its pretraining's versions),
+    settings and code (without the run-only extras)."""
+    cfg = job_config(base, job)
+    return job.key(job_world(cfg, world), settings_digest(cfg))
 
 
 def job_config(base: list[str], job: Job, extra: tuple[str, ...] = ()) -> DictConfig:
@@ -141,7 +165,8 @@ def _stored(cfg: DictConfig, key: str, job: Job) -> Record | None:
     if run is None:
         return None
     res, eps = read_evaluation(cfg, run.info.run_id, job.kind)
-    return Record(job, run.info.run_id, res, eps, float(run.data.tags.get("paper.wall_s", "nan")), True)
+    return Record(job, run.info.run_id, res, eps, float(run.data.tags.get("paper.wall_s", "nan")), True,
+                  run.data.tags.get("paper.commit"))
 
 
 def find_record(base: list[str], job: Job, world: str, stages: Stages) -> Record | None:
@@ -176,7 +201,10 @@ def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[
         run_id = stages.evaluate(cfg)["run_id"]
     wall = round(time.perf_counter() - t0, 1)
     c = client(cfg)
-    for k, v in {"paper.job": job.name, "paper.wall_s": str(wall), "paper.key": key}.items():
+    commit = git_commit()
+    tags = {"paper.job": job.name, "paper.wall_s": str(wall), "paper.code": code_digest(),
+            "paper.commit": commit or "unknown", "paper.key": key}
+    for k, v in tags.items():
         c.set_tag(run_id, k, v)  # paper.key last: a run is reusable only once fully tagged
     res, eps = read_evaluation(cfg, run_id, job.kind)
-    return Record(job, run_id, res, eps, wall, False)
+    return Record(job, run_id, res, eps, wall, False, commit)

@@ -32,6 +32,7 @@ from lit_switch.components.chunking import steps_per_call
 from lit_switch.config import to_container
 from lit_switch.data import samplers as S
 from lit_switch.data.datamodule import FlatBuffer
+from lit_switch.data.protocol import check_protocol
 from lit_switch.data.targets import demo_fingerprint, target_demos
 from lit_switch.data.trajectory import without_start_pause
 from lit_switch.errors import UserError
@@ -39,6 +40,7 @@ from lit_switch.evaluation.assemble import aliases, check_view, source_alias
 from lit_switch.evaluation.charts import log_curves
 from lit_switch.kitchen.tasks import resolve_task
 from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
+from lit_switch.provenance import code_digest
 from lit_switch.registry.aliases import finetuned_alias
 from lit_switch.registry.load import load_component
 from lit_switch.registry.log import log_and_register, registered_name
@@ -101,7 +103,8 @@ def component_cfg(cfg: DictConfig, comp: str, demos) -> DictConfig:
 
 
 def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data_fp: str) -> str:
-    """What makes two fine-tunings the same: source, demo, offline data, every setting of the fit, seed."""
+    """What makes two fine-tunings the same: source, demo, offline data, every setting of the fit, seed,
+    and the code (``provenance.code_digest``: a version older code fine-tuned is not reused)."""
     sub = component_cfg(cfg, comp, None) if comp not in DEMO_ONLY else cfg
     # steps_per_call changes how Lightning groups the steps, not the fit (tests/test_chunked_training.py),
     # so it is left out: versions fine-tuned before it existed stay reusable. The progress bar only
@@ -114,7 +117,7 @@ def finetune_key(cfg: DictConfig, comp: str, source_uri: str, demo_fp: str, data
     blob = {"component": comp, "source": source_uri, "demo": demo_fp, "data": data_fp,
             "finetune": _key_settings(cfg, comp), "section": to_container(sub[comp]),
             "view": str(cfg.data.state_view), "trainer": trainer, "seed": int(cfg.seed),
-            "demos": int(cfg.demos)}
+            "demos": int(cfg.demos), "code": code_digest()}
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -229,13 +232,16 @@ def _demo_count(cfg: DictConfig) -> int:
 
 
 def target_demos_of(cfg: DictConfig):
-    """(task name, subtasks, target demos (>= 1)) for a config, without reading the offline data."""
+    """(task name, subtasks, target demos (>= 1)) for a config, without reading the offline data: the
+    protocol's demos from ``demo_index`` on (``data.targets.target_demos``)."""
     from lit_switch.pipelines.generate import output_dir
 
     name, tasks = resolve_task(cfg.task)
+    check_protocol(cfg.protocol, cfg.demo_index)
     demos = target_demos(output_dir(cfg), name, tasks, max(1, _demo_count(cfg)), demo_path=cfg.demo,
                          seed=int(cfg.seed), arm_std=float(cfg.kitchen.reset.arm_std),
-                         max_steps=int(cfg.data.play.max_steps))
+                         max_steps=int(cfg.data.play.max_steps), first=int(cfg.demo_index),
+                         protocol=str(cfg.protocol), test_seed=int(cfg.test_seed))
     return name, tasks, demos
 
 
@@ -278,6 +284,9 @@ def finetune(cfg: DictConfig) -> dict:
     c = client(cfg)
     exp = experiment_id(cfg, str(cfg.finetune.experiment))
     tags = {"task": name, "task_sequence": ",".join(tasks), "demos": str(n), "finetune_seed": str(cfg.seed),
+            "protocol": str(cfg.protocol), "demo_index": str(cfg.demo_index), "code_digest": code_digest(),
+            **({"test_seed": str(cfg.test_seed)} if str(cfg.protocol) == "test" else {}),
+            **({"pretrain_seed": str(cfg.pretrain_seed)} if cfg.pretrain_seed is not None else {}),
             "demo_fingerprint": fp, "preset": str(cfg.preset), "dataset_split": data_tags["dataset_split"],
             "dataset_fingerprint": data_tags["dataset_fingerprint"], "alias": alias if n else src}
     evaluation = EvaluationCallback(cfg, name, tasks, demos[0], offline, demo_fingerprint=fp) \

@@ -1,10 +1,13 @@
 """``lit-switch paper``: every experiment of docs/results.md, run or reused, then written up.
 
-Plan order: Tables 2/4 (main), Tables 3/5 (frozen skills), Table 1 (FIST: datasets x demos,
-with the ideal-dataset pretraining), unseen orders, threshold sensitivity, then the look-up
-comparison (it needs the best Switch variant of the main tables). Each job reuses its finished
-MLflow run (``paper.runner``), so an interrupted run continues. The document, the figures and a
-summary are logged to one run of the ``lit-switch-paper`` experiment.
+Plan order: the pretrainings of the run grid, Tables 2/4 (main: ``paper.runs`` runs per task on the
+test protocol), Tables 3/5 (frozen skills), the held-out sequences of both protocols, the start
+distance, Table 1 (FIST: datasets x demos, with the ideal-dataset pretraining), unseen orders, the
+look-up comparison (the declared Switch variant), the probe, then threshold sensitivity. Each job
+reuses its finished MLflow run (``paper.runner``), so an interrupted run continues. ``results.json``
+(``paper.results``) holds every number; ``results.md``, its figures and the README's headline table
+(``paper.readme``) are written from it and logged to one run of the ``lit-switch-paper`` experiment.
+``dry_run=true`` prints the plan and its cost estimate (``paper.cost``) and runs nothing.
 
 - ``workers=N`` (the global key, as for ``data generate`` and ``pretrain``; 0 = all cores):
   jobs whose inputs are ready run side by side in N processes (``paper.schedule``). Each job
@@ -20,6 +23,7 @@ paper package sits below the pipelines and imports none.
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
@@ -29,14 +33,25 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from lit_switch.config import load_config, project_root
-from lit_switch.data.store import read_manifest
+from lit_switch.data.store import MANIFEST, read_manifest
 from lit_switch.errors import UserError
+from lit_switch.paper import headline
 from lit_switch.paper import jobs as J
 from lit_switch.paper import report as R
-from lit_switch.paper.cells import cell
 from lit_switch.paper.checks import check_demos, held_demos
+from lit_switch.paper.cost import dry_run
 from lit_switch.paper.document import document, figures
-from lit_switch.paper.runner import Stages, experiments, find_record, run_job, world_fingerprint
+from lit_switch.paper.heldout import draw_both
+from lit_switch.paper.results import build
+from lit_switch.paper.runner import (
+    REUSE,
+    Stages,
+    experiments,
+    find_record,
+    run_job,
+    world_fingerprint,
+)
+from lit_switch.paper.runs import check_grid
 from lit_switch.paper.schedule import Later, run_plan
 from lit_switch.paper.shards import in_shard, parse_shard
 from lit_switch.pipelines.evaluate import evaluate
@@ -49,51 +64,108 @@ EXPERIMENT = "lit-switch-paper"
 STAGES = Stages(pretrain=pretrain, registered=registered_fits, finetune=finetune, evaluate=evaluate, probe=probe)
 
 
-def best_switch(records, tasks: list[str]) -> str:
-    """The Switch variant with the highest mean success over the main tables (then reward, then name)."""
-    def score(v):
-        cs = [cell(R.group(records, "main", task=t), v) for t in tasks]
-        cs = [c for c in cs if c is not None]
-        return (sum(c.success for c in cs) / max(1, len(cs)), sum(c.reward for c in cs) / max(1, len(cs)))
+def play_chains(cfg: DictConfig) -> list[tuple[str, ...]]:
+    """The play chains of the dataset ``cfg`` names (its manifest's spec; the config's where none is written)."""
+    from lit_switch.data.generation import plan_sets
 
-    return max(J.SWITCHES, key=lambda v: (*score(v), v))
+    man = read_manifest(output_dir(cfg)) if (output_dir(cfg) / MANIFEST).is_file() else None
+    if man is not None and "spec" in man:
+        sp = man["spec"]
+        return plan_sets(int(sp["seed"]), int(sp["play"]["sets"]), list(sp["play"].get("chains", [])))
+    d = cfg.data.play
+    return plan_sets(int(cfg.seed), int(d.sets), list(d.chains))
 
 
-def plan(cfg: DictConfig) -> list[J.Job]:
-    """Every job but the look-up and demo-centred-table ones, each after the jobs it needs. The order
-    is the order of start among ready jobs (not of the results): the tables the issue's targets read
-    first (main, the start-distance figure), the sensitivity sweeps last, so that an interrupted run
-    has measured the most of what matters; a rerun continues where it stopped."""
+def expert_performs(cfg: DictConfig):
+    """``performs(sequence)``: the scripted expert completes ``paper.heldout.check_episodes`` episodes of
+    it from seeds of their own, within the episode limit; answers cached in ``<dataset>/heldout-check.json``."""
+    import json
+
+    from lit_switch.data.generation import expert_version
+    from lit_switch.data.protocol import protocol_seed
+    from lit_switch.kitchen.expert import record_episode
+    from lit_switch.kitchen.tasks import short_name
+
+    n, arm_std, steps = int(cfg.paper.heldout.check_episodes), float(cfg.kitchen.reset.arm_std), int(cfg.evaluate.max_steps)
+    path = output_dir(cfg) / "heldout-check.json"
+    tag = f"{expert_version()}/{n}/{arm_std}/{steps}"
+    cache = json.loads(path.read_text()) if path.is_file() else {}
+    mine = cache.setdefault(tag, {})
+
+    def performs(seq) -> bool:
+        name = short_name(seq)
+        if name not in mine:
+            mine[name] = all(record_episode(seq, protocol_seed("heldout-check", name, i), max_steps=steps,
+                                            arm_std=arm_std).success for i in range(n))
+            if path.parent.is_dir():
+                tmp = path.with_name(path.name + ".tmp")
+                tmp.write_text(json.dumps(cache, indent=1, sort_keys=True))
+                tmp.replace(path)
+        return mine[name]
+
+    return performs
+
+
+def heldout_draws(cfg: DictConfig, performs=None) -> dict:
+    """Both protocols' held-out sequences (``paper.heldout``; {} with ``count`` 0)."""
+    from lit_switch.kitchen.tasks import parse_sequence
+
+    h = cfg.paper.heldout
+    if not int(h.count):
+        return {}
+    unseen = [parse_sequence(resolve_name(t)) for t in cfg.paper.unseen]
+    return draw_both(play_chains(cfg), int(h.count), int(h.test_seed), int(h.dev_seed),
+                     performs or expert_performs(cfg), exclude=unseen)
+
+
+def resolve_name(task) -> str:
+    from lit_switch.kitchen.tasks import resolve_task
+
+    return resolve_task(task)[0]
+
+
+def data_seed(cfg: DictConfig) -> int:
+    """The dataset's seed (its manifest's; the config's where none is written)."""
+    man = read_manifest(output_dir(cfg)) if (output_dir(cfg) / MANIFEST).is_file() else None
+    return int(man["seed"]) if man is not None and "seed" in man else int(cfg.seed)
+
+
+def plan(cfg: DictConfig, draws: dict | None = None, seed: int | None = None) -> list[J.Job]:
+    """Every job but the demo-centred-table ones, each after the jobs it needs. The order is the order
+    of start among ready jobs (not of the results): the tables the claims read first (the grid's
+    pretrainings, main, frozen, held-out), the sensitivity sweeps last, so that an interrupted run has
+    measured the most of what matters; a rerun continues where it stopped. ``draws``: the held-out
+    sequences (``heldout_draws``); ``seed``: the dataset's."""
     p = cfg.paper
-    return J.link([*J.main_jobs(p), *J.frozen_jobs(p), *J.start_dev_jobs(p), *J.start_jobs(p),
-                   *J.table1_jobs(p, cfg), *J.unseen_jobs(p), *J.probe_jobs(p), *J.sensitivity_jobs(p)])
+    s = data_seed(cfg) if seed is None else int(seed)
+    return J.link([*J.pretrain_jobs(p, s), *J.main_jobs(p, s), *J.frozen_jobs(p, s), *J.heldout_jobs(p, s, draws or {}),
+                   *J.start_dev_jobs(p, s), *J.start_jobs(p, s), *J.table1_jobs(p, cfg, s), *J.unseen_jobs(p, s),
+                   *J.lookup_jobs(p, cfg, s), *J.probe_jobs(p, s), *J.sensitivity_jobs(p, s)])
 
 
 def chosen_sigma(cfg: DictConfig, records) -> float:
-    """The demo-centred tables' sigma from the development-stream replay jobs (``jobs.choose_sigma``)."""
+    """The demo-centred tables' sigma from the development-protocol replay jobs (``jobs.choose_sigma``)."""
     replay = {(r.job.labels["task"], float(r.job.labels["sigma"])): r.result["agents"]["replay"]["success_rate"]
               for r in records if r.job.group == "start_dev"}
     return J.choose_sigma(cfg.paper, replay)
 
 
-def later_jobs(cfg: DictConfig, jobs: list[J.Job]) -> list[tuple[list[str], list[str], object]]:
+def later_jobs(cfg: DictConfig, jobs: list[J.Job], seed: int | None = None) -> list[tuple[list[str], list[str], object]]:
     """The job families written down once their needs are done: (names, needs, make(done records)).
 
-    The look-up jobs need every main job (they evaluate the best Switch variant); the demo-centred
-    tables need the development-stream replay jobs (they choose sigma), the main fine-tunings and
-    the start-distance jobs: at the chosen sigma the demo-centred Table 2/4 job is the start job of
-    that sigma (the same overrides, so the same key), which it then reuses instead of running it
-    a second time beside it."""
-    p, tasks = cfg.paper, R.task_names(cfg.paper.tasks)
+    The demo-centred tables need the development-protocol replay jobs (they choose sigma), the main
+    fine-tunings and the start-distance jobs: at the chosen sigma the demo-centred Table 2/4 job is
+    the start job of that sigma (the same overrides, so the same key), which it then reuses instead
+    of running it a second time beside it."""
+    p = cfg.paper
+    s = data_seed(cfg) if seed is None else int(seed)
     main = [j.name for j in jobs if j.group == "main"]
     dev = [j.name for j in jobs if j.group == "start_dev"]
     start = [j.name for j in jobs if j.group == "start"]
-    out = [(J.lookup_names(p, cfg), main,
-            lambda done: J.lookup_jobs(p, cfg, best_switch([done[m] for m in main], tasks)))]
-    if dev:
-        out.append((J.demo_table_names(p), [*dev, *main, *start],
-                    lambda done: J.link([*jobs, *J.demo_table_jobs(p, chosen_sigma(cfg, [done[d] for d in dev]))])[len(jobs):]))
-    return out
+    if not dev:
+        return []
+    return [(J.demo_table_names(p, s), [*dev, *main, *start],
+             lambda done: J.link([*jobs, *J.demo_table_jobs(p, chosen_sigma(cfg, [done[d] for d in dev]), s)])[len(jobs):])]
 
 
 def _check(cfg: DictConfig) -> None:
@@ -104,8 +176,14 @@ def _check(cfg: DictConfig) -> None:
     check_agents(p.frozen_agents)
     for t in [*p.tasks, *p.unseen, *p.sensitivity.tasks]:
         R.task_names([t])  # an unknown task fails here, before anything runs
-    if not p.seeds:
-        raise UserError("paper.seeds is empty: give at least one fine-tuning seed, e.g. paper.seeds=[0]")
+    check_grid(int(p.runs), int(p.pretrainings))
+    if str(p.declared) not in J.SWITCHES:
+        raise UserError(f"paper.declared={p.declared}: give one of {', '.join(J.SWITCHES)} (declared on the development protocol)")
+    if str(p.reuse) not in REUSE:
+        raise UserError(f"paper.reuse={p.reuse}: give code (reuse only what the same code ran) or any")
+    for key in ("episodes", "other_runs"):
+        if int(p[key]) < 1:
+            raise UserError(f"paper.{key}={p[key]}: give at least 1")
     if cfg.report not in (False, True, "partial"):
         raise UserError(f"report={cfg.report} is not a report mode: give report=true (every job done) or "
                         "report=partial (the jobs done so far), or leave it out to run the jobs")
@@ -168,8 +246,13 @@ def paper(overrides: list[str]) -> Path | None:
     cfg = load_config([*base, "trainer.progress_bar=false"])
     _check(cfg)
     shard = parse_shard(cfg.shard)
+    if cfg.dry_run:
+        jobs = plan(cfg, heldout_draws(cfg, performs=lambda seq: True))
+        print(dry_run(cfg, jobs, later_jobs(cfg, jobs)))
+        return None
     load_dataset(cfg)  # generates the default dataset if missing (as pretrain does)
-    jobs = plan(cfg)
+    draws = heldout_draws(cfg)
+    jobs = plan(cfg, draws)
     if not cfg.demo:
         check_demos(jobs, held_demos(read_manifest(output_dir(cfg))), str(output_dir(cfg)))
     _require_pretrained(cfg)
@@ -191,13 +274,15 @@ def paper(overrides: list[str]) -> Path | None:
             return None
     out = (project_root() / str(cfg.paper.out)).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    figs = figures(cfg, records, out)
+    res = build(cfg, records, world=world, draws=draws, sigma=demo_sigma(records), task_names=R.task_names)
+    figs = figures(cfg, records, res, out)
     command = "lit-switch paper " + " ".join(base) if base else "make paper"
-    text = document(cfg, records, command, time.perf_counter() - t0, figs, missing)
-    tmp = out / "results.md.tmp"
-    tmp.write_text(text)
-    tmp.replace(out / "results.md")
-    _log(cfg, out / "results.md", figs, time.perf_counter() - t0)
+    text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing)
+    _write(out / "results.json", json.dumps(res, indent=1, sort_keys=False) + "\n")
+    _write(out / "results.md", text)
+    if cfg.paper.readme:
+        headline.write(project_root() / str(cfg.paper.readme), res)
+    _log(cfg, [out / "results.md", out / "results.json"], figs, time.perf_counter() - t0)
     print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
           file=sys.stderr)
     return out / "results.md"
@@ -212,7 +297,7 @@ def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find,
              for names, needs, make in later_jobs(cfg, jobs)]
     n_later = sum(len(x.names) for x in later)
     where = "" if shard is None else f", shard {shard[0]}/{shard[1]}: {len(mine) + n_later} of them"
-    print(f"paper: {len(jobs)} jobs (+ {n_later} look-up and demo-centred jobs){where}, world {world}, "
+    print(f"paper: {len(jobs)} jobs (+ {n_later} demo-centred jobs){where}, world {world}, "
           f"{n} process(es)", file=sys.stderr)
     others = [f"shard={k}/{shard[1]}" for k in range(1, shard[1] + 1) if k != shard[0]] if shard else []
     hint = f"start the other shards ({', '.join(others)}) against the same store"
@@ -223,7 +308,21 @@ def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find,
     return [done[x] for x in order if x in done]
 
 
-def _log(cfg: DictConfig, doc: Path, figs: list[Path], wall_s: float) -> None:
+def demo_sigma(records) -> float | None:
+    """The sigma the demo-centred tables ran at (None where they did not run)."""
+    for r in records:
+        if r.job.group == "demo_main":
+            return float(J.option(r.job, "evaluate.start_std"))
+    return None
+
+
+def _write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)  # never a half-written file
+
+
+def _log(cfg: DictConfig, docs: list[Path], figs: list[Path], wall_s: float) -> None:
     from lit_switch.registry.store import client, experiment_id
 
     c = client(cfg)
@@ -231,7 +330,8 @@ def _log(cfg: DictConfig, doc: Path, figs: list[Path], wall_s: float) -> None:
                        tags={"kind": "paper", "preset": str(cfg.preset)})
     rid = run.info.run_id
     c.log_metric(rid, "wall_s", wall_s)
-    c.log_artifact(rid, str(doc))
+    for doc in docs:
+        c.log_artifact(rid, str(doc))
     for f in figs:
         c.log_artifact(rid, str(f), "img")
     c.set_terminated(rid, "FINISHED")

@@ -39,7 +39,7 @@ from lit_switch.pipelines.trainer import (
     make_logger,
     set_threads,
 )
-from lit_switch.registry.aliases import pretrained_alias
+from lit_switch.registry.aliases import pretrain_seed, pretrained_alias
 from lit_switch.registry.log import REGISTERED_TAG, log_and_register, registered_name
 from lit_switch.registry.store import (
     HTTP_PREFIXES,
@@ -170,6 +170,7 @@ def registered_fits(cfg: DictConfig) -> list[dict] | None:
     if not (folder / MANIFEST).is_file() and not folder.is_file():
         return None
     tags, out = key_tags(cfg, folder), []
+    cfg = fit_seed(cfg)  # the fits' keys hold the seed they were fitted with
     for n in names:
         runs = [r for r in stored_runs(cfg, n, run_key(cfg, n, tags)) if REGISTERED_TAG in r.data.tags]
         version = _registered_version(cfg, n, runs[0].info.run_id) if runs else None
@@ -251,6 +252,14 @@ def train_one(cfg: DictConfig, name: str, trajs: list, data_tags: dict[str, str]
             "skipped": False, "fit_s": fit_s}
 
 
+def fit_seed(cfg: DictConfig) -> DictConfig:
+    """``cfg`` whose ``seed`` seeds the fits: ``pretrain_seed`` where it is set (a pretraining of its
+    own, registered under the ``-p<N>`` alias already in ``registry.alias``), else ``seed``. Called
+    once the dataset is read: the dataset stays the one ``seed`` made."""
+    ps = pretrain_seed(cfg)
+    return cfg if ps is None else OmegaConf.merge(cfg, {"seed": ps, "pretrain_seed": None})
+
+
 def pretrain(cfg: DictConfig) -> list[dict]:
     """Train ``cfg.components`` on ``cfg.dataset`` and register each; return one dict per component.
 
@@ -267,6 +276,7 @@ def pretrain(cfg: DictConfig) -> list[dict]:
     trajs, data_tags = load_dataset(cfg)
     if not trajs:
         raise UserError(f"dataset {data_tags['dataset_path']} has no {cfg.dataset} episodes: regenerate it (lit-switch data generate)")
+    cfg = fit_seed(cfg)
     ensure_store(cfg)
     groups = plan_groups(cfg, names)
     if len(groups) > 1:

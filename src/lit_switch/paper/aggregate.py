@@ -1,0 +1,80 @@
+"""Aggregates over runs, from rliable (Agarwal et al., NeurIPS 2021).
+
+A run's score is its success rate: the mean over its own episodes (averaged first, so the runs,
+not the episodes, are the bootstrap's axis). Per cell: the mean over runs with a 95% percentile
+interval from rliable's stratified bootstrap over runs; a cell of one run keeps the Wilson
+interval over its episodes (nothing to resample). Per agent: the IQM over every task and run.
+Between agents: rliable's probability of improvement P(X > Y), averaged over tasks, with its
+interval. Every bootstrap starts from ``numpy.random.RandomState(seed)``, so the same runs
+always give the same intervals.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from lit_switch.evaluation.metrics import wilson
+
+CONFIDENCE = 0.95
+
+
+def _interval(scores: dict[str, list[np.ndarray] | np.ndarray], func, reps: int, seed: int) -> dict[str, tuple]:
+    from rliable import library as rly
+
+    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
+        warnings.simplefilter("ignore", FutureWarning)
+        point, ci = rly.get_interval_estimates(scores, func, reps=int(reps), confidence_interval_size=CONFIDENCE,
+                                               random_state=np.random.RandomState(int(seed)))
+    return {k: (float(np.ravel(point[k])[0]), (float(np.ravel(ci[k][0])[0]), float(np.ravel(ci[k][1])[0])))
+            for k in point}
+
+
+def _mean(x: np.ndarray) -> np.ndarray:
+    return np.array([float(np.mean(x))])
+
+
+def cell_interval(successes: list[float], episodes: list[int], reps: int, seed: int) -> tuple[float, tuple[float, float]]:
+    """(mean over runs, 95% interval): rliable's stratified bootstrap over runs; Wilson over a single
+    run's episodes. ``successes``: per-run success rates; ``episodes``: per-run episode counts."""
+    if len(successes) == 1:
+        k = round(successes[0] * episodes[0])
+        return float(successes[0]), tuple(float(v) for v in wilson(k, int(episodes[0])))
+    m = np.asarray(successes, dtype=float).reshape(-1, 1)
+    return _interval({"x": m}, _mean, reps, seed)["x"]
+
+
+def iqm(matrices: dict[str, np.ndarray], reps: int, seed: int) -> dict[str, dict]:
+    """Per agent, the interquartile mean of its (runs x tasks) matrix with its 95% interval."""
+    from rliable import metrics
+
+    got = _interval(matrices, lambda x: np.array([metrics.aggregate_iqm(x)]), reps, seed)
+    return {a: {"value": v, "ci95": list(ci)} for a, (v, ci) in got.items()}
+
+
+def probability_of_improvement(pairs: dict[str, tuple[np.ndarray, np.ndarray]], reps: int, seed: int) -> dict[str, dict]:
+    """Per ``"x>y"``: P(X > Y) over tasks (rliable, Mann-Whitney within each task) with its 95% interval."""
+    from rliable import metrics
+
+    got = _interval({k: list(v) for k, v in pairs.items()},
+                    lambda x, y: np.array([metrics.probability_of_improvement(x, y)]), reps, seed)
+    return {k: {"value": v, "ci95": list(ci)} for k, (v, ci) in got.items()}
+
+
+def performance_profiles(matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int,
+                         seed: int) -> dict[str, dict[str, list[float]]]:
+    """Per agent, rliable's score distribution (the share of runs, over every task, whose success
+    exceeds each tau) with its 95% interval: ``{"profile", "lo", "hi"}``, one value per tau.
+    (rliable's ``create_performance_profile`` takes no random state, so its bootstrap is called here
+    with one.)"""
+    from rliable import library as rly
+
+    taus = np.asarray(taus, dtype=float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        point, ci = rly.get_interval_estimates(matrices, lambda x: rly.score_distributions(x, taus), reps=int(reps),
+                                               confidence_interval_size=CONFIDENCE,
+                                               random_state=np.random.RandomState(int(seed)))
+    return {a: {"profile": [float(v) for v in point[a]], "lo": [float(v) for v in ci[a][0]],
+                "hi": [float(v) for v in ci[a][1]]} for a in point}

@@ -1,0 +1,63 @@
+"""The README's headline table, written from ``results.json`` between two marker lines.
+
+``make paper`` (the default preset: ``paper.readme``) replaces what lies between ``BEGIN`` and
+``END`` in the README with the runs-and-intervals table of Tables 2 and 4 and the paper's numbers
+beside it, and a one-line protocol. No commit or run id goes there (``results.md`` names them).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from lit_switch.errors import UserError
+from lit_switch.paper import reference as ref
+from lit_switch.paper.report import pct
+
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+
+
+def _cell(c: dict | None) -> str:
+    return "–" if c is None else f"{pct(c['mean'])} [{100 * c['ci95'][0]:.0f}, {100 * c['ci95'][1]:.0f}]"
+
+
+def lines(res: dict) -> list[str]:
+    """The block: one row per agent, one column per task of Tables 2 and 4, the paper's rows below."""
+    main = {**res["tables"]["table2"], **res["tables"]["table4"]}
+    tasks = list(main)
+    if not tasks:
+        return ["(no results yet: run `make paper`)"]
+    pr, best = res["protocol"], res["aggregates"].get("best_switch", {})
+    declared = pr["declared"]
+    rows = [("declared: " + ref.LABELS[declared], lambda t: main[t].get(declared)),
+            ("best Switch (max of 3)", lambda t: main[t].get(best.get(t, ""))),
+            ("GCBC", lambda t: main[t].get("gcbc")), ("FIST", lambda t: main[t].get("fist")),
+            ("replay (the demo open loop)", lambda t: main[t].get("replay"))]
+    out = ["| | " + " | ".join(tasks) + " |", "|---" * (len(tasks) + 1) + "|"]
+    out += [f"| {name} | " + " | ".join(_cell(get(t)) for t in tasks) + " |" for name, get in rows]
+    paper = {"paper: best Switch": lambda t: max((ref.FINETUNED[v][t][0] for v in ("switch_cls", "switch_oldvae", "switch_vae")
+                                                  if t in ref.FINETUNED[v]), default=None),
+             "paper: GCBC": lambda t: ref.FINETUNED["gcbc"].get(t, (None,))[0],
+             "paper: FIST": lambda t: ref.FINETUNED["fist"].get(t, (None,))[0]}
+    out += [f"| {name} | " + " | ".join("–" if (v := get(t)) is None else f"{v:.0f}%" for t in tasks) + " |"
+            for name, get in paper.items()]
+    poi = res["aggregates"].get("probability_of_improvement", {})
+    vs = [f"P({ref.LABELS[declared]} > {ref.LABELS[b]}) = {poi[k]['value']:.2f} [{poi[k]['ci95'][0]:.2f}, "
+          f"{poi[k]['ci95'][1]:.2f}]" for b in ("gcbc", "fist") if (k := f"{declared}>{b}") in poi]
+    out += ["", f"Success, mean over {pr['runs']} runs per cell ({pr['pretrainings']} pretrainings, a test demo and a "
+            f"fine-tuning seed each, {pr['episodes']} test episodes per run) with its 95% stratified-bootstrap interval; "
+            "held-out test demos and episodes, every choice made on the development protocol."
+            + (f" Over Tables 2 and 4: {'; '.join(vs)}." if vs else "")]
+    return out
+
+
+def write(readme: Path, res: dict) -> None:
+    """Replace the README's block with ``lines(res)``; a UserError if the markers are missing."""
+    text = readme.read_text()
+    if BEGIN not in text or END not in text or text.index(BEGIN) > text.index(END):
+        raise UserError(f"{readme} has no '{BEGIN}' ... '{END}' block for the headline table: add the two lines, "
+                        "or set paper.readme=null")
+    head, _, rest = text.partition(BEGIN)
+    _, _, tail = rest.partition(END)
+    tmp = readme.with_name(readme.name + ".tmp")
+    tmp.write_text(head + BEGIN + "\n" + "\n".join(lines(res)) + "\n" + END + tail)
+    tmp.replace(readme)

@@ -1,0 +1,233 @@
+"""``results.json``: every number of ``results.md`` and of the README's headline table, from the job records.
+
+Layout (the keys other tools read)::
+
+    {"commit": str, "commits": [...], "world": str, "preset": str,
+     "protocol": {"runs": R, "pretrainings": P, "episodes": E, "declared": agent, "streams": {...}},
+     "heldout": {"test": {...}, "development": {...}},
+     "tables": {"table2": {task: {agent: cell}}, ..., "heldout_in_play": {sequence: {agent: cell}}, ...},
+     "aggregates": {"iqm": {agent: {"value", "ci95"}}, "probability_of_improvement": {"x>y": {...}}, ...}}
+
+A cell is ``{"runs": [{"pretrain_seed", "demo", "finetune_seed", "run_id", "success", "reward",
+"episodes"}], "mean", "ci95", "reward", "episodes"}``: ``success`` of a run is the mean over its
+own episodes; ``mean`` and ``ci95`` are over runs (``paper.aggregate``). Nothing here runs a job or
+reads the store.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+from omegaconf import DictConfig
+
+from lit_switch.kitchen.tasks import short_name
+from lit_switch.paper import aggregate as A
+from lit_switch.paper.jobs import SWITCHES, option
+from lit_switch.paper.zones import skill_shares
+
+MAIN = ("task1", "task2", "task3")
+EXTRA = ("task4", "task5")
+TAUS = np.linspace(0.0, 1.0, 21)
+
+
+def group(records, name: str, **match) -> list:
+    return [r for r in records if r.job.group == name and r.result is not None
+            and all(r.job.labels.get(k) == v for k, v in match.items())]
+
+
+def _run_entry(r, agent: str) -> dict | None:
+    eps = (r.episodes or {}).get(agent)
+    if not eps:
+        return None
+    ps = option(r.job, "pretrain_seed", "null")
+    return {"run": r.job.labels.get("run", 0), "pretrain_seed": None if ps == "null" else int(ps),
+            "demo": int(option(r.job, "demo_index", "0")), "finetune_seed": int(option(r.job, "seed", "0")),
+            "run_id": r.run_id, "success": sum(bool(e["success"]) for e in eps) / len(eps),
+            "reward": sum(float(e["reward"]) for e in eps) / len(eps), "episodes": len(eps)}
+
+
+def cell(records, agent: str, boot) -> dict | None:
+    """The cell of ``agent`` over ``records`` (one per run), None where no record holds it."""
+    runs = [e for e in (_run_entry(r, agent) for r in records) if e is not None]
+    if not runs:
+        return None
+    mean, ci = A.cell_interval([e["success"] for e in runs], [e["episodes"] for e in runs], boot.reps, boot.seed)
+    return {"runs": runs, "mean": mean, "ci95": list(ci), "reward": sum(e["reward"] for e in runs) / len(runs),
+            "episodes": sum(e["episodes"] for e in runs)}
+
+
+def _table(records, grp: str, tasks, agents, boot, **match) -> dict:
+    out = {}
+    for t in tasks:
+        rs = group(records, grp, task=t, **match)
+        row = {a: c for a in agents if (c := cell(rs, a, boot)) is not None}
+        if row:
+            out[t] = row
+    return out
+
+
+def best_switch(table: dict) -> dict:
+    """Per task, the paper's "best Switch": the variant with the highest mean (its max over three)."""
+    out = {}
+    for t, row in table.items():
+        got = [(row[v]["mean"], row[v]["reward"], v) for v in SWITCHES if v in row]
+        if got:
+            out[t] = max(got)[2]
+    return out
+
+
+def matrix(tables: list[dict], agent: str) -> np.ndarray | None:
+    """(runs x tasks) success of ``agent`` over every task of ``tables``, on the run indices every task
+    holds (a partial plan keeps what is complete); None where the agent is missing from a task."""
+    rows = [row for table in tables for row in table.values()]
+    if not rows or any(agent not in row for row in rows):
+        return None
+    common = set.intersection(*({e["run"] for e in row[agent]["runs"]} for row in rows))
+    if not common:
+        return None
+    order = sorted(common)
+    cols = [[next(e["success"] for e in row[agent]["runs"] if e["run"] == i) for i in order] for row in rows]
+    return np.asarray(cols, dtype=float).T
+
+
+def aggregates(tables: list[dict], agents, boot, prefix: str = "") -> dict:
+    """IQM per agent and the probability of improvement of each Switch variant over GCBC and FIST,
+    over every task of ``tables`` together and per task."""
+    mats = {a: m for a in agents if (m := matrix(tables, a)) is not None}
+    if not mats:
+        return {}
+    pairs = {f"{v}>{b}": (mats[v], mats[b]) for v in SWITCHES for b in ("gcbc", "fist") if v in mats and b in mats}
+    out = {f"{prefix}iqm": A.iqm(mats, boot.reps, boot.seed)}
+    if pairs:
+        out[f"{prefix}probability_of_improvement"] = A.probability_of_improvement(pairs, boot.reps, boot.seed)
+        per_task = {}
+        tasks = [t for table in tables for t in table]
+        for i, t in enumerate(tasks):
+            per_task[t] = A.probability_of_improvement({k: (x[:, [i]], y[:, [i]]) for k, (x, y) in pairs.items()},
+                                                       boot.reps, boot.seed)
+        out[f"{prefix}probability_of_improvement_per_task"] = per_task
+    out[f"{prefix}performance_profile"] = {"taus": [float(t) for t in TAUS],
+                                           **A.performance_profiles(mats, TAUS, boot.reps, boot.seed)}
+    return out
+
+
+def _sensitivity(records, task: str, boot) -> dict:
+    out = {}
+    for r in group(records, "sensitivity", task=task):
+        lab = r.job.labels
+        row = {}
+        for a in (r.episodes or {}):
+            c = cell([r], a, boot)
+            if c is not None:
+                c["alpha"] = r.result.get("alpha", {}).get(a, {}).get("used")
+                row[a] = c
+        out[f"{lab['param']}={lab['value']}"] = row
+    return out
+
+
+def _lookup(records, tasks, boot, metric: str) -> dict:
+    """Per task, ``{"<agent>/<metric>": cell}`` for the configured metric (the main runs the look-up
+    jobs repeat) and the other one (the look-up jobs)."""
+    out = {}
+    for t in tasks:
+        alt = group(records, "lookup", task=t)
+        if not alt:
+            continue
+        other, runs = alt[0].job.labels["metric"], {r.job.labels.get("run") for r in alt}
+        base = [r for r in group(records, "main", task=t) if r.job.labels.get("run") in runs]
+        row = {}
+        for a in dict.fromkeys(a for r in alt for a in (r.episodes or {})):
+            for name, rs in ((metric, base), (other, alt)):
+                if (c := cell(rs, a, boot)) is not None:
+                    row[f"{a}/{name}"] = c
+        out[t] = row
+    return out
+
+
+def _start(records, tasks, agents, boot, grp: str = "start") -> dict:
+    out = {}
+    for t in tasks:
+        by_sigma = defaultdict(list)
+        for r in group(records, grp, task=t):
+            by_sigma[float(r.job.labels["sigma"])].append(r)
+        rows = {f"{x:g}": {a: c for a in agents if (c := cell(rs, a, boot)) is not None}
+                for x, rs in sorted(by_sigma.items())}
+        if rows:
+            out[t] = rows
+    return out
+
+
+def _shares(records, tasks, agents) -> dict:
+    out = {}
+    for t in tasks:
+        eps = defaultdict(list)
+        for r in group(records, "main", task=t) + group(records, "unseen", task=t):
+            for a in agents:
+                eps[a] += (r.episodes or {}).get(a, [])
+        row = {a: skill_shares(eps[a]) for a in agents if eps[a]}
+        if row:
+            out[t] = row
+    return out
+
+
+def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | None, task_names) -> dict:
+    """The whole ``results.json`` (see the module docstring); ``task_names`` resolves task keys."""
+    p, boot = cfg.paper, cfg.paper.bootstrap
+    tasks = task_names(p.tasks)
+    agents, frozen = list(p.agents), list(p.frozen_agents)
+    t23, t45 = [t for t in tasks if t in MAIN], [t for t in tasks if t in EXTRA]
+    tables: dict = {"table2": _table(records, "main", t23, agents, boot),
+                    "table4": _table(records, "main", t45, agents, boot),
+                    "table3": _table(records, "frozen", t23, frozen, boot),
+                    "table5": _table(records, "frozen", t45, frozen, boot)}
+    t1 = {}
+    for t in task_names(p.table1.tasks):
+        row = {}
+        for ds in ["subtask_local"] + (["ideal"] if p.table1.ideal else []):
+            for d in p.table1.demos:
+                d = int(d)
+                rs = group(records, "main", task=t) if (ds, d) == ("subtask_local", 1) else \
+                    group(records, "table1", task=t, dataset=ds, demos=d)
+                if (c := cell(rs, "fist", boot)) is not None:
+                    row[f"{ds}/{d}"] = c
+        if row:
+            t1[t] = row
+    tables["table1"] = t1
+    for grp, key in (("heldout", "heldout"), ("heldout_dev", "heldout_dev")):
+        protocol = "test" if grp == "heldout" else "development"
+        for where in ("in_play", "not_in_play"):
+            seqs = [short_name(s) for s in draws.get(protocol, {}).get(where, [])]
+            tables[f"{key}_{where}"] = _table(records, grp, seqs, agents, boot, where=where)
+    tables["unseen"] = _table(records, "unseen", task_names(p.unseen), agents, boot)
+    tables["sensitivity"] = {t: s for t in task_names(p.sensitivity.tasks) if (s := _sensitivity(records, t, boot))}
+    tables["lookup"] = _lookup(records, tasks, boot, str(cfg.retrieval.metric))
+    tables["start"] = _start(records, tasks, agents, boot)
+    tables["start_dev"] = _start(records, tasks, ["replay"], boot, "start_dev")
+    for grp, names, ags in (("demo_main", ("table2", "table4"), agents), ("demo_frozen", ("table3", "table5"), frozen)):
+        for name, ts in zip(names, (t23, t45), strict=True):
+            tables[f"demo_{name}"] = _table(records, grp, ts, ags, boot)
+    tables["probe"] = {t: rs[0].result for t in tasks if (rs := group(records, "probe", task=t))}
+    tables["skill_shares"] = _shares(records, task_names([*p.tasks, *p.unseen]), ["fist", *SWITCHES])
+    main = [tables["table2"], tables["table4"]]
+    held = [tables["heldout_in_play"], tables["heldout_not_in_play"]]
+    dev = [tables["heldout_dev_in_play"], tables["heldout_dev_not_in_play"]]
+    aggs = {**aggregates([t for t in main if t], agents, boot),
+            **aggregates([t for t in held if t], agents, boot, "heldout_"),
+            **aggregates([t for t in dev if t], agents, boot, "heldout_dev_")}
+    aggs["best_switch"] = {**best_switch(tables["table2"]), **best_switch(tables["table4"])}
+    commits = sorted({r.commit for r in records if r.commit})
+    return {
+        "commit": commits[-1] if len(commits) == 1 else ("mixed" if commits else "unknown"), "commits": commits,
+        "world": world, "preset": str(cfg.preset),
+        "protocol": {"runs": int(p.runs), "pretrainings": int(p.pretrainings), "episodes": int(p.episodes),
+                     "other_runs": int(p.other_runs), "table1_runs": int(p.table1.runs), "seed": int(p.seed),
+                     "declared": str(p.declared), "reuse": str(p.reuse), "demo_sigma": sigma,
+                     "streams": {"test": {"demos": "data.protocol.heldout_demo_seeds(paper.seed, sequence, demo)",
+                                          "episodes": "data.protocol.heldout_episode_seeds(paper.seed, sequence, run, i)"},
+                                 "development": {"demos": "targets-<task> split / custom-target stream",
+                                                 "episodes": "evaluate.stream=development"}}},
+        "heldout": {k: {w: [short_name(s) for s in v] for w, v in d.items()} for k, d in draws.items()},
+        "tables": tables,
+        "aggregates": aggs,
+    }

@@ -1,0 +1,184 @@
+"""The results protocol without running a job: test-protocol seeds, the run grid, the held-out draw,
+rliable's aggregates against hand-computed values, results.json from records, the README block,
+the code digest in reuse keys, and the aliases of a run."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from lit_switch.config import load_config
+from lit_switch.data.generation import episode_seed, plan_sets
+from lit_switch.data.protocol import protocol_seed, heldout_demo_seeds, heldout_episode_seeds
+from lit_switch.errors import UserError
+from lit_switch.kitchen.tasks import TARGET_TASKS, short_name
+from lit_switch.paper import aggregate as A
+from lit_switch.paper import headline
+from lit_switch.paper import jobs as J
+from lit_switch.paper.heldout import candidates, draw, draw_both
+from lit_switch.paper.results import build, matrix
+from lit_switch.paper.runs import runs
+
+
+def test_test_seeds_are_their_own_stream_and_follow_base_sequence_and_index():
+    ep = heldout_episode_seeds(0, "MW-K-BB-HC", 0, 10)
+    assert len(set(ep)) == 10 and all(2**62 <= s < 2**63 for s in ep)
+    assert ep == heldout_episode_seeds(0, "MW-K-BB-HC", 0, 10)                  # pure
+    assert not set(ep) & set(heldout_episode_seeds(1, "MW-K-BB-HC", 0, 10))     # another base
+    assert not set(ep) & set(heldout_episode_seeds(0, "MW-K-BB-HC", 1, 10))     # another run's episodes
+    assert not set(ep) & set(heldout_episode_seeds(0, "MW-K-TB-LS", 0, 10))     # another sequence
+    assert not set(heldout_demo_seeds(0, "MW-K-BB-HC", 0)) & set(ep)
+    assert max(episode_seed(999, 9, 99, 9999), 10**10) < min(ep)            # apart from every development seed
+    assert protocol_seed("a", 1) != protocol_seed("a", "1", 0)
+
+
+def test_a_run_grid_spreads_runs_over_pretrainings_and_bases_never_share_seeds():
+    rs = runs(0, 0, 5, 2)
+    assert [r.pretrain_seed for r in rs] == [None, 1, None, 1, None]      # base 0's first: make pretrain's
+    assert [r.demo_index for r in rs] == [0, 1, 2, 3, 4] == [r.episode_group for r in rs]
+    other = runs(0, 1, 5, 2)
+    assert {r.pretrain_seed for r in other} == {1000, 1001}
+    assert not {r.finetune_seed for r in other} & {r.finetune_seed for r in rs}
+    assert "test_seed=1" in other[0].overrides("test", 1, 10) and "seeds=10" in other[0].overrides("test", 1, 10)
+    assert "evaluate.stream=development" in rs[0].overrides("development", 0, 10)
+    for n, p, msg in ((0, 1, "at least 1 run"), (2, 3, "give 1..paper.runs"), (2, 0, "give 1..paper.runs")):
+        with pytest.raises(UserError, match=msg):
+            runs(0, 0, n, p)
+
+
+def test_the_held_out_draw_is_half_in_play_half_not_disjoint_and_only_what_the_expert_performs():
+    chains = plan_sets(0, 24)
+    inside, outside = candidates(chains)
+    assert len(inside) == 19 and not set(inside) & set(TARGET_TASKS.values())
+    assert len(outside) == 840 - 24 and not set(outside) & set(chains)
+    refused = {short_name(s) for s in inside[:5] + outside[:100]}
+    performs = lambda seq: short_name(seq) not in refused  # noqa: E731
+    d = draw_both(chains, 6, 1, 2, performs)
+    for proto in ("test", "development"):
+        assert len(d[proto]["in_play"]) == 3 and len(d[proto]["not_in_play"]) == 3
+        assert all(s in chains for s in d[proto]["in_play"])
+        assert all(s not in chains for s in d[proto]["not_in_play"])
+        assert not {short_name(s) for v in d[proto].values() for s in v} & refused
+    test = {s for v in d["test"].values() for s in v}
+    assert not test & {s for v in d["development"].values() for s in v}
+    assert draw_both(chains, 6, 1, 2, performs) == d                      # the same seed, the same draw
+    assert draw(chains, 6, 3, performs) != d["test"]
+    with pytest.raises(UserError, match="held-out sequences could be drawn"):
+        draw(chains, 6, 1, lambda seq: False)
+    with pytest.raises(UserError, match="both 1"):
+        draw_both(chains, 6, 1, 1, performs)
+
+
+def test_a_cell_interval_is_over_runs_and_a_single_run_keeps_wilson():
+    mean, (lo, hi) = A.cell_interval([0.2, 0.4, 0.6, 0.8], [10] * 4, 2000, 0)
+    assert mean == pytest.approx(0.5) and 0.2 <= lo < 0.5 < hi <= 0.8
+    assert A.cell_interval([0.2, 0.4, 0.6, 0.8], [10] * 4, 2000, 0) == (mean, (lo, hi))  # seeded
+    assert A.cell_interval([0.5] * 4, [10] * 4, 500, 0)[1] == (0.5, 0.5)   # runs that agree: no spread
+    one, (wlo, whi) = A.cell_interval([0.5], [10], 2000, 0)
+    assert one == 0.5 and wlo == pytest.approx(0.2366, abs=1e-3) and whi == pytest.approx(0.7634, abs=1e-3)
+
+
+def test_iqm_and_probability_of_improvement_match_their_definitions():
+    x = np.array([[0.0], [0.2], [0.4], [0.6], [0.8], [1.0], [1.0], [1.0]])
+    y = np.zeros((8, 1))
+    got = A.iqm({"x": x}, 200, 0)["x"]
+    assert got["value"] == pytest.approx(np.mean([0.4, 0.6, 0.8, 1.0]))   # the middle half of 8 runs
+    poi = A.probability_of_improvement({"x>y": (x, y), "y>x": (y, x)}, 200, 0)
+    assert poi["x>y"]["value"] == pytest.approx(7 / 8 + 1 / 16)          # P(X > Y) + P(X = Y) / 2
+    assert poi["y>x"]["value"] == pytest.approx(1 - poi["x>y"]["value"])
+    prof = A.performance_profiles({"x": x}, np.array([0.0, 0.5, 1.0]), 200, 0)["x"]
+    assert prof["profile"] == pytest.approx([7 / 8, 5 / 8, 0.0])
+
+
+def _record(group, task, run, agent_success, ps="null", **labels):
+    ov = (f"demo_index={run}", f"seed={run}", f"pretrain_seed={ps}")
+    eps = {a: [{"success": s, "reward": 4.0 * s, "skill_steps": 0, "length": 10, "completed": [],
+                "trace": {"policy": []}} for s in ss] for a, ss in agent_success.items()}
+    job = J.Job(group, "finetune", ov, {"task": task, "run": run, **labels})
+    return SimpleNamespace(job=job, run_id=f"{group}-{task}-{run}", result={"agents": {}, "alpha": {}}, episodes=eps,
+                           wall_s=1.0, reused=False, commit="abc")
+
+
+def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_block_reads_it(tmp_path):
+    cfg = load_config(["paper.tasks=[task1,task4]", "paper.runs=3", "paper.pretrainings=1", "paper.bootstrap.reps=50"])
+    recs = [_record("main", t, r, {"gcbc": [1, 0], "fist": [0, 0], "switch_vae": [1, 1], "switch_cls": [0, 1],
+                                   "switch_oldvae": [0, 0], "replay": [0, 0]})
+            for t in ("task1", "task4") for r in range(3)]
+    res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
+    cell = res["tables"]["table2"]["task1"]["gcbc"]
+    assert cell["mean"] == 0.5 and len(cell["runs"]) == 3 and cell["ci95"] == [0.5, 0.5]
+    assert cell["runs"][1] == {"run": 1, "pretrain_seed": None, "demo": 1, "finetune_seed": 1,
+                               "run_id": "main-task1-1", "success": 0.5, "reward": 2.0, "episodes": 2}
+    assert list(res["tables"]["table4"]) == ["task4"] and res["tables"]["table3"] == {}
+    agg = res["aggregates"]
+    assert agg["best_switch"] == {"task1": "switch_vae", "task4": "switch_vae"}
+    assert agg["iqm"]["switch_vae"]["value"] == 1.0 and agg["probability_of_improvement"]["switch_vae>fist"]["value"] == 1.0
+    assert agg["probability_of_improvement_per_task"]["task4"]["switch_vae>gcbc"]["value"] == 1.0
+    assert res["commit"] == "abc" and res["protocol"]["runs"] == 3
+    assert matrix([res["tables"]["table2"], res["tables"]["table4"]], "gcbc").shape == (3, 2)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{headline.BEGIN}\nold\n{headline.END}\nafter\n")
+    headline.write(readme, res)
+    text = readme.read_text()
+    assert "old" not in text and text.endswith(f"{headline.END}\nafter\n")
+    assert "| declared: Switch (VAE) | 100% [100, 100] | 100% [100, 100] |" in text
+    assert "| paper: GCBC | 70% | 0% |" in text and "main-task1" not in text  # no run ids in the README
+    readme.write_text("no block\n")
+    with pytest.raises(UserError, match="no '<!-- results:begin -->'"):
+        headline.write(readme, res)
+
+
+def test_the_code_digest_follows_every_file_of_src_and_configs(tmp_path):
+    from lit_switch.provenance import digest_of
+
+    for d in ("src/pkg", "configs"):
+        (tmp_path / d).mkdir(parents=True)
+    (tmp_path / "src/pkg/a.py").write_text("x = 1\n")
+    (tmp_path / "configs/base.yaml").write_text("seed: 0\n")
+    first = digest_of(tmp_path)
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs/x.md").write_text("docs do not count\n")
+    (tmp_path / "src/pkg/__pycache__").mkdir()
+    (tmp_path / "src/pkg/__pycache__/a.pyc").write_bytes(b"\0")
+    assert digest_of(tmp_path) == first
+    (tmp_path / "configs/base.yaml").write_text("seed: 1\n")
+    assert digest_of(tmp_path) != first
+
+
+def test_a_job_key_and_a_fine_tuning_key_hold_the_code_unless_reuse_is_any(mlflow_store, monkeypatch):
+    from lit_switch.paper import runner
+    from lit_switch.pipelines import finetune as F
+
+    job = J.Job("main", "finetune", ("task=task1", "demos=1"))
+    base = ["preset=smoke"]
+    k = runner.job_key(base, job, "w")
+    ft = F.finetune_key(load_config(base), "gcbc", "models:/x/1", "demo", "data")
+    monkeypatch.setattr(runner, "code_digest", lambda: "other code")
+    monkeypatch.setattr(F, "code_digest", lambda: "other code")
+    assert runner.job_key(base, job, "w") != k
+    assert F.finetune_key(load_config(base), "gcbc", "models:/x/1", "demo", "data") != ft
+    anyk = runner.job_key([*base, "paper.reuse=any"], job, "w")
+    monkeypatch.setattr(runner, "code_digest", lambda: "third code")
+    assert runner.job_key([*base, "paper.reuse=any"], job, "w") == anyk
+
+
+def test_a_run_registers_under_aliases_of_its_own():
+    from lit_switch.registry.aliases import finetuned_alias, pretrained_alias
+
+    cfg = load_config(["protocol=test", "test_seed=1", "demo_index=3", "seed=1003", "pretrain_seed=1001"])
+    assert finetuned_alias(cfg, "task1") == "task1-1demo-s1003-d3-t1-p1001"
+    assert pretrained_alias(cfg) == "pretrained-p1001"
+    assert finetuned_alias(load_config(), "task1") == "task1-1demo-s0" and pretrained_alias(load_config()) == "pretrained"
+    assert pretrained_alias(load_config(["preset=smoke", "pretrain_seed=1", "dataset=ideal", "task=task2"])) == \
+        "pretrained-p1-smoke-ideal-task2"
+
+
+def test_a_bad_protocol_or_demo_index_is_one_line():
+    from lit_switch.evaluation.callback import check_settings
+
+    with pytest.raises(UserError, match="protocol='final': use one of development, test"):
+        check_settings(load_config(["protocol=final"]))
+    with pytest.raises(UserError, match=r"demo_index=-1: give 0 or more"):
+        check_settings(load_config(["demo_index=-1"]))
