@@ -135,9 +135,9 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     with pytest.raises(UserError, match=r"^(\d+) of \1 jobs are not in the store yet \(pretrain/pretrain_seed=1, .*\): "
                                         r"run them first"):
         paper([*base, "report=true"])
-    paper([*base, "workers=2", "paper.sensitivity.tasks=[]"])  # every job but the 5 of the sweep
+    paper([*base, "workers=2", "paper.sensitivity.tasks=[]"])  # every job but the 4 of the sweep
     part = paper([*base, "report=partial"]).read_text()
-    assert "**Partial**: 5 jobs are not done yet" in part
+    assert "**Partial**: 4 jobs are not done yet" in part
     assert "sensitivity/task=task1/param=cls_threshold/value=0.5" in part.split("## Jobs")[0]
     two = paper([*base, "workers=2"]).read_text()  # runs the sweep's 3, reuses the rest
     assert "Partial" not in two

@@ -182,3 +182,24 @@ def test_a_bad_protocol_or_demo_index_is_one_line():
         check_settings(load_config(["protocol=final"]))
     with pytest.raises(UserError, match=r"demo_index=-1: give 0 or more"):
         check_settings(load_config(["demo_index=-1"]))
+
+
+def test_rerun_stability_counts_cells_whose_means_lie_in_each_others_interval(tmp_path):
+    import json
+
+    from conftest import load_script
+
+    def res(mean_gcbc, ci_gcbc):
+        return {"tables": {"table2": {"task1": {"gcbc": {"mean": mean_gcbc, "ci95": ci_gcbc},
+                                                "fist": {"mean": 0.5, "ci95": [0.3, 0.7]}}}, "table4": {}}}
+
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps(res(0.9, [0.8, 1.0])))
+    b.write_text(json.dumps(res(0.5, [0.3, 0.85])))  # a's 0.9 lies outside b's interval
+    mod = load_script("rerun_stability")
+    assert mod.main([str(a), str(b)]) == 0
+    assert mod.main([str(a), str(tmp_path / "missing.json")]) == 2
+    from lit_switch.paper.compare import agreement
+
+    got = agreement(json.loads(a.read_text()), json.loads(b.read_text()))
+    assert got == {"cells": 2, "agree": 1, "share": 0.5, "disagree": ["table2/task1/gcbc"]}

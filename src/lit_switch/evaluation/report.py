@@ -20,7 +20,8 @@ def format_table(result: dict) -> str:
     """Markdown table of ``result["agents"]``."""
     start = ("from the demo's first state" if result.get("start") == "demo" else "from perturbed resets")
     head = (f"task {result['task']} ({', '.join(result['tasks'])}), {result['seeds']} seeded episodes per agent "
-            f"({result.get('stream', 'evaluation')} stream) {start}, arm noise {result['arm_std']}, "
+            f"({result.get('protocol', 'development')} protocol, {result.get('stream', 'evaluation')} stream) {start}, "
+            f"arm noise {result['arm_std']}, "
             f"retrieval {result['retrieval']}")
     rows = ["| agent | success [95% CI] | reward 0-4 [95% CI] | ordered | length | skill share |",
             "|---|---|---|---|---|---|"]
@@ -33,7 +34,9 @@ def format_table(result: dict) -> str:
     alpha = "; ".join(f"{k}: alpha {v['mode']} = {v['used']:.4g} (fixed {v['fixed']:.4g}, auto {v['auto']:.4g} "
                       f"on {v['calibrated_on']} windows)"
                       for k, v in result.get("alpha", {}).items())
-    return "\n".join([head, "", *rows] + (["", alpha] if alpha else [])) + "\n"
+    one = ("One run (one pretraining, demo and fine-tuning seed): the intervals are over its episodes only; "
+           "`make paper` gives each cell over runs (docs/results.md).")
+    return "\n".join([head, "", *rows, "", one] + (["", alpha] if alpha else [])) + "\n"
 
 
 def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, run_id: str | None) -> str:

@@ -1,0 +1,45 @@
+"""Rerun stability: the share of cells on which two make paper results agree.
+
+Two `make paper` runs of the same world with two bases for the runs' seeds (other pretrainings,
+demos, fine-tuning seeds and test episodes), then this script on their results.json:
+
+    lit-switch paper preset=default paper.seed=1 paper.out=docs/rerun-seed1
+    .venv/bin/python scripts/rerun_stability.py docs/results.json docs/rerun-seed1/results.json
+
+A cell agrees when each run's mean lies inside the other's 95% interval (paper/compare.py). Prints
+the cells that disagree, then as its last line one JSON object: cells, agree, share, target 0.9.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from lit_switch.paper.compare import DEFAULT_TABLES, agreement
+
+TARGET = 0.9
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("a", type=Path)
+    ap.add_argument("b", type=Path)
+    ap.add_argument("--tables", default=",".join(DEFAULT_TABLES), help="comma-separated results.json table keys")
+    args = ap.parse_args(argv)
+    for p in (args.a, args.b):
+        if not p.is_file():
+            print(f"rerun_stability: error: {p} is not a file: give two results.json written by `make paper`",
+                  file=sys.stderr)
+            return 2
+    got = agreement(json.loads(args.a.read_text()), json.loads(args.b.read_text()), tuple(args.tables.split(",")))
+    for name in got["disagree"]:
+        print(f"disagree: {name}")
+    print(json.dumps({"name": "rerun_stability", "cells": got["cells"], "agree": got["agree"], "share": got["share"],
+                      "target": TARGET, "met": bool(got["share"] >= TARGET)}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
