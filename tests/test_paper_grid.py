@@ -11,7 +11,7 @@ import pytest
 
 from lit_switch.config import load_config
 from lit_switch.data.generation import episode_seed, plan_sets
-from lit_switch.data.protocol import protocol_seed, heldout_demo_seeds, heldout_episode_seeds
+from lit_switch.data.protocol import heldout_demo_seeds, heldout_episode_seeds, protocol_seed
 from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS, short_name
 from lit_switch.paper import aggregate as A
