@@ -223,10 +223,10 @@ def measured_part(text: str) -> str:
 
 
 def measured_json(res: dict) -> dict:
-    """``results.json`` without its commits and run ids: what two stores of the same plan share."""
+    """``results.json`` without its commits, run ids and wall times: what two stores of the same plan share."""
     def strip(x):
         if isinstance(x, dict):
-            return {k: strip(v) for k, v in x.items() if k not in ("run_id", "commit", "commits")}
+            return {k: strip(v) for k, v in x.items() if k not in ("run_id", "commit", "commits", "wall_s")}
         if isinstance(x, list):
             return [strip(v) for v in x]
         return x
