@@ -203,3 +203,43 @@ def test_rerun_stability_counts_cells_whose_means_lie_in_each_others_interval(tm
 
     got = agreement(json.loads(a.read_text()), json.loads(b.read_text()))
     assert got == {"cells": 2, "agree": 1, "share": 0.5, "disagree": ["table2/task1/gcbc"]}
+
+
+def test_held_out_jobs_fill_their_tables_by_protocol_and_kind():
+    cfg = load_config(["paper.tasks=[task1]", "paper.runs=2", "paper.pretrainings=1", "paper.bootstrap.reps=50"])
+    draws = {"test": {"in_play": [TARGET_TASKS["task2"]], "not_in_play": [("kettle", "microwave", "top burner", "hinge cabinet")]},
+             "development": {"in_play": [], "not_in_play": [("light switch", "kettle", "microwave", "top burner")]}}
+    jobs = J.heldout_jobs(cfg.paper, 0, draws)
+    assert {(j.group, j.labels["task"], j.labels["where"]) for j in jobs} == {
+        ("heldout", "MW-K-LS-SC", "in_play"), ("heldout", "K-MW-TB-HC", "not_in_play"),
+        ("heldout_dev", "LS-K-MW-TB", "not_in_play")} and len(jobs) == 6
+    assert all(J.option(j, "protocol") == ("test" if j.group == "heldout" else "development") for j in jobs)
+    recs = [_record(j.group, j.labels["task"], j.labels["run"], {"gcbc": [1, 0], "fist": [0, 0], "switch_vae": [1, 1]},
+                    where=j.labels["where"]) for j in jobs]
+    res = build(cfg, recs, world="w", draws=draws, sigma=None, task_names=lambda ts: [str(t) for t in ts])
+    T = res["tables"]
+    assert list(T["heldout_in_play"]) == ["MW-K-LS-SC"] and list(T["heldout_not_in_play"]) == ["K-MW-TB-HC"]
+    assert list(T["heldout_dev_not_in_play"]) == ["LS-K-MW-TB"] and T["heldout_dev_in_play"] == {}
+    assert T["heldout_in_play"]["MW-K-LS-SC"]["switch_vae"]["mean"] == 1.0
+    assert res["aggregates"]["heldout_probability_of_improvement"]["switch_vae>fist"]["value"] == 1.0
+    assert "heldout_dev_iqm" in res["aggregates"]
+    assert res["heldout"]["test"] == {"in_play": ["MW-K-LS-SC"], "not_in_play": ["K-MW-TB-HC"]}
+
+
+def test_the_expert_check_of_a_held_out_sequence_runs_once_and_is_cached(tmp_path, monkeypatch):
+    import lit_switch.kitchen.expert as expert
+    from lit_switch.pipelines import paper as P
+
+    calls = []
+
+    def fake(seq, seed, **kw):
+        calls.append((seq, seed))
+        return SimpleNamespace(success=seq[0] != "hinge cabinet")
+
+    monkeypatch.setattr(expert, "record_episode", fake)
+    cfg = load_config([f"out={tmp_path}", "paper.heldout.check_episodes=2"])
+    performs = P.expert_performs(cfg)
+    assert performs(TARGET_TASKS["task1"]) and not performs(("hinge cabinet", "kettle", "microwave", "top burner"))
+    assert len(calls) == 3  # the failing one stops at its first failure
+    assert P.expert_performs(cfg)(TARGET_TASKS["task1"]) and len(calls) == 3  # read from heldout-check.json
+    assert (tmp_path / "heldout-check.json").is_file()
