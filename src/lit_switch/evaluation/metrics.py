@@ -4,7 +4,7 @@
   order): Wilson score interval for a binomial proportion (sensible at 0/20 and 20/20, where
   the normal approximation collapses to a point);
 - mean reward (target subtasks done, 0-4; the number in parentheses in the paper's tables):
-  percentile bootstrap of the mean, 10,000 resamples from a fixed seed (deterministic).
+  rliable's percentile bootstrap of the mean, 10,000 resamples from a fixed seed (deterministic).
 """
 
 from __future__ import annotations
@@ -30,14 +30,20 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
 
 
 def bootstrap_mean(values: Sequence[float], n_boot: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:
-    """2.5 and 97.5 percentiles of the resampled mean."""
+    """The 95% percentile interval of the mean from rliable's bootstrap (``n_boot`` resamples from
+    ``numpy.random.RandomState(seed)``: deterministic)."""
+    import warnings
+
+    from rliable import library as rly
+
     x = np.asarray(values, dtype=float)
     if len(x) == 0:
         return (math.nan, math.nan)
-    rng = np.random.default_rng(seed)
-    means = x[rng.integers(0, len(x), size=(n_boot, len(x)))].mean(axis=1)
-    lo, hi = np.percentile(means, [2.5, 97.5])
-    return (float(lo), float(hi))
+    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
+        warnings.simplefilter("ignore", FutureWarning)
+        _, ci = rly.get_interval_estimates({"x": x.reshape(-1, 1)}, lambda m: np.array([m.mean()]), reps=int(n_boot),
+                                           random_state=np.random.RandomState(int(seed)))
+    return (float(ci["x"][0][0]), float(ci["x"][1][0]))
 
 
 def summarize(episodes: list[dict]) -> dict:
