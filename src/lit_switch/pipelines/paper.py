@@ -251,11 +251,11 @@ def paper(overrides: list[str]) -> Path | None:
         print(dry_run(cfg, jobs, later_jobs(cfg, jobs)))
         return None
     load_dataset(cfg)  # generates the default dataset if missing (as pretrain does)
-    draws = heldout_draws(cfg)
+    _require_pretrained(cfg)
+    draws = heldout_draws(cfg)  # the expert's check of each candidate: a minute or two, once (cached)
     jobs = plan(cfg, draws)
     if not cfg.demo:
         check_demos(jobs, held_demos(read_manifest(output_dir(cfg))), str(output_dir(cfg)))
-    _require_pretrained(cfg)
     world = world_fingerprint(cfg, output_dir(cfg))
     experiments(cfg)  # created once here, not by jobs racing each other
     find = partial(find_record, base, world=world, stages=STAGES)
