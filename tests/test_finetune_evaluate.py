@@ -25,18 +25,17 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     cfg = pretrained()
     out = finetune(cfg)
     vs = versions(cfg)
-    for comp in ("skill_vae", "distance", "gcbc", "bc"):
+    for comp in ("skill_vae", "distance", "gcbc", "bc", "classifier"):  # every component, as the paper (Sec. 4.3)
         v = vs[(comp, 2)]
         assert v["aliases"] == ["task1-1demo-s0-smoke"] and v["preset"] == "smoke"
         assert v["finetuned_from"] == f"models:/lit-switch-{comp}/1"
         assert v["tags"]["finetuned_from"] == f"models:/lit-switch-{comp}/1"
         assert len(v["tags"]["demo_fingerprint"]) == 16 and v["tags"]["task"] == "task1"
-    assert ("classifier", 2) not in vs                     # the paper keeps the classifier
     res = out["evaluation"]
     assert list(res["agents"]) == list(AGENTS) and res["seeds"] == 2
     assert res["models"]["skills"] == "models:/lit-switch-skill_vae/2"
     assert res["models"]["scan_oldvae"] == "models:/lit-switch-skill_vae/1"
-    assert res["models"]["classifier"] == "models:/lit-switch-classifier/1"
+    assert res["models"]["classifier"] == "models:/lit-switch-classifier/2"
     assert res["alpha"]["switch_vae"]["calibrated_on"] == "demo"          # the fine-tuned VAE's own windows
     assert res["alpha"]["switch_oldvae"]["calibrated_on"] == "offline"
     for m in res["agents"].values():
