@@ -191,9 +191,3 @@ def read_minari(ref: str | Path) -> list[Trajectory]:
                 object_state=object_state, tasks=_decode_tasks(g.attrs, completions), meta=meta,
                 sim_state=sim_state))
     return out
-
-
-def dataset_metadata(ref: str | Path) -> dict:
-    """The metadata.json next to a Minari main_data.hdf5 ({} if absent)."""
-    p = resolve_minari(ref).parent / "metadata.json"
-    return json.loads(p.read_text()) if p.exists() else {}

@@ -14,7 +14,6 @@ import hashlib
 import logging
 import subprocess
 from importlib.metadata import PackageNotFoundError, version
-from pathlib import Path
 
 import torch
 from omegaconf import DictConfig
@@ -22,7 +21,6 @@ from omegaconf import DictConfig
 from lit_switch.config import project_root
 from lit_switch.errors import UserError
 from lit_switch.registry.store import client, ensure_store
-from lit_switch.signals import release_unwound
 
 MODEL_ARTIFACT = "model"
 REGISTERED_TAG = "lit_switch.registered_version"  # run tag: the version this run became
@@ -117,13 +115,7 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
             c.set_model_version_tag(name, str(ver), k, str(v))
         c.set_registered_model_alias(name, cfg.registry.alias, str(ver))
         c.set_tag(run_id, REGISTERED_TAG, str(ver))
-    except BaseException as e:
-        release_unwound(e)
+    except BaseException:
         c.delete_model_version(name, str(ver))  # no untagged, unaliased version left behind
         raise
     return ver
-
-
-def model_dir_size(path: Path) -> int:
-    """Bytes under a downloaded model folder (for reports)."""
-    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file())

@@ -22,7 +22,6 @@ from omegaconf import DictConfig
 
 from lit_switch.config import project_root
 from lit_switch.errors import UserError
-from lit_switch.signals import release_unwound
 
 SQLITE_PREFIX = "sqlite:///"
 DB_NAME = "mlflow.db"
@@ -105,10 +104,39 @@ def check_server(uri: str) -> None:
     _reached.add(uri)
 
 
+def _roll_back(dbapi_connection, connection_record, exception) -> None:
+    """SQLAlchemy's pool ``invalidate`` event: roll back a SQLite connection a Ctrl-C / SIGTERM cut.
+
+    A signal that lands inside sqlite3's ``execute`` of one of MLflow's writes raises a
+    KeyboardInterrupt, which is no ``Exception``: SQLAlchemy does not roll the transaction back,
+    it invalidates the connection and closes it. The statement the signal cut is still referenced
+    from the traceback, so SQLite keeps the closed connection, and the write lock its transaction
+    took, until that statement is freed; the FAILED mark that follows would wait out MLflow's
+    20 s busy timeout and fail "database is locked". Rolled back here, just before the close,
+    the lock goes with the transaction.
+    """
+    import sqlite3
+
+    if isinstance(exception, KeyboardInterrupt) and isinstance(dbapi_connection, sqlite3.Connection):
+        dbapi_connection.rollback()
+
+
+def roll_back_interrupted_writes() -> None:
+    """Install ``_roll_back`` on every SQLAlchemy pool of this process (once)."""
+    from sqlalchemy import event
+    from sqlalchemy.pool import Pool
+
+    if not event.contains(Pool, "invalidate", _roll_back):
+        event.listen(Pool, "invalidate", _roll_back)
+
+
 def ensure_store(cfg: DictConfig) -> str:
     """Create and migrate a missing SQLite DB once, serially (or check a server answers); set the
-    MLflow URIs; return the tracking URI."""
+    MLflow URIs; roll back any write a signal cuts (``roll_back_interrupted_writes``); return the
+    tracking URI."""
     import mlflow
+
+    roll_back_interrupted_writes()
 
     uri = tracking_uri(cfg)
     db = _sqlite_path(uri)
@@ -134,11 +162,9 @@ def client(cfg: DictConfig):
     return MlflowClient(tracking_uri=ensure_store(cfg), registry_uri=registry_uri(cfg))
 
 
-def mark_failed(c, run_id: str, exc: BaseException) -> None:
-    """Mark ``run_id`` FAILED after ``exc`` stopped it; first, for a Ctrl-C / SIGTERM, free the
-    store write the signal may have cut off (``signals.release_unwound``), else that write's
-    SQLite lock makes this mark wait 20 s and fail "database is locked"."""
-    release_unwound(exc)
+def mark_failed(c, run_id: str) -> None:
+    """Mark ``run_id`` FAILED after an exception or a signal stopped it. A store write that a Ctrl-C / SIGTERM cut
+    was rolled back when SQLAlchemy dropped its connection (``_roll_back``), so its lock is gone."""
     c.set_terminated(run_id, "FAILED")
 
 
