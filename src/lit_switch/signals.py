@@ -6,14 +6,17 @@ generation's ``.partial-*`` folder stays behind. ``unwinding()`` makes both sign
 which one came. Inside a fit Lightning catches the KeyboardInterrupt, marks the logger's run
 FAILED and calls ``sys.exit(1)``; ``exit_code`` recognises that exit as the signal's.
 ``deferred()`` holds both signals back for a few statements that must not be cut in two
-(registering a model version), delivering them right after. A store write that a signal cuts
-is rolled back by ``registry.store.roll_back_interrupted_writes`` before the run is marked FAILED.
+(registering a model version), delivering them right after. ``release_unwound()`` frees what an
+interrupted store write still holds, before the run is marked FAILED; the write itself is rolled
+back by ``registry.store.roll_back_interrupted_writes``.
 """
 
 from __future__ import annotations
 
+import gc
 import signal
 import threading
+import traceback
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -85,3 +88,22 @@ def deferred() -> Iterator[None]:
             signal.signal(s, h)
         for s in dict.fromkeys(pending):
             signal.raise_signal(s)
+
+
+def release_unwound(exc: BaseException) -> None:
+    """Free what the frames ``exc`` (a KeyboardInterrupt / Terminated) unwound still hold; call it
+    before writing to the store again (marking a run FAILED). Anything else: nothing is done.
+
+    A signal that lands inside sqlite3's ``execute`` of one of MLflow's writes leaves that
+    statement's cursor, with SQLite's write lock of the open transaction, referenced from the
+    traceback's frames: KeyboardInterrupt is no ``Exception``, so MLflow's session does not roll
+    back, and the connection, closed, lives on until its statement is freed. The FAILED mark that
+    follows then waits out MLflow's 20 s busy timeout and fails "database is locked". Clearing the
+    frames' locals (the traceback itself stays printable) and collecting frees the statement and
+    the lock. The rollback of the cut connection (``registry.store._roll_back``) covers the
+    deterministic case of tests/test_interrupted_write.py on its own, but not every timing:
+    docs/notes/scripts/interrupted_writes.py measures each alone and both.
+    """
+    if isinstance(exc, KeyboardInterrupt):
+        traceback.clear_frames(exc.__traceback__)
+        gc.collect()

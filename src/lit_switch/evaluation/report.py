@@ -72,9 +72,9 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
         log_success_chart(c, run_id, result)
         if cfg.evaluate.traces:
             c.log_text(run_id, json.dumps(episodes), "evaluation/episodes.json")
-    except BaseException:
+    except BaseException as e:
         if own:
-            mark_failed(c, run_id)
+            mark_failed(c, run_id, e)
         raise
     if own:
         c.set_terminated(run_id, "FINISHED")

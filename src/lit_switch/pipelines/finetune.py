@@ -321,8 +321,8 @@ def finetune(cfg: DictConfig) -> dict:
             evaluation.run()  # nothing to fit (demos=0 or all reused): evaluate alone
         c.log_dict(parent, {"components": records}, "finetune/components.json")
         c.set_terminated(parent, "FINISHED")
-    except BaseException:
-        mark_failed(c, parent)
+    except BaseException as e:
+        mark_failed(c, parent, e)
         raise
     return {"task": name, "alias": alias if n else src, "components": records, "run_id": parent,
             "evaluation": None if evaluation is None else evaluation.result}

@@ -67,8 +67,8 @@ def log_probe(cfg: DictConfig, result: dict) -> str:
             png = Path(tmp) / "probe.png"
             plot_probe(result, png)
             c.log_artifact(run_id, str(png), "probe")
-    except BaseException:
-        mark_failed(c, run_id)
+    except BaseException as e:
+        mark_failed(c, run_id, e)
         raise
     c.set_terminated(run_id, "FINISHED")
     return run_id

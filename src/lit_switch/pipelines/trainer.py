@@ -27,7 +27,7 @@ from omegaconf import DictConfig, OmegaConf
 from lit_switch.components.chunking import steps_per_call
 from lit_switch.errors import UserError
 from lit_switch.pipelines.step_callbacks import GradClip, Snapshots, StepProgressBar
-from lit_switch.signals import deferred
+from lit_switch.signals import deferred, release_unwound
 
 LAST_CKPT = "last.ckpt"
 CKPT_ARTIFACT = "last/last.ckpt"  # where MLFlowLogger(log_model="all") logs last.ckpt in the run (<stem>/<name>)
@@ -59,6 +59,14 @@ class RegisterOnFitEnd(Callback):
         if trainer.is_global_zero and not trainer.interrupted:
             with deferred():  # a Ctrl-C / SIGTERM now lands after the version is whole (tags, alias)
                 self.version = self.register(pl_module)
+
+
+class ReleaseOnInterrupt(Callback):
+    """On Ctrl-C / SIGTERM in a fit, frees the store write the signal cut off before Lightning
+    marks the logger's run FAILED (``on_exception`` runs first; ``signals.release_unwound``)."""
+
+    def on_exception(self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException) -> None:
+        release_unwound(exception)
 
 
 class StopOnNonFinite(Callback):
@@ -176,5 +184,5 @@ def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
         precision=t.precision, max_steps=max_steps, max_epochs=max_epochs,
         log_every_n_steps=int(t.log_every_n_steps), enable_progress_bar=bool(t.progress_bar),
         enable_model_summary=False, deterministic=bool(t.deterministic),
-        default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ckpt, StopOnNonFinite(component), *callbacks, *extra],
+        default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ReleaseOnInterrupt(), ckpt, StopOnNonFinite(component), *callbacks, *extra],
         **kwargs)

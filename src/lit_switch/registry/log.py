@@ -21,6 +21,7 @@ from omegaconf import DictConfig
 from lit_switch.config import project_root
 from lit_switch.errors import UserError
 from lit_switch.registry.store import client, ensure_store
+from lit_switch.signals import release_unwound
 
 MODEL_ARTIFACT = "model"
 REGISTERED_TAG = "lit_switch.registered_version"  # run tag: the version this run became
@@ -115,7 +116,8 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
             c.set_model_version_tag(name, str(ver), k, str(v))
         c.set_registered_model_alias(name, cfg.registry.alias, str(ver))
         c.set_tag(run_id, REGISTERED_TAG, str(ver))
-    except BaseException:
+    except BaseException as e:
+        release_unwound(e)
         c.delete_model_version(name, str(ver))  # no untagged, unaliased version left behind
         raise
     return ver

@@ -22,6 +22,7 @@ from omegaconf import DictConfig
 
 from lit_switch.config import project_root
 from lit_switch.errors import UserError
+from lit_switch.signals import release_unwound
 
 SQLITE_PREFIX = "sqlite:///"
 DB_NAME = "mlflow.db"
@@ -162,9 +163,13 @@ def client(cfg: DictConfig):
     return MlflowClient(tracking_uri=ensure_store(cfg), registry_uri=registry_uri(cfg))
 
 
-def mark_failed(c, run_id: str) -> None:
-    """Mark ``run_id`` FAILED after an exception or a signal stopped it. A store write that a Ctrl-C / SIGTERM cut
-    was rolled back when SQLAlchemy dropped its connection (``_roll_back``), so its lock is gone."""
+def mark_failed(c, run_id: str, exc: BaseException) -> None:
+    """Mark ``run_id`` FAILED after ``exc`` stopped it. For a Ctrl-C / SIGTERM, the store write it
+    cut was rolled back when SQLAlchemy dropped the connection (``_roll_back``); what the unwound
+    frames still hold is freed first (``signals.release_unwound``): the rollback alone missed some
+    timed interrupts (docs/notes/scripts/interrupted_writes.py). A lock left behind would make
+    this mark wait 20 s and fail "database is locked"."""
+    release_unwound(exc)
     c.set_terminated(run_id, "FAILED")
 
 
