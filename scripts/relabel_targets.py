@@ -7,7 +7,7 @@ one-line error, nothing written). The copy is what ``lit-switch data generate
 data.targets.labels=intended`` writes from the same config (its manifest carries that style and
 fingerprint), without recording the play demos again. Custom orders (``targets-cache``) are not
 copied: finetune and probe record them on demand with the copy's style, from the same seeds.
-A diagnostic of docs/closed-loop.md section 8 (the bottom-burner knob), not a default.
+A diagnostic of docs/notes/closed-loop.md section 8 (the bottom-burner knob), not a default.
 
     .venv/bin/python scripts/relabel_targets.py data/default /tmp/intended
     lit-switch finetune task=task1 out=/tmp/intended 'finetune.components=[gcbc]' finetune.evaluate=false

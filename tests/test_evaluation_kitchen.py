@@ -1,6 +1,6 @@
 """Rollouts in the real FrankaKitchen-v1: env processes, with the agents inside them, give the
 same episodes as stepping in this process, and the open-loop replay baseline replays an expert demo exactly from the
-unperturbed reset (that it fails from perturbed ones is measured by scripts/reset_noise_sweep.py)."""
+unperturbed reset (that it fails from perturbed ones is measured by docs/notes/scripts/reset_noise_sweep.py)."""
 
 from __future__ import annotations
 

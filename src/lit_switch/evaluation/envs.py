@@ -11,7 +11,7 @@ shorter), and an agent acts on one block at a time: one batched forward pass per
 step. The layout depends on ``n_envs`` and ``block`` only, never on the process count, because
 the nets' float32 outputs depend on the batch size and the thread count in their last bits
 (measured on the trained task1 agents: up to 1e-5 in an action between batches of 20, 10, 5
-and 1, and between 1 and 2 threads; scripts/batch_bits.py), and a switching agent near its
+and 1, and between 1 and 2 threads; docs/notes/scripts/batch_bits.py), and a switching agent near its
 threshold can take the other branch on such a bit. So ``workers`` 1 and N give the same
 episodes to the bit. With ``workers > 1`` the blocks are dealt out contiguously to
 ``min(workers, blocks)`` worker processes ('forkserver', ``torch.set_num_threads(1)``), talking

@@ -19,7 +19,7 @@
   ``plans.PUSH_CLOSE_WITHIN`` of it, and opens them on the retreat: inside the subtask's crop,
   a function of the state. ``transit`` is the expert before the unseen-orders work: it closes
   at the start of the transit (outside every crop, so no cloned policy learns it) and keeps
-  them closed into the next transit (docs/closed-loop.md section 7).
+  them closed into the next transit (docs/notes/closed-loop.md section 7).
 """
 
 from __future__ import annotations

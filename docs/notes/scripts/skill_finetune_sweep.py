@@ -11,7 +11,7 @@ is fine-tuned once more with the config's own settings (Table 7's 500 epochs unl
 reused when the alias already holds them), so the alias ``<task>-1demo-s0`` ends where it
 started (the fine-tuning is seeded: the same weights again).
 
-    .venv/bin/python scripts/skill_finetune_sweep.py task=task2 --epochs 0,25,100,500 \
+    .venv/bin/python docs/notes/scripts/skill_finetune_sweep.py task=task2 --epochs 0,25,100,500 \
         --starts reset,demo:0.0
 
 Prints one row per setting and start, and as its last line a JSON object.

@@ -6,7 +6,7 @@ Builds each agent from the registered models the config names, acts once on 20 d
 on 1 and on 2 torch threads, and prints per agent the largest difference of an action from
 the batch-of-1 one-thread result. Nothing is logged.
 
-    .venv/bin/python scripts/batch_bits.py task=task1 demos=1
+    .venv/bin/python docs/notes/scripts/batch_bits.py task=task1 demos=1
 """
 
 from __future__ import annotations

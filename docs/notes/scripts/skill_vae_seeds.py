@@ -9,9 +9,9 @@ the largest step of q_psi's parameters, and where a fit diverged, the step. The 
 one JSON object. The figures of docs/components.md ("Why the skill VAE diverged"):
 
     .venv/bin/lit-switch data generate preset=default out=/tmp/skvae_default   # smoke: 0 of 5 seeds diverge
-    .venv/bin/python scripts/skill_vae_seeds.py --data /tmp/skvae_default --steps 1000 --seeds 5
+    .venv/bin/python docs/notes/scripts/skill_vae_seeds.py --data /tmp/skvae_default --steps 1000 --seeds 5
     # FIST's optimiser, no clipping (what diverged: seeds 0 and 3 at step 3):
-    .venv/bin/python scripts/skill_vae_seeds.py --data /tmp/skvae_default --steps 60 --seeds 5 \\
+    .venv/bin/python docs/notes/scripts/skill_vae_seeds.py --data /tmp/skvae_default --steps 60 --seeds 5 \\
         skill_vae.optimizer=radam skill_vae.grad_clip=null
 
 Extra ``key=value`` arguments override the config (default preset) as on the CLI.

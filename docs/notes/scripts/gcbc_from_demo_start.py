@@ -9,7 +9,7 @@ arm only), to test whether the gripper is what keeps it off the demo's path.
 A diagnostic of the unseen orders (docs/imitation.md, "What stops GCBC on the unseen orders"),
 not an evaluation: one episode, the development stream's first seed.
 
-    .venv/bin/python scripts/gcbc_from_demo_start.py --gcbc models:/lit-switch-gcbc/8 task=SC-LS-K-MW
+    .venv/bin/python docs/notes/scripts/gcbc_from_demo_start.py --gcbc models:/lit-switch-gcbc/8 task=SC-LS-K-MW
 
 Prints one line per sampled step and as its last line a JSON object.
 """

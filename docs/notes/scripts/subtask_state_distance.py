@@ -3,9 +3,9 @@
 For each task given, the demo's states from ``--before`` steps before the subtask's reward up to
 it, every ``--every`` steps: the distance (max-abs over the 30-d positions view, and over the 7
 arm joints alone) to the nearest state of the subtask-local crops that hold that subtask's
-reward. A diagnostic of docs/closed-loop.md section 8 (the bottom-burner knob), not an evaluation.
+reward. A diagnostic of docs/notes/closed-loop.md section 8 (the bottom-burner knob), not an evaluation.
 
-    .venv/bin/python scripts/subtask_state_distance.py --subtask "bottom burner" task1 task3 MW-SC-BB-K
+    .venv/bin/python docs/notes/scripts/subtask_state_distance.py --subtask "bottom burner" task1 task3 MW-SC-BB-K
 
 Prints one line per task and as its last line a JSON object.
 """

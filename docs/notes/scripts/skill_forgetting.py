@@ -8,9 +8,9 @@ action error summed over dimensions, mean over the H steps):
 - ``recon``: z = q_phi's mean of the window itself (the scan's error).
 The windows are a seeded sample of the task's first demo (the fine-tuning demo) and of the
 offline data, the same for every version. This is an offline measure: it says where a fine-tuning moved the skills, not what they do closed
-loop (scripts/skill_finetune_sweep.py).
+loop (docs/notes/scripts/skill_finetune_sweep.py).
 
-    .venv/bin/python scripts/skill_forgetting.py task=task2 \\
+    .venv/bin/python docs/notes/scripts/skill_forgetting.py task=task2 \\
         --versions pretrained=models:/lit-switch-skill_vae/1,alone=models:/lit-switch-skill_vae/7
 
 Prints one row per version and as its last line a JSON object.

@@ -13,7 +13,7 @@ For each std and each of the 5 target tasks (kitchen.tasks.TARGET_TASKS):
 
 Prints a table and, last, one JSON line. Example (the run in docs/data.md):
 
-    .venv/bin/python scripts/reset_noise_sweep.py --stds 0 0.025 0.05 0.075 0.1 \\
+    .venv/bin/python docs/notes/scripts/reset_noise_sweep.py --stds 0 0.025 0.05 0.075 0.1 \\
         --replays 5 --expert-episodes 5 --workers 1
 """
 
