@@ -7,7 +7,7 @@ data:
     max_steps: 320       # recorded steps per demo (post-reward window of the last subtask); stored demos are cut after it
     chains: []           # extra 4-subtask sets that must be in play, e.g. ['MW-K-TB-LS'] or ['microwave,kettle,top burner,light switch']; the rest of `sets` is drawn from the seed, among the sets no chain covers in any order
     noise: 0.1           # std of the expert's AR(1) arm action noise while recording play (kitchen/expert/style.py);
-                         # 0.05 before the closed-loop work (docs/closed-loop.md)
+                         # 0.05 before the closed-loop work (docs/notes/closed-loop.md)
     labels: intended     # intended: the expert's action before the noise, at the state the noise led to (DART:
                          # the data shows recoveries) | executed: the action sent to the env (before the closed-loop work)
   targets:

@@ -16,25 +16,25 @@ finetune:
     demo_share: 0.1      # share of each batch from the demo, the rest offline windows, for the steps the epochs above
                          # give: not the paper's (C.2: the demo alone, 1.0, which restores it); chosen on the
                          # development stream of the five tasks, mean skill-agent success 42% at 1.0 -> 86%
-                         # (docs/imitation.md, "Mixing offline windows into the skill fine-tuning")
+                         # (docs/notes/imitation-log.md, "Mixing offline windows into the skill fine-tuning")
     optimizer: radam     # radam (FIST's fine-tuning optimiser: its rectification starts with small steps; task1 FIST
-                         # 0% -> 30% on the development stream, docs/closed-loop.md) | adam | null: the pretrained module's
+                         # 0% -> 30% on the development stream, docs/notes/closed-loop.md) | adam | null: the pretrained module's
     lr: null             # null: the pretrained module's (1e-3)
   distance:
     epochs: 50           # passes over the demo's anchor/positive pairs (Table 7: 50)
     batch_size: 1024     # pairs per batch (Table 7)
   gcbc:
     max_steps: 5000      # optimiser steps (Table 7: 100k; the paper preset sets it); 20k measured no better on
-                         # task1 over 3 fine-tuning seeds, the seed decides (docs/closed-loop.md)
+                         # task1 over 3 fine-tuning seeds, the seed decides (docs/notes/closed-loop.md)
     demo_share: 0.02     # share of each batch from the demo(s), the rest offline (paper C.2: 2%)
     lr: null             # null: the pretrained module's (5e-4, Table 7); 5e-5 measured no better at the bottom-burner knob
-                         # of MW-SC-BB-K (docs/closed-loop.md section 8)
+                         # of MW-SC-BB-K (docs/notes/closed-loop.md section 8)
     ema: 0.999           # decay per optimiser step of an exponential moving average of the weights: the average is
                          # what is registered | null: the last step's weights (before 2026-12-18); chosen on the
-                         # development stream, GCBC over tasks 1-5 x 3 fine-tuning seeds 87% -> 94% (docs/closed-loop.md s. 8)
+                         # development stream, GCBC over tasks 1-5 x 3 fine-tuning seeds 87% -> 94% (docs/notes/closed-loop.md s. 8)
     skip_start_pause: false  # true: fit the demo from the first step its arm moves (data/trajectory.py, start_pause),
                          # without the leading steps where it stands still at the reset; measured no better on the
-                         # unseen orders (docs/imitation.md, "What stops GCBC on the unseen orders")
+                         # unseen orders (docs/notes/imitation-log.md, "What stops GCBC on the unseen orders")
   bc:
     max_steps: 5000      # as GCBC
     demo_share: 0.02     # as GCBC

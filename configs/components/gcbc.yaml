@@ -1,7 +1,7 @@
 # Goal-conditioned BC (paper Sec. 2.3, Algorithm 1; Table 7).
 gcbc:
   max_steps: 100000       # optimiser steps (default preset, ~8 ms each on one CPU thread; the probe's learning curve
-                          # saturates at 75k, docs/closed-loop.md; 20k before); paper: 2M (presets/paper.yaml)
+                          # saturates at 75k, docs/notes/closed-loop.md; 20k before); paper: 2M (presets/paper.yaml)
   batch_size: 256         # (s_t, g, a_t) triples per batch (Table 7)
   lr: 5.0e-4              # Adam learning rate (Table 7)
   hidden: 400             # units per hidden layer (Table 7)

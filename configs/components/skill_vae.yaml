@@ -2,7 +2,7 @@
 skill_vae:
   max_steps: 32000        # optimiser steps (default preset, ~48-53 ms each on one CPU thread; the probe's learning curve:
                           # 0.90 / 0.93 on task1 / task2 at 32k, 0.95 / 1.00 at 40k, which `make all` could not afford
-                          # within its hour, docs/closed-loop.md; 8k before); paper: 200 epochs (presets/paper.yaml)
+                          # within its hour, docs/notes/closed-loop.md; 8k before); paper: 200 epochs (presets/paper.yaml)
   batch_size: 128         # windows per batch (Table 7)
   optimizer: adam         # adam | radam (FIST's; its un-normalised first steps threw q_psi to NaN: docs/components.md)
   lr: 1.0e-3              # learning rate (FIST)
