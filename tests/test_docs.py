@@ -1,8 +1,8 @@
 """The docs a user reads hold no history, and no relative link points nowhere.
 
-- README.md, docs/README.md and the user guide pages: no date (YYYY-MM-DD), no commit hash,
-  no reference to an issue ("issue 12", "#12"). Dated history belongs in docs/notes/ and
-  CHANGELOG.md.
+- README.md, docs/README.md, the user guide pages and the reference pages but the generated
+  results.md: no date (YYYY-MM-DD), no commit hash, no reference to an issue ("issue 12",
+  "#12"). Dated history belongs in docs/notes/ and CHANGELOG.md.
 - README.md, CHANGELOG.md, docs/*.md and docs/notes/*.md: every relative markdown link names a
   file that exists, and an anchor that one of its headings gives (GitHub's slugs).
   docs/results.md is written by ``make paper``: its links are checked, its dates and hashes are not.
@@ -17,7 +17,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 GUIDE = ("data", "training", "imitation", "registry", "ui", "robustness")
-NO_HISTORY = [ROOT / "README.md", ROOT / "docs" / "README.md", *(ROOT / "docs" / f"{g}.md" for g in GUIDE)]
+REFERENCE = ("components", "expert", "benchmarks")  # and results.md, written by make paper
+NO_HISTORY = [ROOT / "README.md", ROOT / "docs" / "README.md", *(ROOT / "docs" / f"{g}.md" for g in GUIDE + REFERENCE)]
 LINKED = sorted({ROOT / "README.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").glob("*.md"),
                  *(ROOT / "docs" / "notes").glob("*.md")})
 
@@ -119,7 +120,7 @@ def test_a_missing_file_or_anchor_is_found(tmp_path):
 
 
 @pytest.mark.parametrize("path", NO_HISTORY, ids=lambda p: str(p.relative_to(ROOT)))
-def test_readme_and_guide_pages_hold_no_dates_hashes_or_issue_references(path):
+def test_readme_guide_and_reference_pages_hold_no_dates_hashes_or_issue_references(path):
     assert path.exists(), path
     assert history_marks(path.read_text()) == []
 
