@@ -17,7 +17,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 GUIDE = ("data", "training", "imitation", "registry", "ui", "robustness")
-REFERENCE = ("components", "expert", "benchmarks")  # and results.md, written by make paper
+REFERENCE = ("components", "expert", "benchmarks", "protocol")  # and results.md, written by make paper
 NO_HISTORY = [ROOT / "README.md", ROOT / "docs" / "README.md", *(ROOT / "docs" / f"{g}.md" for g in GUIDE + REFERENCE)]
 LINKED = sorted({ROOT / "README.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").glob("*.md"),
                  *(ROOT / "docs" / "notes").glob("*.md")})
