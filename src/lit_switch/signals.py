@@ -7,7 +7,8 @@ which one came. Inside a fit Lightning catches the KeyboardInterrupt, marks the 
 FAILED and calls ``sys.exit(1)``; ``exit_code`` recognises that exit as the signal's.
 ``deferred()`` holds both signals back for a few statements that must not be cut in two
 (registering a model version), delivering them right after. ``release_unwound()`` frees what an
-interrupted store write still holds, before the run is marked FAILED.
+interrupted store write still holds, before the run is marked FAILED; the write itself is rolled
+back by ``registry.store.roll_back_interrupted_writes``.
 """
 
 from __future__ import annotations
@@ -99,8 +100,9 @@ def release_unwound(exc: BaseException) -> None:
     back, and the connection, closed, lives on until its statement is freed. The FAILED mark that
     follows then waits out MLflow's 20 s busy timeout and fails "database is locked". Clearing the
     frames' locals (the traceback itself stays printable) and collecting frees the statement and
-    the lock (tests/test_interrupted_write.py reproduces it; scripts/interrupted_writes.py: 6 of 40
-    timed Ctrl-Cs in a stream of writes locked the store without this, none with it).
+    the lock. The rollback of the cut connection (``registry.store._roll_back``) covers the
+    deterministic case of tests/test_interrupted_write.py on its own, but not every timing:
+    docs/notes/scripts/interrupted_writes.py measures each alone and both.
     """
     if isinstance(exc, KeyboardInterrupt):
         traceback.clear_frames(exc.__traceback__)

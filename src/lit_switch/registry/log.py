@@ -14,7 +14,6 @@ import hashlib
 import logging
 import subprocess
 from importlib.metadata import PackageNotFoundError, version
-from pathlib import Path
 
 import torch
 from omegaconf import DictConfig
@@ -122,8 +121,3 @@ def log_and_register(cfg: DictConfig, module: torch.nn.Module, component: str, r
         c.delete_model_version(name, str(ver))  # no untagged, unaliased version left behind
         raise
     return ver
-
-
-def model_dir_size(path: Path) -> int:
-    """Bytes under a downloaded model folder (for reports)."""
-    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file())

@@ -105,10 +105,39 @@ def check_server(uri: str) -> None:
     _reached.add(uri)
 
 
+def _roll_back(dbapi_connection, connection_record, exception) -> None:
+    """SQLAlchemy's pool ``invalidate`` event: roll back a SQLite connection a Ctrl-C / SIGTERM cut.
+
+    A signal that lands inside sqlite3's ``execute`` of one of MLflow's writes raises a
+    KeyboardInterrupt, which is no ``Exception``: SQLAlchemy does not roll the transaction back,
+    it invalidates the connection and closes it. The statement the signal cut is still referenced
+    from the traceback, so SQLite keeps the closed connection, and the write lock its transaction
+    took, until that statement is freed; the FAILED mark that follows would wait out MLflow's
+    20 s busy timeout and fail "database is locked". Rolled back here, just before the close,
+    the lock goes with the transaction.
+    """
+    import sqlite3
+
+    if isinstance(exception, KeyboardInterrupt) and isinstance(dbapi_connection, sqlite3.Connection):
+        dbapi_connection.rollback()
+
+
+def roll_back_interrupted_writes() -> None:
+    """Install ``_roll_back`` on every SQLAlchemy pool of this process (once)."""
+    from sqlalchemy import event
+    from sqlalchemy.pool import Pool
+
+    if not event.contains(Pool, "invalidate", _roll_back):
+        event.listen(Pool, "invalidate", _roll_back)
+
+
 def ensure_store(cfg: DictConfig) -> str:
     """Create and migrate a missing SQLite DB once, serially (or check a server answers); set the
-    MLflow URIs; return the tracking URI."""
+    MLflow URIs; roll back any write a signal cuts (``roll_back_interrupted_writes``); return the
+    tracking URI."""
     import mlflow
+
+    roll_back_interrupted_writes()
 
     uri = tracking_uri(cfg)
     db = _sqlite_path(uri)
@@ -135,9 +164,11 @@ def client(cfg: DictConfig):
 
 
 def mark_failed(c, run_id: str, exc: BaseException) -> None:
-    """Mark ``run_id`` FAILED after ``exc`` stopped it; first, for a Ctrl-C / SIGTERM, free the
-    store write the signal may have cut off (``signals.release_unwound``), else that write's
-    SQLite lock makes this mark wait 20 s and fail "database is locked"."""
+    """Mark ``run_id`` FAILED after ``exc`` stopped it. For a Ctrl-C / SIGTERM, the store write it
+    cut was rolled back when SQLAlchemy dropped the connection (``_roll_back``); what the unwound
+    frames still hold is freed first (``signals.release_unwound``): the rollback alone missed some
+    timed interrupts (docs/notes/scripts/interrupted_writes.py). A lock left behind would make
+    this mark wait 20 s and fail "database is locked"."""
     release_unwound(exc)
     c.set_terminated(run_id, "FAILED")
 
