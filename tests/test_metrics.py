@@ -36,3 +36,10 @@ def test_summarize_counts_success_order_and_skill_share():
     assert m["mean_reward"] == 2.5 and m["mean_length"] == pytest.approx(202.5)
     assert m["skill_share"] == pytest.approx(40 / 810)
     assert m["success_ci95"] == list(wilson(2, 4))
+
+
+def test_a_wilson_interval_holds_its_proportion_at_every_count():
+    for n in range(1, 41):
+        for k in (0, n // 2, n):
+            lo, hi = wilson(k, n)
+            assert 0.0 <= lo <= k / n <= hi <= 1.0, (k, n)  # 10 of 10 gave an upper end of 1 - 1e-16

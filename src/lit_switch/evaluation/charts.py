@@ -41,8 +41,9 @@ def log_success_chart(client, run_id: str, result: dict) -> str:
     """Bars of each agent's success rate with its 95% interval; logged as ``evaluation/success.png``."""
     agents = list(result["agents"])
     s = [100 * result["agents"][a]["success_rate"] for a in agents]
-    lo = [100 * (result["agents"][a]["success_rate"] - result["agents"][a]["success_ci95"][0]) for a in agents]
-    hi = [100 * (result["agents"][a]["success_ci95"][1] - result["agents"][a]["success_rate"]) for a in agents]
+    # an interval that misses its point by rounding draws no bar below zero (matplotlib refuses one)
+    lo = [max(0.0, 100 * (result["agents"][a]["success_rate"] - result["agents"][a]["success_ci95"][0])) for a in agents]
+    hi = [max(0.0, 100 * (result["agents"][a]["success_ci95"][1] - result["agents"][a]["success_rate"])) for a in agents]
     r = [result["agents"][a]["mean_reward"] for a in agents]
     fig, ax = plt.subplots(figsize=(max(4, 0.9 * len(agents)), 3))
     ax.bar(agents, s, yerr=[lo, hi], capsize=3, color="tab:blue")

@@ -19,14 +19,15 @@ BOOTSTRAP = 10_000
 
 
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of k successes in n trials."""
+    """Wilson score interval of k successes in n trials; it always holds k / n (at 10 of 10 the
+    formula's upper end is 1 - 1e-16 in floating point)."""
     if n <= 0:
         return (math.nan, math.nan)
     p = k / n
     denom = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    return (max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half)))
 
 
 def bootstrap_mean(values: Sequence[float], n_boot: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:

@@ -69,8 +69,8 @@ def success_bars(cells: dict, tasks: list[str], agents: list[str], path: Path) -
                 continue
             xs.append(i + (j - (len(agents) - 1) / 2) * width)
             ys.append(100 * c["mean"])
-            lo.append(100 * (c["mean"] - c["ci95"][0]))
-            hi.append(100 * (c["ci95"][1] - c["mean"]))
+            lo.append(max(0.0, 100 * (c["mean"] - c["ci95"][0])))
+            hi.append(max(0.0, 100 * (c["ci95"][1] - c["mean"])))
         ax.bar(xs, ys, width, yerr=[lo, hi], capsize=2, label=LABELS.get(a, a))
     ax.set_xticks(range(len(tasks)), tasks)
     ax.set_ylabel("success (%)")
@@ -98,8 +98,8 @@ def start_curves(curves: dict, tasks: list[str], agents: list[str], path: Path, 
                 continue
             style = {"ls": "--", "color": "black"} if a == "replay" else {}
             ax.errorbar([p[0] for p in pts], [100 * p[1]["mean"] for p in pts],
-                        yerr=[[100 * (p[1]["mean"] - p[1]["ci95"][0]) for p in pts],
-                              [100 * (p[1]["ci95"][1] - p[1]["mean"]) for p in pts]],
+                        yerr=[[max(0.0, 100 * (p[1]["mean"] - p[1]["ci95"][0])) for p in pts],
+                              [max(0.0, 100 * (p[1]["ci95"][1] - p[1]["mean"])) for p in pts]],
                         marker=".", capsize=2, lw=1, label=LABELS.get(a, a), **style)
         if chosen is not None:
             ax.axvline(chosen, color="grey", lw=0.8, ls=":")
