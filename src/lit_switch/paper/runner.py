@@ -11,7 +11,7 @@ versions it had already fine-tuned (``finetune_key``).
 
 The pipeline functions a job calls come in as ``Stages`` (from ``pipelines.paper``): this
 package sits below the pipelines and imports none of them. ``find_record`` reads a job's result
-from the store without running anything (``report=true``, and a shard waiting for another's).
+from the store without running anything (``report=true``).
 """
 
 from __future__ import annotations
@@ -153,13 +153,19 @@ def find_record(base: list[str], job: Job, world: str, stages: Stages) -> Record
     return _stored(cfg, job_key(base, job, world), job)
 
 
-def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[str, ...] = ()) -> Record:
-    """Reuse the job's finished run, or run it (pretrain / finetune / evaluate) and tag the run."""
+def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[str, ...] = (),
+            tags: dict[str, str] | None = None) -> Record:
+    """Reuse the job's finished run, or run it (pretrain / finetune / evaluate) and tag the run;
+    ``tags`` go on the runs it makes (such as ``ray.node_id``: where it ran), before ``paper.key``."""
     from lit_switch.registry.store import client
 
     cfg = job_config(base, job, extra)
     if job.kind == "pretrain":
         out = stages.pretrain(cfg)  # resume=true: a registered component is skipped
+        for r in out:
+            for k, v in (tags or {}).items():
+                if not r["skipped"]:
+                    client(cfg).set_tag(r["run_id"], k, v)
         return _pretrain_record(cfg, job, out, all(r["skipped"] for r in out))
     key = job_key(base, job, world)
     rec = _stored(cfg, key, job)
@@ -176,7 +182,7 @@ def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[
         run_id = stages.evaluate(cfg)["run_id"]
     wall = round(time.perf_counter() - t0, 1)
     c = client(cfg)
-    for k, v in {"paper.job": job.name, "paper.wall_s": str(wall), "paper.key": key}.items():
+    for k, v in {**(tags or {}), "paper.job": job.name, "paper.wall_s": str(wall), "paper.key": key}.items():
         c.set_tag(run_id, k, v)  # paper.key last: a run is reusable only once fully tagged
     res, eps = read_evaluation(cfg, run_id, job.kind)
     return Record(job, run_id, res, eps, wall, False)

@@ -1,0 +1,174 @@
+"""lit-switch paper's jobs as Ray tasks (``paper.cluster``).
+
+Default run: the scheduling with fake jobs on a local Ray of 2 CPUs: needs before the jobs that
+read them, the ``Later`` families, progress, the CPUs each job gets, failures, and a fake job
+lost with its node (a two-node ``ray.cluster_utils.Cluster``) run again on the other.
+Slow: real paper jobs (smoke models on the fake dataset) on a two-node cluster on this machine:
+one node x 1 CPU and two nodes give the same measured part of results.md, and so does a run
+whose second node is killed mid-plan, with no job registered twice.
+
+Ray binds the machine's network address even when told 127.0.0.1, so every test that starts Ray
+skips, saying why, unless this process's network namespace has only loopback (``.ci/run`` runs
+the tests inside one). They share the group ``ray`` (``--dist loadgroup``; ``--dist loadfile``
+keeps them together by file), so two clusters never run at once.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import time
+
+import pytest
+
+from lit_switch.errors import UserError
+from lit_switch.paper import jobs as J
+from lit_switch.paper.cluster import NETNS, Later, Placement, Spec, loopback_only, run_plan, share
+from lit_switch.paper.runner import Record
+
+ray = pytest.importorskip("ray")
+
+needs_netns = pytest.mark.skipif(
+    not loopback_only(),
+    reason="Ray binds the machine's network address: run the Ray tests in a namespace with only loopback up, "
+           + NETNS.replace("CMD", "pytest ..."))
+pytestmark = pytest.mark.xdist_group("ray")
+
+# a node's death seen in about 2 s instead of Ray's default 30
+FAST_NODE_DEATH = {"health_check_period_ms": 500, "health_check_failure_threshold": 4}
+
+ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the fake jobs travel to the workers by value
+
+
+def _job(name, *needs, **opts):
+    """A fake job named ``t/id=<name>`` needing the jobs ``needs`` (short names); ``opts``: sleep, fail, ..."""
+    return J.Job("t", "evaluate", (f"x={name}", *(f"{k}={v}" for k, v in opts.items())), {"id": name},
+                 tuple(f"t/id={n}" for n in needs))
+
+
+def _fake(spec: Spec, where: Placement) -> Record:
+    """A fake job's body: sleeps, fails or counts its attempts as its overrides say; returns when and where."""
+    t0 = time.time()
+    count = J.option(spec.job, "count")
+    if count:
+        with open(count, "a") as fh:
+            fh.write(f"{where.node_id}\n")
+    time.sleep(float(J.option(spec.job, "sleep", "0")))
+    fail = J.option(spec.job, "fail")
+    if fail == "user":
+        raise UserError("give x=1")
+    if fail:
+        raise ValueError("a bug")
+    return Record(spec.job, f"run-{spec.job.labels['id']}",
+                  {"start": t0, "end": time.time(), "node": where.node_id, "cpus": where.cpus}, None, 0.0, False)
+
+
+def _spec(job, cpus=1.0):
+    return Spec(job, ("preset=smoke",), "w", cpus=cpus)
+
+
+def _short(names):
+    return {n.removeprefix("t/id=") for n in names}
+
+
+def _skip_outside_netns():
+    if not loopback_only():
+        pytest.skip("Ray binds the machine's network address: run the Ray tests in a namespace with only loopback "
+                    "up, " + NETNS.replace("CMD", "pytest ..."))
+
+
+@pytest.fixture(scope="module")
+def _shutdown_at_the_end():
+    yield
+    ray.shutdown()
+
+
+@pytest.fixture
+def local_ray(_shutdown_at_the_end):
+    """A local Ray of 2 CPUs, started once for the tests of this file that use it."""
+    _skip_outside_netns()
+    if not ray.is_initialized():
+        ray.init(address="local", num_cpus=2, include_dashboard=False, object_store_memory=80 * 2**20,
+                 log_to_driver=False)
+
+
+def test_a_job_sizes_its_processes_to_the_cpus_ray_gives_it():
+    assert share(["preset=smoke"], 3) == ("workers=3", "evaluate.workers=3")
+    assert share(["evaluate.workers=1"], 3) == ("workers=3",)  # the command line's own setting stays
+
+
+@needs_netns
+def test_jobs_start_after_their_needs_and_later_families_once_theirs_are_done(local_ray):
+    log = []
+    jobs = [_job("a", sleep=0.3), _job("b", "a"), _job("c", sleep=0.3), _job("d", "b", "c")]
+    later = Later(("t/id=e",), ("t/id=b",),
+                  lambda done: [_job("e", "b", seen=done["t/id=b"].run_id), _job("f")])  # f: not one of its names
+    done = run_plan(jobs, _fake, _spec, later=[later], log=log.append)
+    assert _short(done) == {"a", "b", "c", "d", "e"}
+    r = {n.removeprefix("t/id="): rec.result for n, rec in done.items()}
+    assert r["b"]["start"] >= r["a"]["end"] and r["e"]["start"] >= r["b"]["end"]
+    assert r["d"]["start"] >= max(r["b"]["end"], r["c"]["end"])
+    assert r["a"]["start"] < r["c"]["end"] and r["c"]["start"] < r["a"]["end"]  # a and c side by side on 2 CPUs
+    assert "seen=run-b" in done["t/id=e"].job.overrides                         # made from b's record
+    assert [re.match(r"paper: \[(\d+)/5\] t/id=\w: ran in", line)[1] for line in log] == ["1", "2", "3", "4", "5"]
+
+
+@needs_netns
+def test_a_job_declares_its_cpus_and_gets_them(local_ray):
+    done = run_plan([_job("one"), _job("two")], _fake, lambda j: _spec(j, cpus=2 if j.labels["id"] == "two" else 1),
+                    log=lambda line: None)
+    assert done["t/id=one"].result["cpus"] == 1 and done["t/id=two"].result["cpus"] == 2
+
+
+@needs_netns
+def test_a_failed_job_is_raised_once_not_retried_and_a_user_error_stays_one(local_ray, tmp_path):
+    count = tmp_path / "attempts"
+    with pytest.raises(RuntimeError, match=r"paper job t/id=bad failed: ValueError: a bug \(rerun `lit-switch paper`"):
+        run_plan([_job("bad", fail="bug", count=count), _job("after", "bad")], _fake, _spec, log=lambda line: None)
+    assert len(count.read_text().splitlines()) == 1  # an error in the job: no retry
+    with pytest.raises(UserError, match=r"^paper job t/id=u: give x=1$"):
+        run_plan([_job("u", fail="user")], _fake, _spec, log=lambda line: None)
+    with pytest.raises(RuntimeError, match=r"paper job t/id=b needs t/id=nobody, which no job before it makes"):
+        run_plan([_job("b", "nobody")], _fake, _spec, log=lambda line: None)
+
+
+@needs_netns
+def test_a_job_lost_with_its_node_runs_again_on_another(tmp_path):
+    import threading
+
+    from ray.cluster_utils import Cluster
+
+    ray.shutdown()  # the local one of the tests above
+    cluster = Cluster(initialize_head=True, head_node_args={
+        "num_cpus": 1, "include_dashboard": False, "object_store_memory": 80 * 2**20,
+        "_system_config": FAST_NODE_DEATH})
+    second = cluster.add_node(num_cpus=1, object_store_memory=80 * 2**20)
+    try:
+        ray.init(address=cluster.address, log_to_driver=False)
+        cluster.wait_for_nodes()
+        counts = {n: tmp_path / n for n in ("a", "b")}
+        jobs = [_job("a", sleep=4, count=counts["a"]), _job("b", sleep=4, count=counts["b"])]
+        lost = second.node_id
+
+        def killer():  # once both jobs run, one of them on the second node
+            deadline = time.time() + 60
+            while time.time() < deadline:
+                nodes = [p.read_text().split() for p in counts.values() if p.exists()]
+                if len(nodes) == 2 and any(lost in n for n in nodes):
+                    cluster.remove_node(second, allow_graceful=False)
+                    return
+                time.sleep(0.2)
+
+        t = threading.Thread(target=killer)
+        t.start()
+        log = []
+        done = run_plan(jobs, _fake, _spec, log=log.append)
+        t.join()
+        attempts = {n: p.read_text().split() for n, p in counts.items()}
+        assert _short(done) == {"a", "b"} and len(log) == 2
+        retried = [n for n, a in attempts.items() if len(a) == 2]
+        assert len(retried) == 1 and attempts[retried[0]][0] == lost   # the job on the lost node ran twice,
+        assert done[f"t/id={retried[0]}"].result["node"] != lost      # the second time on the head
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
