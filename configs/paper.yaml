@@ -4,12 +4,10 @@
 # is registered and evaluated, so an interrupted `make paper` continues where it stopped
 # (paper.key: the job, the data, the pretrained versions and every setting that changes its result,
 # so a changed default runs the job again instead of reusing a stale one; paper/runner.py).
-# `workers` (configs/base.yaml; 0 = all cores) runs that many jobs side by side, each on its
-# share of the cores; the results are the same with any number (tests/test_paper.py; the episodes' blocks
-# do not depend on the env-process count, evaluation/envs.py; docs/benchmarks.md, paper_workers).
-shard: null                  # I/N (shard=1/2): run only shard I of N's jobs (a stable split by job name), waiting
-                             # for other shards' results they need; every machine on one tracking server
-                             # (docs/registry.md); then report=true on any of them writes results.md
+# Each job is a Ray task (paper/cluster.py): on a local Ray of `workers` CPUs (configs/base.yaml;
+# 0 = all cores) or, with RAY_ADDRESS set, on that cluster (docs/registry.md); the results are the
+# same for any number of nodes and CPUs (tests/test_paper_ray.py; the episodes' blocks do not
+# depend on the env-process count, evaluation/envs.py; docs/benchmarks.md, ray_nodes).
 report: false                # true: write results.md from what the store holds, running nothing; one line naming
                              # the jobs that are missing otherwise. partial: the same from the jobs done so far (a
                              # run still going or interrupted): missing cells read –, the header names what is missing
@@ -41,5 +39,6 @@ paper:
                              # the arm (evaluate.start=demo), every agent and task (evaluation stream)
     replay_max: 0.25         # the demo-centred Tables 2-5 use the smallest sigma at which replay succeeds in at
                              # most this share on every task, measured on the development stream
-  poll_s: 30                 # shard=I/N: seconds between looks in the store for other shards' results
-  wait_s: 86400              # shard=I/N: give up (a one-line error naming the jobs) after this long without progress
+  cpus: 1                    # CPUs each job asks Ray for; its env processes (evaluate.workers) and a pretraining's
+                             # side-by-side fits (workers) are sized to what it gets
+  gpus: 0                    # GPUs each job asks Ray for (with trainer.accelerator=gpu)

@@ -1,11 +1,13 @@
 """lit-switch paper: the job plan of every table, job keys, cells over seeds, subtask zones, and
 one tiny end-to-end run (smoke models on the fake dataset) that writes results.md and figures,
-with two job processes and with one, in two stores: rerun, it reuses every job; report=true
-writes the same from the store; one process from scratch gives the same numbers. (The plan as a
-graph, its shards and its check against the data: tests/test_paper_plan.py.)"""
+on a local Ray of two CPUs and of one, in two stores: rerun, it reuses every job; report=true
+writes the same from the store; one CPU from scratch gives the same numbers. (The plan as a
+graph and its check against the data: tests/test_paper_plan.py; the Ray scheduling and a
+two-node cluster: tests/test_paper_ray.py.)"""
 
 from __future__ import annotations
 
+import re
 import shutil
 from collections import Counter
 from types import SimpleNamespace
@@ -16,6 +18,7 @@ from lit_switch.config import load_config
 from lit_switch.errors import UserError
 from lit_switch.paper import jobs as J
 from lit_switch.paper.cells import cell
+from lit_switch.paper.cluster import NETNS, loopback_only
 from lit_switch.paper.document import measured_part
 from lit_switch.paper.zones import skill_shares, zone_mask
 from lit_switch.pipelines.paper import best_switch, paper, plan
@@ -119,10 +122,13 @@ def _fresh_store(monkeypatch, folder, template) -> None:
 
 
 @pytest.mark.slow  # 248 s, the default run's longest (docs/benchmarks.md, the test suite); .ci/run runs it after make test
+@pytest.mark.xdist_group("ray")  # with tests/test_paper_ray.py's: one Ray at a time
+@pytest.mark.skipif(not loopback_only(), reason="it starts Ray, which binds the machine's network address: run it in "
+                    "a namespace with only loopback up, " + NETNS.replace("CMD", "pytest ..."))
 def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_of_one(
         mlflow_store, mlflow_template, smoke_cfg, fake_dataset, tmp_path, capsys, monkeypatch):
-    """Store A: two job processes, then a rerun in one (all reused) and report=true; store B: one
-    process from scratch. The four write-ups hold the same numbers."""
+    """Store A: a local Ray of two CPUs (workers=2), then a rerun on one (all reused) and
+    report=true; store B: one CPU from scratch. The four write-ups hold the same numbers."""
     from lit_switch.pipelines.pretrain import pretrain
     from lit_switch.registry.store import client
 
@@ -155,7 +161,7 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
 
     again = paper([*base, "workers=1"]).read_text()  # everything finished: nothing runs again
     err = capsys.readouterr().err
-    assert "running (" not in err and err.count("reused run") >= 5
+    assert " ran in " not in err and err.count("reused run") >= 5
     report = paper([*base, "report=true"]).read_text()
     assert measured_part(again) == measured_part(two) == measured_part(report)
 
@@ -163,9 +169,9 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     pretrain(smoke_cfg(f"out={fake_dataset}"))
     one = paper([*base, "workers=1", f"paper.out={tmp_path / 'docs-b'}"]).read_text()
     err = capsys.readouterr().err
-    reused = [line for line in err.splitlines() if "reused run" in line]
+    reused = [line for line in err.splitlines() if line.startswith("paper: [") and "reused run" in line]
     # the demo-centred Table 2 at the chosen sigma is the start sweep's evaluation at that sigma: the same job
-    assert "running (" in err and reused and all(line.startswith("paper: demo_main/") for line in reused)
+    assert " ran in " in err and reused and all(re.match(r"paper: \[\d+/17\] demo_main/", line) for line in reused)
     assert "%" in one and measured_part(one) == measured_part(two)
 
 
@@ -178,8 +184,8 @@ def test_a_plan_the_data_cannot_serve_stops_before_any_job(mlflow_store, fake_da
         paper([*base, "paper.table1.demos=[0,1,10]"])
     with pytest.raises(UserError, match=r"has no version @pretrained-smoke: run `lit-switch pretrain preset=smoke"):
         paper(base)
-    with pytest.raises(UserError, match=r"report=true writes up every shard's jobs: drop shard=1/2"):
-        paper([*base, "report=true", "shard=1/2"])
+    with pytest.raises(UserError, match=r"paper.cpus=0 paper.gpus=0: the Ray resources of each job are paper.cpus > 0"):
+        paper([*base, "paper.cpus=0"])
     with pytest.raises(UserError, match=r"report=maybe is not a report mode: give report=true .* or report=partial"):
         paper([*base, "report=maybe"])
     assert not MlflowClient().search_runs([e.experiment_id for e in MlflowClient().search_experiments()])

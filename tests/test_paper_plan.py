@@ -1,11 +1,8 @@
-"""lit-switch paper's plan as a graph, without running a job: what each job needs, the order and
-the processes the scheduler runs them in, waiting for other shards, the split into shards, and
-the plan against the data (the smoke preset's fits its own)."""
+"""lit-switch paper's plan as a graph, without running a job: what each job needs, the order the
+plan lists them in, and the plan against the data (the smoke preset's fits its own). How the
+jobs are scheduled (Ray tasks): tests/test_paper_ray.py."""
 
 from __future__ import annotations
-
-import functools
-import operator
 
 import pytest
 
@@ -14,9 +11,6 @@ from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS
 from lit_switch.paper import jobs as J
 from lit_switch.paper.checks import check_demos, held_demos
-from lit_switch.paper.runner import Record
-from lit_switch.paper.schedule import Later, run_plan
-from lit_switch.paper.shards import in_shard, parse_shard, shard_of
 from lit_switch.pipelines.paper import plan
 
 
@@ -68,69 +62,6 @@ def test_needs_are_not_part_of_a_job_key():
     assert J.option(a, "demos") == "1" and J.option(a, "dataset", "subtask_local") == "subtask_local"
 
 
-def _job(name, *needs):
-    """A job named ``t/id=<name>`` that needs the jobs named ``needs`` (short names)."""
-    return J.Job("t", "evaluate", (f"x={name}",), {"id": name}, tuple(f"t/id={n}" for n in needs))
-
-
-def _short(names):
-    return {n.removeprefix("t/id=") for n in names}
-
-
-def _recorder(log):
-    def run(job):
-        log.append(job.labels["id"])
-        return Record(job, f"run-{job.labels['id']}", None, None, 1.0, False)
-    return run
-
-
-def test_one_worker_runs_the_earliest_ready_job_first_and_later_jobs_first_once_their_needs_are_done():
-    log = []
-    jobs = [_job("b", "a"), _job("a"), _job("c")]  # b is listed first but needs a
-    later = Later(("t/id=d",), ("t/id=b",), lambda done: [_job("d", "b"), _job("e")])  # e: another shard's
-    done = run_plan(jobs, _recorder(log), later=later)
-    assert log == ["a", "b", "d", "c"] and _short(done) == {"a", "b", "c", "d"}  # d, once written, before c
-
-
-def test_a_shard_waits_for_another_shards_job_and_gives_up_naming_it():
-    log, polls = [], []
-    theirs = _job("theirs")
-
-    def find(job):
-        polls.append(job.name)
-        return Record(job, "their-run", None, None, 1.0, True) if len(polls) >= 2 else None
-
-    known = {theirs.name: theirs}
-    done = run_plan([_job("mine", "theirs")], _recorder(log), find=find, known=known, poll_s=0.01)
-    assert log == ["mine"] and done[theirs.name].run_id == "their-run" and polls == [theirs.name] * 2
-    with pytest.raises(UserError, match=r"waited .* for t/id=theirs of other shards: start shard=2/2, or raise "
-                                        r"paper.wait_s"):
-        run_plan([_job("mine", "theirs")], _recorder([]), find=lambda j: None, known=known,
-                 poll_s=0.01, wait_s=0.05, wait_hint="start shard=2/2")
-
-
-def test_job_processes_run_ready_jobs_side_by_side_and_raise_a_failed_one():
-    # module-level callables, as a job process must receive them (pickled by reference)
-    run = functools.partial(Record, run_id="r", result=None, episodes=None, wall_s=0.0, reused=False)
-    jobs = [_job("a"), _job("b", "a"), _job("c"), _job("d", "b", "c")]
-    done = run_plan(jobs, run, workers=2)
-    assert _short(done) == {"a", "b", "c", "d"} and done["t/id=d"].job == jobs[3]
-    with pytest.raises(RuntimeError, match="paper job t/id=a failed: TypeError"):
-        run_plan([_job("a")], operator.itemgetter(0), workers=2)  # a Job is not subscriptable
-
-
-def test_shards_split_every_job_once_and_stably():
-    names = [j.name for j in plan(load_config())]
-    two = [[n for n in names if in_shard(n, (i, 2))] for i in (1, 2)]
-    assert sorted(two[0] + two[1]) == sorted(names) and all(two)
-    assert all(in_shard(n, None) for n in names)
-    assert shard_of("main/task=task1/seed=0", 2) == shard_of("main/task=task1/seed=0", 2)
-    assert parse_shard("2/3") == (2, 3) and parse_shard(None) is None
-    for bad in ("3/2", "0/2", "1", "a/b"):
-        with pytest.raises(UserError, match="write shard=I/N"):
-            parse_shard(bad)
-
-
 def test_the_smoke_plan_fits_the_smoke_data_and_the_default_plan_does_not():
     smoke = load_config(["preset=smoke"])
     held = {t: int(smoke.data.targets.demos) for t in TARGET_TASKS}  # what `data generate preset=smoke` writes
@@ -153,6 +84,6 @@ def test_a_job_key_follows_the_settings_that_change_its_result_and_not_how_it_ru
     assert job_key([*base, "evaluate.max_steps=100"], job, "w") != k
     # how it runs and where the report goes are not
     for run_only in ("workers=2", "evaluate.workers=1", "trainer.progress_bar=true", "paper.out=/tmp/x",
-                     "paper.poll_s=5"):
+                     "paper.cpus=2"):
         assert job_key([*base, run_only], job, "w") == k, run_only
     assert job_key(base, job, "other world") != k

@@ -6,12 +6,13 @@ comparison (it needs the best Switch variant of the main tables). Each job reuse
 MLflow run (``paper.runner``), so an interrupted run continues. The document, the figures and a
 summary are logged to one run of the ``lit-switch-paper`` experiment.
 
-- ``workers=N`` (the global key, as for ``data generate`` and ``pretrain``; 0 = all cores):
-  jobs whose inputs are ready run side by side in N processes (``paper.schedule``). Each job
-  gets ``C // N`` of the C cores for its own processes (``evaluate.workers`` unless given on the
-  command line, and ``workers`` for a pretraining); ``trainer.num_threads`` stays as set.
-- ``shard=I/N``: only the jobs of shard I (``paper.shards``), waiting for the results of other
-  shards that they need; ``report=true``: only the write-up, from what the store holds.
+- Each job is a Ray task (``paper.cluster``) asking for ``paper.cpus`` CPUs (and ``paper.gpus``
+  GPUs); jobs whose inputs are ready run side by side on whatever nodes have them free, and each
+  sizes its own processes to the CPUs it got (``evaluate.workers`` unless given on the command
+  line, and ``workers`` for a pretraining); ``trainer.num_threads`` stays as set. With no
+  ``RAY_ADDRESS`` a local Ray of ``workers`` CPUs (the global key; 0 = all cores) is started;
+  with one, the plan runs on that cluster (docs/registry.md).
+- ``report=true``: only the write-up, from what the store holds.
 
 The plan is checked against the data (``paper.checks``) and the pretrained versions before the
 first job runs. The stage functions jobs call are handed to ``paper`` here (``STAGES``): the
@@ -20,7 +21,6 @@ paper package sits below the pipelines and imports none.
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from functools import partial
@@ -35,10 +35,9 @@ from lit_switch.paper import jobs as J
 from lit_switch.paper import report as R
 from lit_switch.paper.cells import cell
 from lit_switch.paper.checks import check_demos, held_demos
+from lit_switch.paper.cluster import Later, Spec, connect, layout, run_plan, run_spec
 from lit_switch.paper.document import document, figures
-from lit_switch.paper.runner import Stages, experiments, find_record, run_job, world_fingerprint
-from lit_switch.paper.schedule import Later, run_plan
-from lit_switch.paper.shards import in_shard, parse_shard
+from lit_switch.paper.runner import Stages, experiments, find_record, world_fingerprint
 from lit_switch.pipelines.evaluate import evaluate
 from lit_switch.pipelines.finetune import finetune
 from lit_switch.pipelines.generate import output_dir, workers
@@ -109,8 +108,9 @@ def _check(cfg: DictConfig) -> None:
     if cfg.report not in (False, True, "partial"):
         raise UserError(f"report={cfg.report} is not a report mode: give report=true (every job done) or "
                         "report=partial (the jobs done so far), or leave it out to run the jobs")
-    if cfg.report and cfg.shard is not None:
-        raise UserError(f"report={str(cfg.report).lower()} writes up every shard's jobs: drop shard={cfg.shard}")
+    if float(p.cpus) <= 0 or float(p.gpus) < 0:
+        raise UserError(f"paper.cpus={p.cpus} paper.gpus={p.gpus}: the Ray resources of each job are paper.cpus > 0 "
+                        "(e.g. paper.cpus=1) and paper.gpus >= 0")
 
 
 def _require_pretrained(cfg: DictConfig) -> None:
@@ -125,15 +125,6 @@ def _require_pretrained(cfg: DictConfig) -> None:
         raise UserError(f"{', '.join(registered_name(cfg, c) for c in missing)} has no version @{alias}: run "
                         f"`lit-switch pretrain preset={cfg.preset} resume=true` first (on one machine only when "
                         "machines share a tracking server)")
-
-
-def core_share(base: list[str], n: int) -> tuple[str, ...]:
-    """Overrides giving each of ``n`` side-by-side jobs its share of the cores (at least one):
-    for its env processes (``evaluate.workers``, unless the command line sets it) and a
-    pretraining's side-by-side fits (``workers``). Neither changes a result, so neither is in a key."""
-    share = max(1, (os.cpu_count() or 1) // n)
-    mine = {o.partition("=")[0].strip() for o in base}
-    return (f"workers={share}", *(() if "evaluate.workers" in mine else (f"evaluate.workers={share}",)))
 
 
 def _missing_line(names: list[str], total: int) -> str:
@@ -155,19 +146,17 @@ def from_store(cfg: DictConfig, jobs: list[J.Job], find, partial: bool = False) 
     if partial:
         return [r for r in found.values() if r is not None], missing
     if missing:
-        raise UserError(f"{_missing_line(missing, len(found))}: run them first (`lit-switch paper`, or "
-                        "`lit-switch paper shard=I/N` on each machine), then report=true again")
+        raise UserError(f"{_missing_line(missing, len(found))}: run them first (`lit-switch paper`, "
+                        "on one machine or a Ray cluster), then report=true again")
     return list(found.values()), []
 
 
-def paper(overrides: list[str]) -> Path | None:
-    """Run (or reuse) every job, write ``<paper.out>/results.md`` and its figures; return its path
-    (None for ``shard=I/N``, which only runs its jobs: ``report=true`` writes them up)."""
+def paper(overrides: list[str]) -> Path:
+    """Run (or reuse) every job, write ``<paper.out>/results.md`` and its figures; return its path."""
     t0 = time.perf_counter()
     base = list(overrides)
     cfg = load_config([*base, "trainer.progress_bar=false"])
     _check(cfg)
-    shard = parse_shard(cfg.shard)
     load_dataset(cfg)  # generates the default dataset if missing (as pretrain does)
     jobs = plan(cfg)
     if not cfg.demo:
@@ -184,11 +173,7 @@ def paper(overrides: list[str]) -> Path | None:
         if missing:
             print(f"paper: {_missing_line(missing, len(records) + len(missing))}: their cells read –", file=sys.stderr)
     else:
-        records = _run(cfg, base, jobs, world, find, shard)
-        if shard is not None:
-            print(f"paper: shard {shard[0]}/{shard[1]} done ({len(records)} jobs); `lit-switch paper report=true` "
-                  "writes results.md once every shard is done", file=sys.stderr)
-            return None
+        records = _run(cfg, base, jobs, world)
     out = (project_root() / str(cfg.paper.out)).resolve()
     out.mkdir(parents=True, exist_ok=True)
     figs = figures(cfg, records, out)
@@ -203,23 +188,22 @@ def paper(overrides: list[str]) -> Path | None:
     return out / "results.md"
 
 
-def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find,
-         shard: tuple[int, int] | None) -> list:
-    """Run this machine's jobs (all, or its shard's); their records in plan order."""
-    n = workers(cfg)
-    mine = [j for j in jobs if in_shard(j.name, shard)]
-    later = [Later(tuple(x for x in names if in_shard(x, shard)), tuple(needs), make)
-             for names, needs, make in later_jobs(cfg, jobs)]
+def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str) -> list:
+    """Run every job as a Ray task (``paper.cluster``); their records in plan order."""
+    import ray
+
+    later = [Later(tuple(names), tuple(needs), make) for names, needs, make in later_jobs(cfg, jobs)]
     n_later = sum(len(x.names) for x in later)
-    where = "" if shard is None else f", shard {shard[0]}/{shard[1]}: {len(mine) + n_later} of them"
-    print(f"paper: {len(jobs)} jobs (+ {n_later} look-up and demo-centred jobs){where}, world {world}, "
-          f"{n} process(es)", file=sys.stderr)
-    others = [f"shard={k}/{shard[1]}" for k in range(1, shard[1] + 1) if k != shard[0]] if shard else []
-    hint = f"start the other shards ({', '.join(others)}) against the same store"
-    done = run_plan(mine, partial(run_job, base, world=world, stages=STAGES, extra=core_share(base, n)),
-                    workers=n, find=find, known={j.name: j for j in jobs}, later=later,
-                    poll_s=float(cfg.paper.poll_s), wait_s=float(cfg.paper.wait_s), wait_hint=hint)
-    order = [*(j.name for j in mine), *(name for x in later for name in x.names)]
+    started = connect(workers(cfg))
+    try:
+        print(f"paper: {len(jobs)} jobs (+ {n_later} look-up and demo-centred jobs), world {world}, {layout()}",
+              file=sys.stderr)
+        spec = partial(Spec, base=tuple(base), world=world, cpus=float(cfg.paper.cpus), gpus=float(cfg.paper.gpus))
+        done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later)
+    finally:
+        if started:
+            ray.shutdown()
+    order = [*(j.name for j in jobs), *(name for x in later for name in x.names)]
     return [done[x] for x in order if x in done]
 
 
