@@ -15,11 +15,17 @@ keeps them together by file), so two clusters never run at once.
 
 from __future__ import annotations
 
+import os
 import re
+import shutil
+import subprocess
 import sys
 import time
+from collections import Counter
+from pathlib import Path
 
 import pytest
+from test_paper import TINY
 
 from lit_switch.errors import UserError
 from lit_switch.paper import jobs as J
@@ -172,3 +178,125 @@ def test_a_job_lost_with_its_node_runs_again_on_another(tmp_path):
     finally:
         ray.shutdown()
         cluster.shutdown()
+
+
+# --- real paper jobs on a two-node cluster on this machine (slow) ---------------------------------
+
+# a small subset of the plan at tiny budgets: Tables 2/3, Table 1's 0-demo column, the probe, two
+# start distances with their development-stream twins, then the look-up and demo-centred tables
+# (11 jobs); each job's env pool is sized by Ray (evaluate.workers left out)
+SUBSET = (*(o for o in TINY if not o.startswith("evaluate.workers=")), "paper.table1.ideal=false",
+          "paper.sensitivity.tasks=[]")
+JOBS = 11
+
+
+def _cli(*args: str) -> list[str]:
+    return [sys.executable, "-m", "lit_switch.cli", *args]
+
+
+def _env(**extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MLFLOW_")}  # each arm: its own paths.mlruns
+    return {**env, "MLFLOW_DISABLE_TELEMETRY": "true", "PYTHONWARNINGS": "ignore", **extra}
+
+
+@pytest.fixture(scope="module")
+def pretrained_store(tmp_path_factory, fake_dataset):
+    """A store with the smoke components pretrained on the fake dataset, copied for each arm (the
+    same world, so the arms' keys and results are comparable; not timed)."""
+    _skip_outside_netns()
+    root = tmp_path_factory.mktemp("pretrained")
+    done = subprocess.run(_cli("pretrain", "preset=smoke", f"out={fake_dataset}", "trainer.progress_bar=false",
+                               "workers=1", f"paths.mlruns={root / 'mlruns'}"),
+                          env=_env(), cwd=root, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return root / "mlruns"
+
+
+def _arm(store: Path, folder: Path, data: Path, nodes: int, kill: bool = False) -> dict:
+    """``lit-switch paper`` (a subprocess, joining by RAY_ADDRESS) on a fresh Cluster of ``nodes``
+    nodes x 1 CPU, on a copy of ``store``; ``kill``: the second node is killed while it runs a
+    job, once it has finished one. Returns the results, the log and the node ids."""
+    from ray.cluster_utils import Cluster
+
+    from lit_switch.paper.document import measured_part
+
+    folder.mkdir()
+    shutil.copytree(store, folder / "mlruns")
+    cluster = Cluster(initialize_head=True, head_node_args={
+        "num_cpus": 1, "include_dashboard": False, "object_store_memory": 80 * 2**20,
+        "_system_config": FAST_NODE_DEATH})
+    added = [cluster.add_node(num_cpus=1, object_store_memory=80 * 2**20) for _ in range(nodes - 1)]
+    log = folder / "paper.log"
+    try:
+        cluster.wait_for_nodes()
+        args = ["preset=smoke", f"out={data}", "trainer.progress_bar=false", *SUBSET,
+                f"paths.mlruns={folder / 'mlruns'}", f"paper.out={folder / 'docs'}"]
+        with open(log, "w") as fh:
+            proc = subprocess.Popen(_cli("paper", *args), env=_env(RAY_ADDRESS=cluster.address), cwd=folder,
+                                    stdout=fh, stderr=subprocess.STDOUT)
+        killed_at = None
+        try:
+            deadline = time.time() + 1200
+            while proc.poll() is None and time.time() < deadline:
+                time.sleep(0.5)
+                if kill and killed_at is None and f"on node {added[0].node_id[:8]}" in log.read_text():
+                    time.sleep(1)  # its next job under way (a job here takes 1-5 s)
+                    killed_at = len(re.findall(r"^paper: \[\d+/", log.read_text(), re.M))
+                    cluster.remove_node(added[0], allow_graceful=False)
+            rc = proc.wait(timeout=max(1.0, deadline - time.time()))
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        text = log.read_text()
+        assert rc == 0, text[-4000:]
+        return {"measured": measured_part((folder / "docs" / "results.md").read_text()), "log": text,
+                "nodes": [cluster.head_node.node_id, *(n.node_id for n in added)], "killed_at": killed_at,
+                "uri": f"sqlite:///{folder / 'mlruns' / 'mlflow.db'}"}
+    finally:
+        cluster.shutdown()
+
+
+@pytest.fixture(scope="module")
+def two_nodes(pretrained_store, fake_dataset, tmp_path_factory):
+    """The undisturbed run on two nodes x 1 CPU, the baseline of both slow tests."""
+    return _arm(pretrained_store, tmp_path_factory.mktemp("arms") / "two", fake_dataset, nodes=2)
+
+
+def _paper_runs(uri: str) -> list:
+    from mlflow.tracking import MlflowClient
+
+    c = MlflowClient(uri)
+    exps = [e.experiment_id for e in c.search_experiments() if e.name != "Default"]
+    return c.search_runs(exps, "", max_results=5000)
+
+
+@pytest.mark.slow
+@needs_netns
+def test_one_node_and_two_give_the_same_measured_part_and_every_run_records_its_node(
+        two_nodes, pretrained_store, fake_dataset, tmp_path):
+    one = _arm(pretrained_store, tmp_path / "one", fake_dataset, nodes=1)
+    assert one["measured"] == two_nodes["measured"] and "%" in one["measured"]
+    assert len(re.findall(rf"^paper: \[\d+/{JOBS}\] ", two_nodes["log"], re.M)) == JOBS
+    keyed = [r for r in _paper_runs(two_nodes["uri"]) if "paper.key" in r.data.tags]
+    assert len(keyed) == JOBS - 1  # the demo-centred Table 2 is the start job of its sigma: one run for two jobs
+    nodes = Counter(r.data.tags["ray.node_id"] for r in keyed)
+    assert set(nodes) == set(two_nodes["nodes"])  # every job's run names its node; both nodes ran jobs
+
+
+@pytest.mark.slow
+@needs_netns
+def test_a_node_killed_mid_plan_the_plan_completes_once_with_the_same_measured_part(
+        two_nodes, pretrained_store, fake_dataset, tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    hit = _arm(pretrained_store, tmp_path / "killed", fake_dataset, nodes=2, kill=True)
+    assert hit["killed_at"] is not None and hit["killed_at"] < JOBS  # killed mid-plan
+    assert hit["measured"] == two_nodes["measured"]
+    runs = _paper_runs(hit["uri"])
+    keys = Counter(r.data.tags["paper.key"] for r in runs if "paper.key" in r.data.tags)
+    assert len(keys) == JOBS - 1 and set(keys.values()) == {1}  # every job registered once
+    assert any(r.info.status != "FINISHED" for r in runs)  # the job lost with the node: run again elsewhere
+    versions = Counter((v.name, v.tags.get("finetune_key"))
+                       for v in MlflowClient(hit["uri"]).search_model_versions("", max_results=5000)
+                       if "finetune_key" in v.tags)
+    assert versions and set(versions.values()) == {1}  # no fine-tuned version registered twice
