@@ -11,6 +11,9 @@ TEST_WORKERS ?= auto
 export MLFLOW_DISABLE_TELEMETRY := true
 export MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR := false
 export PYTHONWARNINGS := ignore
+# Ray binds the machine's network address even when told 127.0.0.1: what starts a Ray cluster on
+# this machine for a test or a benchmark runs in a network namespace with only loopback up (root)
+NETNS   := unshare -n sh -c 'ip link set lo up && exec "$$0" "$$@"'
 
 .DEFAULT_GOAL := help
 .PHONY: help venv all data stats expert-eval pretrain finetune evaluate paper walkthrough test test-slow lint bench ui clean
@@ -54,7 +57,7 @@ evaluate: $(STAMP) ## evaluate AGENTS on TASK with the registered versions, SEED
 	$(BIN)/lit-switch evaluate preset=default task='$(TASK)' agents='$(AGENTS)' seeds=$(SEEDS) $(ARGS) --json
 
 PRESET  ?= default
-paper: $(STAMP) ## the paper's Tables 1-5, Figures 4-5 and our extra studies -> docs/results.md (PRESET=paper: Table 7 scale); reruns continue
+paper: $(STAMP) ## the paper's Tables 1-5, Figures 4-5 and our extra studies -> docs/results.md (PRESET=paper: Table 7 scale); jobs as Ray tasks on a local Ray or RAY_ADDRESS's cluster; reruns continue
 	$(BIN)/lit-switch data generate preset=$(PRESET) $(ARGS)
 	$(BIN)/lit-switch pretrain preset=$(PRESET) resume=true $(ARGS)
 	$(BIN)/lit-switch paper preset=$(PRESET) $(ARGS)
@@ -65,8 +68,8 @@ walkthrough: $(STAMP) ## a newcomer's walk: every README command as printed on a
 test: $(STAMP) ## the default test run (slow tests excluded), in one pytest process per core (TEST_WORKERS=0: in this process)
 	$(BIN)/pytest -q -n $(TEST_WORKERS) --dist loadfile
 
-test-slow: $(STAMP) ## only the slow tests (DDP, long rollouts)
-	$(BIN)/pytest -q -m slow
+test-slow: $(STAMP) ## only the slow tests (DDP, long rollouts, make paper on Ray: in a loopback-only namespace)
+	$(NETNS) $(BIN)/pytest -q -m slow
 
 lint: $(STAMP) ## ruff
 	$(BIN)/ruff check src tests bench
@@ -76,6 +79,7 @@ bench: $(STAMP) ## benchmarks (last line of each: one JSON object)
 	$(BIN)/python bench/training_throughput.py
 	$(BIN)/python bench/rollout_throughput.py
 	$(BIN)/python bench/denormals.py
+	$(NETNS) $(BIN)/python bench/ray_nodes.py
 
 ui: $(STAMP) ## MLflow UI on http://127.0.0.1:5000 over mlruns/
 	$(BIN)/lit-switch ui --port $(or $(PORT),5000)
