@@ -103,6 +103,28 @@ def test_a_job_sizes_its_processes_to_the_cpus_ray_gives_it():
     assert share(["evaluate.workers=1"], 3) == ("workers=3",)  # the command line's own setting stays
 
 
+def test_ray_that_cannot_start_or_join_is_one_line_with_the_fix(monkeypatch):
+    import socket
+
+    from lit_switch.paper.cluster import connect
+
+    with socket.socket() as sock:  # a port nothing listens on
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{port}")
+    with pytest.raises(UserError, match=rf"^Ray could not join the cluster at RAY_ADDRESS=127.0.0.1:{port} "
+                                        r"\(ConnectionRefusedError: .*\): is `ray start --head` running there"):
+        connect(1)
+    monkeypatch.delenv("RAY_ADDRESS")
+
+    def refuse(**kwargs):
+        raise RuntimeError("Failed to start the GCS server\nmore")
+    monkeypatch.setattr(ray, "init", refuse)
+    with pytest.raises(UserError, match=r"^Ray could not start a local cluster \(RuntimeError: Failed to start the GCS "
+                                        r"server\)\. .* unshare -n sh -c 'ip link set lo up && exec make paper'"):
+        connect(1)
+
+
 @needs_netns
 def test_jobs_start_after_their_needs_and_later_families_once_theirs_are_done(local_ray):
     log = []

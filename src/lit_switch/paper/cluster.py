@@ -107,6 +107,7 @@ def connect(cpus: int) -> bool:
     address = os.environ.get("RAY_ADDRESS")
     try:
         if address:
+            _reachable(address)  # ray.init retries an address that does not answer for minutes
             ray.init(address=address)
             return False
         ray.init(address="local", num_cpus=cpus, include_dashboard=False)
@@ -121,6 +122,14 @@ def connect(cpus: int) -> bool:
                         "where that fails or is not allowed, run in a namespace with only loopback up, "
                         f"{NETNS.replace('CMD', 'make paper')} (as root), or start one with `ray start --head` "
                         "and set RAY_ADDRESS (docs/registry.md)") from e
+
+
+def _reachable(address: str, timeout_s: float = 5.0) -> None:
+    """OSError unless ``host:port`` (a head's GCS, as ``ray start --head`` prints it) takes a connection;
+    other forms (``auto``, ``ray://...``) are left to Ray."""
+    host, sep, port = address.rpartition(":")
+    if sep and port.isdigit() and "/" not in host:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
 
 
 def layout() -> str:
