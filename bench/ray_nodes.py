@@ -19,7 +19,8 @@ a network namespace with only loopback up:
 
 Prints, as its LAST line, one JSON object: name, value (speed-up t1 / t2), baseline (1.0: one
 node), ratio (value / baseline), target (1.6), t1_s, t2_s, jobs, same_results, nodes_used (the
-nodes the 2-node arm's jobs ran on, from their `ray.node_id` tags).
+nodes the 2-node arm's jobs ran on, from their `ray.node_id` tags), load5_1 / load5_2 (the
+machine's 5-minute load average at the end of each arm: what else shared its cores), cores.
 """
 
 from __future__ import annotations
@@ -99,7 +100,7 @@ def main() -> None:
     shutil.rmtree(pretrained, ignore_errors=True)
     _run(["pretrain", *common, f"out={data}", f"paths.mlruns={pretrained}", "workers=1"], env,
          base / "pretrain.log")
-    walls, jobs, parts = {}, 0, {}
+    walls, jobs, parts, loads = {}, 0, {}, {}
     for n in (1, 2):
         arm = base / f"nodes{n}"
         shutil.rmtree(arm, ignore_errors=True)
@@ -107,6 +108,7 @@ def main() -> None:
         shutil.copytree(pretrained, arm / "mlruns")
         args = [*common, f"out={data}", f"paths.mlruns={arm / 'mlruns'}", f"paper.out={arm / 'out'}"]
         walls[n] = _arm(n, args, env, arm / "paper.log")
+        loads[n] = round(os.getloadavg()[1], 2)  # 5-min load average at the end: other work shares the cores
         m = re.search(r"paper: (\d+) jobs \(\+ (\d+)", (arm / "paper.log").read_text())
         jobs = int(m.group(1)) + int(m.group(2)) if m else jobs
         parts[n] = measured_part((arm / "out" / "results.md").read_text())
@@ -121,7 +123,8 @@ def main() -> None:
         shutil.rmtree(base, ignore_errors=True)
     print(json.dumps({"name": "ray_nodes", "value": round(speed, 3), "baseline": 1.0, "ratio": round(speed, 3),
                       "target": TARGET, "t1_s": round(walls[1], 1), "t2_s": round(walls[2], 1), "preset": a.preset,
-                      "jobs": jobs, "same_results": same, "nodes_used": used}))
+                      "jobs": jobs, "same_results": same, "nodes_used": used, "load5_1": loads[1],
+                      "load5_2": loads[2], "cores": os.cpu_count()}))
 
 
 if __name__ == "__main__":
