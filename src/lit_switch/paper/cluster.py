@@ -202,7 +202,7 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
                 name = names[ref]
                 try:
                     rec, node = ray.get(ref)
-                except (ray.exceptions.RayError, ray.exceptions.RayTaskError) as e:
+                except ray.exceptions.RayError as e:  # the job's own error (RayTaskError) or Ray's
                     _raise(name, e)
                 done[name] = rec
                 say(f"paper: [{len(done)}/{total}] {name}: {_how(rec, node)}")
