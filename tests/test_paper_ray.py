@@ -249,6 +249,7 @@ def _arm(store: Path, folder: Path, data: Path, nodes: int, kill: bool = False) 
         "_system_config": FAST_NODE_DEATH})
     added = [cluster.add_node(num_cpus=1, object_store_memory=80 * 2**20) for _ in range(nodes - 1)]
     log = folder / "paper.log"
+    uri = f"sqlite:///{folder / 'mlruns' / 'mlflow.db'}"
     try:
         cluster.wait_for_nodes()
         args = ["preset=smoke", f"out={data}", "trainer.progress_bar=false", *SUBSET,
@@ -256,15 +257,19 @@ def _arm(store: Path, folder: Path, data: Path, nodes: int, kill: bool = False) 
         with open(log, "w") as fh:
             proc = subprocess.Popen(_cli("paper", *args), env=_env(RAY_ADDRESS=cluster.address), cwd=folder,
                                     stdout=fh, stderr=subprocess.STDOUT)
-        killed_at = None
+        killed_at, lost = None, None
         try:
             deadline = time.time() + 1200
             while proc.poll() is None and time.time() < deadline:
                 time.sleep(0.5)
-                if kill and killed_at is None and f"on node {added[0].node_id[:8]}" in log.read_text():
-                    time.sleep(1)  # its next job under way (a job here takes 1-5 s)
-                    killed_at = len(re.findall(r"^paper: \[\d+/", log.read_text(), re.M))
-                    cluster.remove_node(added[0], allow_graceful=False)
+                # mid-plan (a job done) the second node dies while a job runs there, seen twice 0.5 s apart
+                if kill and killed_at is None and re.search(r"^paper: \[1/", log.read_text(), re.M):
+                    busy = _running_on(added[0])
+                    if lost in busy:
+                        killed_at = len(re.findall(r"^paper: \[\d+/", log.read_text(), re.M))
+                        cluster.remove_node(added[0], allow_graceful=False)
+                    else:
+                        lost = next((b for b in busy if not b.startswith("demo_main/")), None)  # no reused job
             rc = proc.wait(timeout=max(1.0, deadline - time.time()))
         finally:
             if proc.poll() is None:
@@ -273,7 +278,7 @@ def _arm(store: Path, folder: Path, data: Path, nodes: int, kill: bool = False) 
         assert rc == 0, text[-4000:]
         return {"measured": measured_part((folder / "docs" / "results.md").read_text()), "log": text,
                 "nodes": [cluster.head_node.node_id, *(n.node_id for n in added)], "killed_at": killed_at,
-                "uri": f"sqlite:///{folder / 'mlruns' / 'mlflow.db'}"}
+                "lost": lost, "uri": uri}
     finally:
         cluster.shutdown()
 
@@ -284,12 +289,27 @@ def two_nodes(pretrained_store, fake_dataset, tmp_path_factory):
     return _arm(pretrained_store, tmp_path_factory.mktemp("arms") / "two", fake_dataset, nodes=2)
 
 
-def _paper_runs(uri: str) -> list:
+def _running_on(node) -> list[str]:
+    """The paper jobs running on a Cluster node now: its workers' process titles (``ray::<task name>``)."""
+    raylet = str(node.all_processes["raylet"][0].process.pid)
+    out = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            ppid = Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1].split()[1]
+            title = Path(f"/proc/{pid}/cmdline").read_text().split("\0")[0]
+        except (OSError, IndexError):
+            continue  # gone meanwhile
+        if ppid == raylet and title.startswith("ray::") and "/" in title:
+            out.append(title.removeprefix("ray::").strip())
+    return out
+
+
+def _paper_runs(uri: str, where: str = "") -> list:
     from mlflow.tracking import MlflowClient
 
     c = MlflowClient(uri)
     exps = [e.experiment_id for e in c.search_experiments() if e.name != "Default"]
-    return c.search_runs(exps, "", max_results=5000)
+    return c.search_runs(exps, where, max_results=5000)
 
 
 @pytest.mark.slow
@@ -317,7 +337,9 @@ def test_a_node_killed_mid_plan_the_plan_completes_once_with_the_same_measured_p
     runs = _paper_runs(hit["uri"])
     keys = Counter(r.data.tags["paper.key"] for r in runs if "paper.key" in r.data.tags)
     assert len(keys) == JOBS - 1 and set(keys.values()) == {1}  # every job registered once
-    assert any(r.info.status != "FINISHED" for r in runs)  # the job lost with the node: run again elsewhere
+    head = hit["nodes"][0][:8]
+    assert re.search(rf"^paper: \[\d+/{JOBS}\] {re.escape(hit['lost'])}: ran in .* on node {head} ", hit["log"], re.M)
+    assert not [r for r in runs if r.info.status != "FINISHED" and "paper.key" in r.data.tags]  # the lost run: untagged
     versions = Counter((v.name, v.tags.get("finetune_key"))
                        for v in MlflowClient(hit["uri"]).search_model_versions("", max_results=5000)
                        if "finetune_key" in v.tags)
