@@ -60,6 +60,15 @@ def _fake(spec: Spec, where: Placement) -> Record:
         with open(count, "a") as fh:
             fh.write(f"{where.node_id}\n")
     time.sleep(float(J.option(spec.job, "sleep", "0")))
+    meet = J.option(spec.job, "meet")  # "mine,theirs": leave my mark, then wait (at most 60 s) for the other's
+    if meet:
+        mine, theirs = meet.split(",")
+        Path(mine).touch()
+        deadline = time.time() + 60
+        while not Path(theirs).exists() and time.time() < deadline:
+            time.sleep(0.05)
+        if not Path(theirs).exists():
+            raise RuntimeError(f"{theirs} never appeared: the two jobs did not run side by side")
     fail = J.option(spec.job, "fail")
     if fail == "user":
         raise UserError("give x=1")
@@ -126,9 +135,10 @@ def test_ray_that_cannot_start_or_join_is_one_line_with_the_fix(monkeypatch):
 
 
 @needs_netns
-def test_jobs_start_after_their_needs_and_later_families_once_theirs_are_done(local_ray):
+def test_jobs_start_after_their_needs_and_later_families_once_theirs_are_done(local_ray, tmp_path):
     log = []
-    jobs = [_job("a", sleep=0.3), _job("b", "a"), _job("c", sleep=0.3), _job("d", "b", "c")]
+    ma, mc = tmp_path / "a", tmp_path / "c"  # a and c each wait for the other: done only if side by side on 2 CPUs
+    jobs = [_job("a", meet=f"{ma},{mc}"), _job("b", "a"), _job("c", meet=f"{mc},{ma}"), _job("d", "b", "c")]
     later = Later(("t/id=e",), ("t/id=b",),
                   lambda done: [_job("e", "b", seen=done["t/id=b"].run_id), _job("f")])  # f: not one of its names
     done = run_plan(jobs, _fake, _spec, later=[later], log=log.append)
