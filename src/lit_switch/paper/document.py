@@ -78,7 +78,7 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
            f"{', '.join(missing[:12])}{' ...' if len(missing) > 12 else ''}. `lit-switch paper` runs them."]
           if missing else []),
         f"- **Test protocol** (every final table): a cell holds {pr['runs']} runs over {pr['pretrainings']} "
-        f"pretrainings; a run is (pretraining seed, test demo, fine-tuning seed), scored on its own {pr['episodes']} "
+        f"pretraining{'s' if pr['pretrainings'] != 1 else ''}; a run is (pretraining seed, test demo, fine-tuning seed), scored on its own {pr['episodes']} "
         f"test episodes. Test demos and episodes come from seed streams of their own (base `paper.seed` = "
         f"{pr['seed']}), read by these tables only. Table 1 holds {pr['table1_runs']} run(s) per cell on the first "
         f"pretraining; the start distance, look-up and demo-centred tables {pr['other_runs']}; the probe reads run "
@@ -175,7 +175,8 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
               "Diagnostic rows: FIST with q_psi's mean z, and the decoder alone with q_phi's z of the demo's own window.", ""]
         for t, r in T["probe"].items():
             L += [f"### {t}", "", *R.probe_table(r), ""]
-    L += [f"## Table 1: FIST, subtask-local vs ideal dataset, {' / '.join(str(d) for d in p.table1.demos)} demos", "",
+    L += [] if not T["table1"] else [
+          f"## Table 1: FIST, subtask-local vs ideal dataset, {' / '.join(str(d) for d in p.table1.demos)} demos", "",
           "The ideal dataset is the play data minus the target's own demos (uncropped: transitions kept). "
           f"N demos: {cfg.finetune.skill_vae.epochs} x {p.table1.skill_steps_demos} / N skill-VAE epochs; the retrieval "
           "uses the first demo of each run. The 1-demo subtask-local column is Table 2's FIST.", "",

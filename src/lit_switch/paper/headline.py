@@ -43,7 +43,8 @@ def lines(res: dict) -> list[str]:
     poi = res["aggregates"].get("probability_of_improvement", {})
     vs = [f"P({ref.LABELS[declared]} > {ref.LABELS[b]}) = {poi[k]['value']:.2f} [{poi[k]['ci95'][0]:.2f}, "
           f"{poi[k]['ci95'][1]:.2f}]" for b in ("gcbc", "fist") if (k := f"{declared}>{b}") in poi]
-    out += ["", f"Success, mean over {pr['runs']} runs per cell ({pr['pretrainings']} pretrainings, a test demo and a "
+    out += ["", f"Success, mean over {pr['runs']} runs per cell ({pr['pretrainings']} "
+            f"pretraining{'s' if pr['pretrainings'] != 1 else ''}, a test demo and a "
             f"fine-tuning seed each, {pr['episodes']} test episodes per run) with its 95% stratified-bootstrap interval; "
             "held-out test demos and episodes, every choice made on the development protocol."
             + (f" Over Tables 2 and 4: {'; '.join(vs)}." if vs else "")]
