@@ -214,12 +214,14 @@ def test_a_job_lost_with_its_node_runs_again_on_another(tmp_path):
 
 # --- real paper jobs on a two-node cluster on this machine (slow) ---------------------------------
 
-# a small subset of the plan at tiny budgets: Tables 2/3, Table 1's 0-demo column, the probe, two
-# start distances with their development-stream twins, then the look-up and demo-centred tables
-# (11 jobs); each job's env pool is sized by Ray (evaluate.workers left out)
+# a small subset of the plan at tiny budgets: the smoke grid's second pretraining, Tables 2/3 (2 runs),
+# Table 1's 0-demo column, the probe, two start distances with their development-protocol twins,
+# then the look-up and demo-centred tables (14 jobs); each job's env pool is sized by Ray
+# (evaluate.workers left out)
 SUBSET = (*(o for o in TINY if not o.startswith("evaluate.workers=")), "paper.table1.ideal=false",
           "paper.sensitivity.tasks=[]")
-JOBS = 11
+JOBS = 14
+KEYED = JOBS - 2  # the pretraining keys its fits, not a run; the demo-centred Table 2 is the start job of its sigma
 
 
 def _cli(*args: str) -> list[str]:
@@ -330,7 +332,7 @@ def test_one_node_and_two_give_the_same_measured_part_and_every_run_records_its_
     assert one["measured"] == two_nodes["measured"] and "%" in one["measured"]
     assert len(re.findall(rf"^paper: \[\d+/{JOBS}\] ", two_nodes["log"], re.M)) == JOBS
     keyed = [r for r in _paper_runs(two_nodes["uri"]) if "paper.key" in r.data.tags]
-    assert len(keyed) == JOBS - 1  # the demo-centred Table 2 is the start job of its sigma: one run for two jobs
+    assert len(keyed) == KEYED
     nodes = Counter(r.data.tags["ray.node_id"] for r in keyed)
     assert set(nodes) == set(two_nodes["nodes"])  # every job's run names its node; both nodes ran jobs
 
@@ -346,7 +348,7 @@ def test_a_node_killed_mid_plan_the_plan_completes_once_with_the_same_measured_p
     assert hit["measured"] == two_nodes["measured"]
     runs = _paper_runs(hit["uri"])
     keys = Counter(r.data.tags["paper.key"] for r in runs if "paper.key" in r.data.tags)
-    assert len(keys) == JOBS - 1 and set(keys.values()) == {1}  # every job registered once
+    assert len(keys) == KEYED and set(keys.values()) == {1}  # every job registered once
     head = hit["nodes"][0][:8]
     assert re.search(rf"^paper: \[\d+/{JOBS}\] {re.escape(hit['lost'])}: ran in .* on node {head} ", hit["log"], re.M)
     assert not [r for r in runs if r.info.status != "FINISHED" and "paper.key" in r.data.tags]  # the lost run: untagged
