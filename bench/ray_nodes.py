@@ -6,7 +6,7 @@ target is >= 1.6x the one-node wall time with the same measured part of results.
 `ray.cluster_utils.Cluster`s on this machine (dashboard off), joined by `lit-switch paper`
 through RAY_ADDRESS as a cluster on other machines would be. The whole default plan twice
 (hours) does not fit a benchmark run, so by default this times a subset of the plan at the smoke
-preset's budgets (`SUBSET`, 26 jobs): Tables 2-5 for task3 and task4, Table 1's subtask-local
+preset's budgets (`SUBSET`, 40 jobs at the smoke grid of 2 runs per cell): Tables 2-5 for task3 and task4, Table 1's subtask-local
 columns for task3, the task4 sensitivity sweep, the probe, the start-distance jobs, the look-up
 and demo-centred tables, with their dependencies, on real kitchen data (`data generate
 preset=smoke`). Extra key=value arguments go to every command, after `SUBSET`.
