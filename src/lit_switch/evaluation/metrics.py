@@ -30,20 +30,26 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     return (max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half)))
 
 
-def bootstrap_mean(values: Sequence[float], n_boot: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:
-    """The 95% percentile interval of the mean from rliable's bootstrap (``n_boot`` resamples from
-    ``numpy.random.RandomState(seed)``: deterministic)."""
+def rliable_estimates(scores: dict, func, reps: int, seed: int, confidence: float = 0.95):
+    """rliable's ``get_interval_estimates`` (stratified bootstrap over runs) from
+    ``numpy.random.RandomState(seed)``, so the same scores always give the same intervals; arch's
+    notice that RandomState will give way to Generator is silenced. Returns (points, intervals)."""
     import warnings
 
     from rliable import library as rly
 
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        return rly.get_interval_estimates(scores, func, reps=int(reps), confidence_interval_size=confidence,
+                                          random_state=np.random.RandomState(int(seed)))
+
+
+def bootstrap_mean(values: Sequence[float], n_boot: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:
+    """The 95% percentile interval of the mean from rliable's bootstrap (``n_boot`` resamples, seeded)."""
     x = np.asarray(values, dtype=float)
     if len(x) == 0:
         return (math.nan, math.nan)
-    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
-        warnings.simplefilter("ignore", FutureWarning)
-        _, ci = rly.get_interval_estimates({"x": x.reshape(-1, 1)}, lambda m: np.array([m.mean()]), reps=int(n_boot),
-                                           random_state=np.random.RandomState(int(seed)))
+    _, ci = rliable_estimates({"x": x.reshape(-1, 1)}, lambda m: np.array([m.mean()]), n_boot, seed)
     return (float(ci["x"][0][0]), float(ci["x"][1][0]))
 
 

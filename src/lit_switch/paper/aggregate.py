@@ -11,22 +11,15 @@ always give the same intervals.
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
-from lit_switch.evaluation.metrics import wilson
+from lit_switch.evaluation.metrics import rliable_estimates, wilson
 
 CONFIDENCE = 0.95
 
 
 def _interval(scores: dict[str, list[np.ndarray] | np.ndarray], func, reps: int, seed: int) -> dict[str, tuple]:
-    from rliable import library as rly
-
-    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
-        warnings.simplefilter("ignore", FutureWarning)
-        point, ci = rly.get_interval_estimates(scores, func, reps=int(reps), confidence_interval_size=CONFIDENCE,
-                                               random_state=np.random.RandomState(int(seed)))
+    point, ci = rliable_estimates(scores, func, reps, seed, CONFIDENCE)
     return {k: (float(np.ravel(point[k])[0]), (float(np.ravel(ci[k][0])[0]), float(np.ravel(ci[k][1])[0])))
             for k in point}
 
@@ -71,10 +64,6 @@ def performance_profiles(matrices: dict[str, np.ndarray], taus: np.ndarray, reps
     from rliable import library as rly
 
     taus = np.asarray(taus, dtype=float)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
-        point, ci = rly.get_interval_estimates(matrices, lambda x: rly.score_distributions(x, taus), reps=int(reps),
-                                               confidence_interval_size=CONFIDENCE,
-                                               random_state=np.random.RandomState(int(seed)))
+    point, ci = rliable_estimates(matrices, lambda x: rly.score_distributions(x, taus), reps, seed, CONFIDENCE)
     return {a: {"profile": [float(v) for v in point[a]], "lo": [float(v) for v in ci[a][0]],
                 "hi": [float(v) for v in ci[a][1]]} for a in point}

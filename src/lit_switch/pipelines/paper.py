@@ -56,11 +56,16 @@ EXPERIMENT = "lit-switch-paper"
 STAGES = Stages(pretrain=pretrain, registered=registered_fits, finetune=finetune, evaluate=evaluate, probe=probe)
 
 
+def _manifest(cfg: DictConfig) -> dict | None:
+    """The manifest of the dataset ``cfg`` names, None where none is written yet."""
+    return read_manifest(output_dir(cfg)) if (output_dir(cfg) / MANIFEST).is_file() else None
+
+
 def play_chains(cfg: DictConfig) -> list[tuple[str, ...]]:
     """The play chains of the dataset ``cfg`` names (its manifest's spec; the config's where none is written)."""
     from lit_switch.data.generation import plan_sets
 
-    man = read_manifest(output_dir(cfg)) if (output_dir(cfg) / MANIFEST).is_file() else None
+    man = _manifest(cfg)
     if man is not None and "spec" in man:
         sp = man["spec"]
         return plan_sets(int(sp["seed"]), int(sp["play"]["sets"]), list(sp["play"].get("chains", [])))
@@ -105,20 +110,14 @@ def heldout_draws(cfg: DictConfig, performs=None) -> dict:
     h = cfg.paper.heldout
     if not int(h.count):
         return {}
-    unseen = [parse_sequence(resolve_name(t)) for t in cfg.paper.unseen]
+    unseen = [parse_sequence(t) for t in R.task_names(cfg.paper.unseen)]
     return draw_both(play_chains(cfg), int(h.count), int(h.test_seed), int(h.dev_seed),
                      performs or expert_performs(cfg), exclude=unseen)
 
 
-def resolve_name(task) -> str:
-    from lit_switch.kitchen.tasks import resolve_task
-
-    return resolve_task(task)[0]
-
-
 def data_seed(cfg: DictConfig) -> int:
     """The dataset's seed (its manifest's; the config's where none is written)."""
-    man = read_manifest(output_dir(cfg)) if (output_dir(cfg) / MANIFEST).is_file() else None
+    man = _manifest(cfg)
     return int(man["seed"]) if man is not None and "seed" in man else int(cfg.seed)
 
 
