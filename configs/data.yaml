@@ -1,6 +1,8 @@
 # Dataset generation (lit-switch data generate) and the learner's view of the data.
 out: null                # output folder of `data generate`; null = ${paths.data}/<preset> under the project root; relative = from the cwd
 data:
+  world: default         # default: the scripted expert | human: a person's tempo, route modes, pauses, overshoots and
+                         # regrasps (kitchen/expert/human.py; preset=human sets it with the rest of that world)
   play:
     demos: 600           # long-horizon demos kept (each does 4 distinct subtasks, all completed)
     sets: 24             # distinct 4-subtask sets covered (the original data has 24); the 5 targets always among them

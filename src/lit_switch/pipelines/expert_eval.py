@@ -100,15 +100,16 @@ def _table(summary: dict, episodes: int, wall: float) -> str:
 
 def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
                 as_json: bool, arm_std: float | None = None, noise: float = 0.05, grasp: str = "visible",
-                push: str = "approach") -> dict:
+                push: str = "approach", world: str = "default") -> dict:
     """Evaluate the expert; print a table (and the JSON summary last); return the summary.
 
     ``arm_std``: the reset perturbation (rad); None = ``kitchen.reset.DEFAULT_ARM_STD``.
-    ``noise``, ``grasp``, ``push``: the expert's action noise, grasp and push style (``kitchen.expert.style``).
+    ``noise``, ``grasp``, ``push``, ``world``: the expert's action noise, grasp and push style, and
+    its world (``kitchen.expert.style``).
     """
     from lit_switch.kitchen.expert.style import Style
 
-    style = Style(noise=float(noise), grasp=str(grasp), push=str(push)).to_dict()
+    style = Style(noise=float(noise), grasp=str(grasp), push=str(push), world=str(world)).to_dict()
     if arm_std is None:
         from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 

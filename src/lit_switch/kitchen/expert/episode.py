@@ -9,6 +9,7 @@ import numpy as np
 
 from lit_switch.kitchen.env import EPISODE_STEPS, make_env
 from lit_switch.kitchen.expert.controller import OPEN, ToolController
+from lit_switch.kitchen.expert.human import Demonstrator
 from lit_switch.kitchen.expert.plans import build_plan
 from lit_switch.kitchen.expert.segments import run_plan
 from lit_switch.kitchen.expert.style import Style
@@ -152,12 +153,18 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
         rng = np.random.default_rng([int(seed), 7])
         rec = _Recorder(env, rng, style, max_steps, obs["observation"])
         log: list = []
+        human = Demonstrator(rng) if style.world == "human" else None
+
+        def plan_for(task: str):
+            plan = build_plan(task, rec.ctrl, rng, style.grasp, style.push)
+            return plan if human is None else human.vary(plan)
+
         try:
             rec.hold(int(rng.integers(START_PAUSE[0], START_PAUSE[1] + 1)))
             prev = None
             for task in tasks:
-                plan = build_plan(task, rec.ctrl, rng, style.grasp, style.push)
-                kind = transit(rec, prev, plan)
+                plan = plan_for(task)
+                kind = transit(rec, prev, plan) if human is None else human.transit(rec, prev, plan)
                 log.append((task, kind, rec.t))
                 log.append((task, run_plan(plan, rec), rec.t))
                 for _ in range(PLAN_RETRIES):
@@ -165,7 +172,7 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
                     # fresh jitter, no transit (the plan's retreat left the arm in front).
                     if rec.done(task):
                         break
-                    plan = build_plan(task, rec.ctrl, rng, style.grasp, style.push)
+                    plan = plan_for(task)
                     log.append((task, "retry", rec.t))
                     log.append((task, run_plan(plan, rec), rec.t))
                 prev = task
@@ -176,7 +183,10 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
         _ENV_CACHE.clear()  # never reuse an env left mid-episode by an error
         env.close()
         raise
-    return _finish(rec, tasks, int(seed), log)
+    rec_out = _finish(rec, tasks, int(seed), log)
+    if human is not None:
+        rec_out.info["modes"] = human.modes
+    return rec_out
 
 
 def _finish(rec: _Recorder, tasks: tuple[str, ...], seed: int, log: list) -> EpisodeRecord:

@@ -14,6 +14,8 @@
   is the earlier expert: the approach converges to a few mm, then two or three steps of
   "close" at a standstill (the kettle: three), which a policy of the state cannot tell from the
   "open" steps just before them (it stalls at the handle).
+- ``world``: ``human`` records with ``kitchen.expert.human.Demonstrator`` (a person's tempo,
+  route modes, pauses, overshoots and regrasps); ``default`` is the plain expert.
 - ``push``: when the light-switch and slide-cabinet plans (made with closed fingers) close them.
   ``approach`` closes on the way into the pre-point, once the hand is within
   ``plans.PUSH_CLOSE_WITHIN`` of it, and opens them on the retreat: inside the subtask's crop,
@@ -31,6 +33,7 @@ from lit_switch.errors import UserError
 LABELS = ("executed", "intended")
 GRASPS = ("visible", "timer")
 PUSHES = ("approach", "transit")
+WORLDS = ("default", "human")
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,7 @@ class Style:
     labels: str = "executed"
     grasp: str = "visible"
     push: str = "approach"
+    world: str = "default"  # human: the demonstrator of kitchen/expert/human.py draws timing and routes
 
     def __post_init__(self):
         if not 0.0 <= float(self.noise) <= 0.5:
@@ -49,9 +53,15 @@ class Style:
             raise UserError(f"expert grasp={self.grasp!r}: use one of {', '.join(GRASPS)}")
         if self.push not in PUSHES:
             raise UserError(f"expert push={self.push!r}: use one of {', '.join(PUSHES)}")
+        if self.world not in WORLDS:
+            raise UserError(f"data.world={self.world!r}: use one of {', '.join(WORLDS)}")
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The fields; ``world`` only when not the default (a default-world spec keeps its fingerprint)."""
+        d = asdict(self)
+        if d["world"] == "default":
+            del d["world"]
+        return d
 
 
 TIMER = Style(noise=0.05, labels="executed", grasp="timer", push="transit")  # the expert before the closed-loop issue

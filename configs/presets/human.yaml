@@ -1,0 +1,22 @@
+# The human world (docs/worlds.md): play and target demos from a demonstrator with a person's
+# tempo, route modes, pauses, overshoots and regrasps (kitchen/expert/human.py), labelled with
+# the executed actions as teleoperation records them, cropped with the paper's Table 6 windows
+# as printed. Its data, models (@pretrained-human) and make paper live under their own names.
+data:
+  world: human
+  play:
+    demos: 566           # the paper's data: 566-567 human demos over 24 sets
+    sets: 24
+    noise: 0.05          # the same demonstrator records play and targets
+    labels: executed
+  targets:
+    demos: 10
+    noise: 0.05
+    labels: executed
+  crop:
+    windows: table6
+trainer:
+  log_every_n_steps: 50
+  checkpoint_every_n_steps: 500
+paper:
+  out: docs/human        # results.md, results.json and img/ of this world

@@ -1,0 +1,149 @@
+"""The human world's demonstrator: the scripted expert with a person's timing and variety.
+
+``data.world: human`` (``configs/presets/human.yaml``) records play and target demos with this
+demonstrator. Per demo it draws a tempo; per transit and per approach a route mode; now and
+then a pause, an overshoot and its correction, or a regrasp. What it varies lies where a person
+varies and the paper's Table 6 windows allow it: the transits, the approaches and the speed
+outside the contact. The contact itself (door arc, knob roll, push, kettle lift) keeps the
+expert's closed-loop segments, so the windows' timing around each reward holds.
+
+Every parameter here is part of the world (``VERSIONS``). Its values are chosen against the
+realism criteria of ``data.realism`` alone, before any agent runs in the world; a change makes a
+new world version (``data.worlds``), reported beside the old one. Version 1 is a draft: it meets
+four of the six criteria (docs/worlds.md), and no agent has been trained or evaluated in it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from lit_switch.kitchen.expert.controller import CLOSED, OPEN
+from lit_switch.kitchen.expert.segments import Grip, Move, Plan, Runner, run_move
+from lit_switch.kitchen.expert.transit import transit
+
+TRANSIT_MODES = ("direct", "over", "wide")  # straight on / over the top / a wide arc toward the room
+APPROACH_MODES = ("front", "above", "side")  # where the hand lines up before the pre-point
+REGRASP_TASKS = ("microwave", "hinge cabinet", "bottom burner", "top burner")  # windows with room for it
+HELD = ("lift", "carry", "lower")  # the kettle's moves while held: inside its window, no tempo
+
+
+@dataclass(frozen=True)
+class Human:
+    """The distributions the human demonstrator draws from (one world version)."""
+
+    tempo_sigma: float = 0.15  # per demo: tempo ~ exp(N(0, sigma^2)), clipped to [0.7, 1.4]
+    carry: float = 1.25  # free-space moves (transits, pre-points, retreats): speed x tempo x carry;
+    #                     the kettle held: speed x carry (its window leaves 15 steps from grasp to reward)
+    lift_ahead: float = 0.04  # the kettle is lifted while already moving toward the stove (m ahead) ...
+    lift_share: float = 0.6  # ... and to this share of the expert's lift height
+    line_up: float = 0.85  # the final approach to a handle or knob: speed x tempo x line_up
+    over_height: tuple[float, float] = (0.08, 0.14)  # "over": via raised this much (m)
+    wide_reach: tuple[float, float] = (0.12, 0.18)  # "wide": via pulled toward the room (m)
+    line_up_dist: float = 0.06  # approach via: this far from the pre-point (m)
+    pause_p: float = 0.25  # share of transits that end in a pause
+    pause_steps: tuple[int, int] = (2, 8)
+    overshoot_p: float = 0.15  # share of pre-points overshot and then corrected
+    overshoot: tuple[float, float] = (0.03, 0.05)  # m past the pre-point along the travel
+    regrasp_p: float = 0.05  # share of grasps (REGRASP_TASKS) opened and made again
+
+    def to_dict(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+
+HUMAN_V1 = Human()
+VERSIONS = {1: HUMAN_V1}  # a new version is added beside the old ones, never edited in place
+CURRENT = 1
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-9 else v
+
+
+class Demonstrator:
+    """One demo's draws: its tempo, and the route mode of each transit and approach."""
+
+    def __init__(self, rng: np.random.Generator, params: Human = HUMAN_V1) -> None:
+        self.rng, self.p = rng, params
+        self.tempo = float(np.clip(np.exp(rng.normal(0.0, params.tempo_sigma)), 0.7, 1.4))
+        self.modes: list[tuple[str, str, str]] = []  # (task, "transit" | "approach", mode)
+
+    def _via(self, target: np.ndarray, plan: Plan) -> Move:
+        return Move(target, plan.rot, plan.grip, 0.05, 0.05 * self.tempo * self.p.carry, 0.2,
+                    stall_window=2, role="via", max_steps=30)
+
+    def transit(self, runner: Runner, prev: str | None, plan: Plan) -> str:
+        """A route mode's via-point, the expert's own transit, then perhaps a pause."""
+        rng, p = self.rng, self.p
+        mode = TRANSIT_MODES[int(rng.integers(len(TRANSIT_MODES)))]
+        self.modes.append((plan.task, "transit", mode))
+        here, _ = runner.ctrl.tool_pose()
+        mid = 0.5 * (here + plan.pre_point)
+        if mode == "over":
+            run_move(self._via(mid + np.array([0.0, -0.05, rng.uniform(*p.over_height)]), plan), runner)
+        elif mode == "wide":
+            side = rng.uniform(-0.05, 0.05)
+            run_move(self._via(mid + np.array([side, -rng.uniform(*p.wide_reach), 0.0]), plan), runner)
+        kind = transit(runner, prev, plan)
+        if rng.random() < p.pause_p:
+            hold(runner, plan, int(rng.integers(p.pause_steps[0], p.pause_steps[1] + 1)))
+        return f"{kind}-{mode}"
+
+    def vary(self, plan: Plan) -> Plan:
+        """The plan with this demo's speeds, an approach mode, an overshoot and a regrasp drawn."""
+        rng, p = self.rng, self.p
+        segs = []
+        grasp_at = next((s.target for s in plan.segments if isinstance(s, Move) and s.role == "approach"), None)
+        for seg in plan.segments:
+            if isinstance(seg, Move) and seg.role in HELD:
+                target = seg.target
+                if seg.role == "lift" and grasp_at is not None:
+                    up = seg.target - grasp_at
+                    target = grasp_at + np.array([up[0], up[1] + p.lift_ahead, p.lift_share * up[2]])
+                seg = replace(seg, target=target, vmax=seg.vmax * p.carry)
+            elif isinstance(seg, Move) and not seg.work:
+                gain = p.line_up if seg.role == "approach" else p.carry
+                seg = replace(seg, vmax=seg.vmax * self.tempo * gain)
+            segs.append(seg)
+        pre = plan.pre_point
+        toward = _unit(plan.rot[:, 2])  # the site's z axis: the approach direction
+        side = _unit(np.cross(np.array([0.0, 0.0, 1.0]), toward))
+        mode = APPROACH_MODES[int(rng.integers(len(APPROACH_MODES)))]
+        self.modes.append((plan.task, "approach", mode))
+        d = p.line_up_dist
+        if mode == "front":
+            via = pre - d * toward
+        elif mode == "above":
+            via = pre + np.array([0.0, 0.0, d]) - 0.3 * d * toward
+        else:
+            via = pre + (1.0 if rng.random() < 0.5 else -1.0) * d * side - 0.3 * d * toward
+        lead = [self._via(via, plan)]
+        if rng.random() < p.overshoot_p:
+            past = pre + rng.uniform(*p.overshoot) * _unit(pre - via)
+            lead.append(replace(self._via(past, plan), tol=0.015, role="overshoot"))
+        segs = lead + segs
+        if plan.task in REGRASP_TASKS and rng.random() < p.regrasp_p:
+            segs = _with_regrasp(segs)
+        return replace(plan, segments=segs, info={**plan.info, "tempo": self.tempo})
+
+
+def _with_regrasp(segs: list) -> list:
+    """After the first close: open, back off 3 cm, approach again and close again."""
+    for i, seg in enumerate(segs):
+        if isinstance(seg, Grip) and seg.grip == CLOSED and i > 0 and isinstance(segs[i - 1], Move):
+            approach = segs[i - 1]
+            back = Move(np.array([0.0, 0.0, -0.03]), None, OPEN, 0.01, 0.02, relative="tool", role="regrasp",
+                        max_steps=10)
+            again = [Grip(OPEN, 2, seg.rot), back, replace(approach, role="reapproach"), seg]
+            return segs[: i + 1] + again + segs[i + 1:]
+    return segs
+
+
+def hold(runner: Runner, plan: Plan, n: int) -> None:
+    """Stay where the hand is for n steps, the fingers as the next plan starts them."""
+    ctrl = runner.ctrl
+    p, r = ctrl.tool_pose()
+    for _ in range(n):
+        runner.step(ctrl.cartesian_action(p, r, plan.grip, 0.03, 0.1, 0.05))
