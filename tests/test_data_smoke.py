@@ -32,6 +32,11 @@ def test_smoke_preset_end_to_end(tmp_path, capsys):
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     sl = result["splits"]["subtask_local"]
     assert sl["crops"] == 48 and 0 < sl["removed_share"] < 1
+    real = result["realism"]  # every generated world reports the block (data/realism.py)
+    assert set(real["checks"]) == {"table6_inside", "removed_share", "mean_play_length", "targets_fit",
+                                   "route_modes", "expert_bar"}
+    assert set(real["table6_inside"]) == set(SUBTASKS) and real["targets_fit"] == 1.0
+    assert len(real["expert_bar"]["chains"]) == 7 and real["expert_bar"]["attempts"] >= 22
     # a second run finds it complete and does nothing
     assert main(["data", "generate", "preset=smoke", f"out={out}"]) == 0
     assert "nothing to do" in capsys.readouterr().err
@@ -41,7 +46,7 @@ def test_real_expert_attempt_is_deterministic():
     from lit_switch.data.generation import _attempt
 
     job = (None, ("g", 0), TARGET_TASKS["task2"], 12345, 320, "play")
-    (_, a), (_, b) = _attempt(job), _attempt(job)
+    (_, a, _), (_, b, _) = _attempt(job), _attempt(job)
     assert (a is None) == (b is None)
     if a is not None:
         np.testing.assert_array_equal(a.observations, b.observations)

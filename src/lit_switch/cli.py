@@ -39,6 +39,7 @@ def _parser() -> argparse.ArgumentParser:
     st = dsub.add_parser("stats", help="summarise a dataset folder, a D4RL hdf5 or a Minari id")
     st.add_argument("path")
     st.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    st.add_argument("--routes", default=None, metavar="PNG", help="draw the route modes' paths to this figure")
 
     ex = sub.add_parser("expert", help="the scripted expert")
     esub = ex.add_subparsers(dest="action", required=True)
@@ -57,6 +58,7 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--push", choices=("approach", "transit"), default=None,
                     help="where the push plans close the fingers (kitchen/expert/style.py); default data.expert.push")
     ev.add_argument("--json", action="store_true")
+    ev.add_argument("overrides", nargs="*", help="key=value, e.g. preset=human (its data.world and noise)")
 
     pre = sub.add_parser("pretrain", help="train and register the components: key=value overrides")
     pre.add_argument("overrides", nargs="*")
@@ -117,19 +119,20 @@ def _run(args) -> int:
     if args.cmd == "data" and args.action == "stats":
         from lit_switch.pipelines.stats import stats
 
-        stats(args.path, as_json=args.json)
+        stats(args.path, as_json=args.json, routes_figure=args.routes)
         return 0
     if args.cmd == "expert" and args.action == "eval":
         from lit_switch.config import load_config
         from lit_switch.pipelines.expert_eval import expert_eval
 
-        cfg = load_config()
+        cfg = load_config(args.overrides)
         arm_std = float(cfg.kitchen.reset.arm_std) if args.arm_std is None else args.arm_std
         noise = float(cfg.data.play.noise) if args.noise is None else args.noise
         grasp = str(cfg.data.expert.grasp) if args.grasp is None else args.grasp
         push = str(cfg.data.expert.push) if args.push is None else args.push
         expert_eval(episodes=args.episodes, chains=args.chains, workers=args.workers,
-                    seed=args.seed, as_json=args.json, arm_std=arm_std, noise=noise, grasp=grasp, push=push)
+                    seed=args.seed, as_json=args.json, arm_std=arm_std, noise=noise, grasp=grasp, push=push,
+                    world=str(cfg.data.world))
         return 0
     if args.cmd == "pretrain":
         from lit_switch.config import load_config

@@ -35,6 +35,7 @@ from lit_switch.data.minari_io import dataset_id, write_minari
 from lit_switch.data.store import FORMAT, MANIFEST, fingerprint, read_manifest, save_cache
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
+from lit_switch.kitchen.env import EPISODE_STEPS
 from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 from lit_switch.kitchen.tasks import CROP_WINDOWS, TARGET_TASKS, canonical_chains, parse_sequence
 
@@ -143,7 +144,8 @@ def _default_recorder():
 
 
 def _attempt(job):
-    """Worker: record one episode; a Trajectory if every listed subtask completed, else None.
+    """Worker: record one episode; (key, a Trajectory if every listed subtask completed else None,
+    the listed subtasks rewarded within the episode limit).
 
     ``job`` = (recorder, key, tasks, seed, max_steps, split[, arm_std[, style]]); without
     ``arm_std`` the recorder's default (``DEFAULT_ARM_STD``); ``style`` a ``Style`` dict
@@ -155,17 +157,18 @@ def _attempt(job):
     warnings.filterwarnings("ignore")  # gymnasium's passive checker warns on every env, per worker
     kw = {} if style is None else {"style": _style(style)}
     rec = (recorder or _default_recorder())(tasks, seed, max_steps=max_steps, arm_std=arm_std, **kw)
+    done = tuple(s for s in tasks if rec.reward_steps.get(s, EPISODE_STEPS) < EPISODE_STEPS)
     if not rec.success:
-        return key, None
+        return key, None, done
     tr = record_to_trajectory(rec, split)
     tr.meta["attempt"] = key[1]
-    return key, tr
+    return key, tr, done
 
 
 def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: int,
                   recorder: Callable | None = None, arm_std: float = DEFAULT_ARM_STD,
                   styles: dict[int, dict] | None = None,
-                  ) -> tuple[dict[str, list[Trajectory]], dict[str, int]]:
+                  tally: dict | None = None) -> tuple[dict[str, list[Trajectory]], dict[str, int]]:
     """Record every group's ``count`` successful demos (first successes in attempt order).
 
     ``recorder(tasks, seed, max_steps=..., arm_std=...[, style=...])`` records one episode
@@ -174,7 +177,8 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
     ``kitchen.expert.style.Style`` as a dict (None: the recorder's default).
 
     Returns the kept demos and the attempts used per group (attempts beyond the last kept
-    success, recorded in the same round, are not counted).
+    success, recorded in the same round, are not counted). ``tally``, where given, is filled with
+    the expert's bar over those attempts (``expert_bar``).
 
     Attempts run in rounds over a process pool ('forkserver'; ``workers <= 1`` runs inline);
     each round re-tries the deficit with the next attempt numbers. A group that has not filled
@@ -183,6 +187,7 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
     from tqdm import tqdm
 
     results: dict[str, dict[int, Trajectory | None]] = {g.name: {} for g in groups}
+    done: dict[str, dict[int, tuple[bool, tuple[str, ...]]]] = {g.name: {} for g in groups}
     next_attempt = {g.name: 0 for g in groups}
 
     def kept(g: Group) -> list[Trajectory]:
@@ -218,8 +223,9 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
             if not jobs:
                 break
             it = pool.imap_unordered(_attempt, jobs, chunksize=1) if pool else map(_attempt, jobs)
-            for (name, a), tr in it:
+            for (name, a), tr, ok in it:
                 results[name][a] = tr
+                done[name][a] = (tr is not None, ok)
                 if tr is not None:
                     bar.update(1)
                 else:
@@ -232,7 +238,39 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
     out = {g.name: kept(g) for g in groups}
     used = {g.name: 1 + max((t.meta["attempt"] for t in out[g.name]), default=next_attempt[g.name] - 1)
             for g in groups}
+    if tally is not None:
+        tally.update(expert_bar(groups, done, used))
     return out, used
+
+
+def expert_bar(groups: list[Group], done: dict[str, dict[int, tuple[bool, tuple[str, ...]]]],
+               used: dict[str, int]) -> dict:
+    """The expert's success over the attempts a dataset used, from the perturbed reset.
+
+    ``done[group][attempt]`` = (the attempt succeeded, the subtasks it had rewarded before step 280).
+    -> {"chains": {sequence: share of attempts that succeeded},
+        "subtasks": {subtask: share of the attempts that asked for it in which it was rewarded},
+        "attempts": n}. A sequence recorded by several groups (play and targets) pools them.
+    """
+    chains: dict[str, list[int]] = {}
+    subs: dict[str, list[int]] = {}
+    for g in groups:
+        name = ",".join(g.tasks)
+        for a in range(used[g.name]):
+            if a not in done[g.name]:
+                continue
+            success, ok = done[g.name][a]
+            c = chains.setdefault(name, [0, 0])
+            c[0] += bool(success)
+            c[1] += 1
+            for s in g.tasks:
+                v = subs.setdefault(s, [0, 0])
+                v[0] += s in ok
+                v[1] += 1
+    share = lambda v: round(v[0] / v[1], 4)  # noqa: E731
+    return {"chains": {k: share(v) for k, v in sorted(chains.items())},
+            "subtasks": {k: share(v) for k, v in sorted(subs.items())},
+            "attempts": int(sum(v[1] for v in chains.values()))}
 
 
 def plan_groups(seed: int, play_demos: int, n_sets: int, target_demos: int, chains=()) -> list[Group]:
@@ -343,12 +381,13 @@ def check_out(out: Path, spec: dict) -> bool:
 
 
 def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None = None,
-                     recorder: Callable | None = None) -> tuple[Path, bool]:
+                     recorder: Callable | None = None, world: dict | None = None) -> tuple[Path, bool]:
     """Record and write every split to ``out``; (out, False) if it was already there.
 
     Built in a hidden temp folder next to ``out`` (made before recording, so an unwritable
     place fails at once) and moved into place with one os.replace, the manifest written last
     inside it; an interrupted or failed run removes the temp folder and leaves nothing.
+    ``world`` (``data.worlds.world_block``) goes into the manifest as it is.
     """
     out = Path(out).resolve()
     fp = fingerprint(spec)
@@ -368,9 +407,11 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
     os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; the dataset should read like any folder
     try:
         style = spec.get("style") or {}
+        tally: dict = {}
         got, used = record_groups(groups, seed, max_steps=spec["play"]["max_steps"], workers=workers,
                                   recorder=recorder, arm_std=spec["reset"]["arm_std"],
-                                  styles={PLAY_STREAM: style.get("play"), TARGET_STREAM: style.get("targets")})
+                                  styles={PLAY_STREAM: style.get("play"), TARGET_STREAM: style.get("targets")},
+                                  tally=tally)
         play = [tr for g in groups if g.stream == PLAY_STREAM for tr in got[g.name]]
         crop = dict(spec.get("crop") or {"windows": "table6", "coverage": 0.99})
         windows, fitted_on = crop_windows(play, crop)
@@ -395,7 +436,8 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
                     "sets": [",".join(g.tasks) for g in groups if g.stream == PLAY_STREAM],
                     "splits": manifest_splits,
                     "attempts": {"play": sum(v for k, v in used.items() if k.startswith("play/")),
-                                 "targets": sum(v for k, v in used.items() if k.startswith("targets-"))}, "seconds": round(time.time() - t0, 1)}
+                                 "targets": sum(v for k, v in used.items() if k.startswith("targets-"))},
+                    "expert_bar": tally, "world": world, "seconds": round(time.time() - t0, 1)}
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1))
         if out.exists():
             out.rmdir()  # empty (check_out refused anything else)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 
 from lit_switch.data.crop import coverage_report, subtask_local
+from lit_switch.data.realism import realism
 from lit_switch.data.stats import crop_stats, split_stats
-from lit_switch.data.store import available_splits, crop_windows, is_generated, load_split
+from lit_switch.data.store import available_splits, crop_windows, is_generated, load_split, read_manifest
 
 
 def dataset_stats(path: str) -> dict:
@@ -31,7 +32,16 @@ def dataset_stats(path: str) -> dict:
             windows = crop_windows(path)
             out[split]["windows"] = {s: list(w) for s, w in windows.items()}
             out[split]["coverage"] = coverage_report(cache["play"], windows)
-    return out
+    return out, cache
+
+
+def realism_of(path: str, cache: dict) -> dict | None:
+    """The realism block (``data.realism``) of a dataset with a play split; None without one."""
+    if "play" not in cache:
+        return None
+    targets = [t for name, trajs in cache.items() if name.startswith("targets") for t in trajs]
+    man = read_manifest(path) if is_generated(path) else None
+    return realism(cache["play"], targets, (man or {}).get("expert_bar"))
 
 
 def _table(result: dict) -> str:
@@ -52,10 +62,31 @@ def _table(result: dict) -> str:
     return "\n".join(rows)
 
 
-def stats(path: str, as_json: bool = False) -> dict:
-    """Print the table (and with ``as_json`` one JSON object as the last line); return the dict."""
-    result = dataset_stats(path)
+def _realism_rows(block: dict) -> str:
+    rows = ["realism (docs/worlds.md): " + ", ".join(
+        f"{k} {'met' if ok else 'missed' if ok is not None else 'n/a'}" for k, ok in block["checks"].items())]
+    if block["table6_inside"]:
+        worst = min(block["table6_inside"], key=block["table6_inside"].get)
+        rows.append(f"  Table 6 windows hold onset and release in >= {100 * block['table6_inside'][worst]:.0f}% "
+                    f"of demos (worst: {worst}); they remove {100 * block['removed_share']:.1f}% of play; "
+                    f"mean play demo {block['mean_play_length']:.1f} steps")
+    for key, shares in block["route_modes"].items():
+        rows.append(f"  route modes of {key}: " + " / ".join(f"{100 * s:.0f}%" for s in shares))
+    return "\n".join(rows)
+
+
+def stats(path: str, as_json: bool = False, routes_figure: str | None = None) -> dict:
+    """Print the table and the realism block (and with ``as_json`` one JSON object as the last
+    line); with ``routes_figure`` draw the route modes' paths to that PNG; return the dict."""
+    result, cache = dataset_stats(path)
+    block = realism_of(path, cache)
     print(_table(result))
+    if block is not None:
+        print(_realism_rows(block))
+    if routes_figure and "play" in cache:
+        from lit_switch.data.route_figure import draw_routes
+
+        print(f"route paths drawn to {draw_routes(cache['play'], routes_figure)}")
     if as_json:
-        print(json.dumps({"path": str(path), "splits": result}))
-    return result
+        print(json.dumps({"path": str(path), "splits": result, "realism": block}))
+    return {"splits": result, "realism": block}

@@ -1,0 +1,190 @@
+"""Route modes: the end-effector paths of a subtask or a transit, clustered.
+
+A demo's route for a subtask is the tool point's last ``APPROACH_M`` metres of travel before
+the contact onset (the direction from which the hand comes to the handle or knob); for a
+transit A -> B it is the path from the end of A's plan to the first step of B's
+(``meta["phases"]`` of generated demos).
+
+Clustering (``modes``): each path is resampled to ``POINTS`` points evenly spaced along its
+arc length. A transit's straight line between its ends is subtracted (what is left is the
+route's shape, not where the objects stand); an approach is seen from its end, the contact
+point (what is left is the direction it came from). The flattened points are clustered with k-means
+(k-means++ seeding, ``RESTARTS`` restarts, a fixed seed) for k = 2..``K_MAX``. The k with the
+highest mean silhouette is kept when that silhouette is at least ``MIN_SILHOUETTE`` (Kaufman and
+Rousseeuw's "reasonable structure"); otherwise the paths form one mode.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.kitchen.env import ROBOT_QPOS
+
+APPROACH_M = 0.10
+POINTS = 12
+K_MAX = 6
+RESTARTS = 8
+MIN_SILHOUETTE = 0.5
+MIN_DEMOS = 20  # a transit is reported when at least this many demos take it
+TOOL_OFFSET = 0.02  # the expert's tool point: 2 cm along the end-effector site's z axis
+
+
+class ToolPoints:
+    """Forward kinematics of the kitchen's Franka: robot qpos (T, 9) -> tool points (T, 3)."""
+
+    def __init__(self) -> None:
+        import mujoco
+
+        from lit_switch.kitchen.env import make_env
+
+        self._mj = mujoco
+        self.env = make_env(("microwave",))
+        self.model = self.env.unwrapped.model
+        self.data = mujoco.MjData(self.model)
+        self.site = self.model.site("end_effector").id
+
+    def __call__(self, qpos: np.ndarray) -> np.ndarray:
+        out = np.empty((len(qpos), 3))
+        for t, q in enumerate(qpos):
+            self.data.qpos[:9] = q
+            self._mj.mj_kinematics(self.model, self.data)
+            r = self.data.site_xmat[self.site].reshape(3, 3)
+            out[t] = self.data.site_xpos[self.site] + TOOL_OFFSET * r[:, 2]
+        return out
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def route_spans(traj: Trajectory) -> dict[str, tuple[int, int]]:
+    """Per subtask (key ``"microwave"``) and transit (key ``"microwave -> kettle"``) its step span."""
+    phases = traj.meta.get("phases") or {}
+    out: dict[str, tuple[int, int]] = {}
+    done = [s for s in traj.tasks if s in phases]
+    for s in done:
+        ph = phases[s]
+        if "contact" in ph and ph["contact"] > ph["plan"]:
+            out[s] = (int(ph["plan"]), int(ph["contact"]) + 1)
+    for a, b in zip(done, done[1:]):
+        start, stop = int(phases[a]["end"]), int(phases[b]["plan"]) + 1
+        if stop - start >= 2:
+            out[f"{a} -> {b}"] = (start, stop)
+    return out
+
+
+def last_metres(path: np.ndarray, metres: float = APPROACH_M) -> np.ndarray:
+    """The tail of a (T, 3) path that covers its last ``metres`` of arc length (all of it if shorter)."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    back = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])  # arc length from each point to the end
+    first = int(np.flatnonzero(back <= metres)[0]) if back[0] > metres else 0
+    return path[max(0, first - 1):]
+
+
+def shape(path: np.ndarray, points: int = POINTS, chord: bool = True) -> np.ndarray:
+    """(T, 3) path -> (points * 3,), resampled by arc length: its deviation from its chord
+    (``chord``: a transit's shape), or its points seen from its end (an approach's direction)."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] < 1e-9:
+        return np.zeros(points * 3)
+    u = np.linspace(0.0, s[-1], points)
+    pts = np.stack([np.interp(u, s, path[:, i]) for i in range(3)], axis=1)
+    if not chord:
+        return (pts - pts[-1]).ravel()
+    line = pts[0] + (u / s[-1])[:, None] * (pts[-1] - pts[0])
+    return (pts - line).ravel()
+
+
+def features(key: str, path: np.ndarray) -> np.ndarray:
+    """What a route's mode is read from: a transit's shape, an approach's direction."""
+    return shape(path) if "->" in key else shape(path, chord=False)
+
+
+def _kmeans(x: np.ndarray, k: int, rng: np.random.Generator, iters: int = 50) -> tuple[np.ndarray, float]:
+    """One k-means++ run: (labels, inertia)."""
+    centres = [x[rng.integers(len(x))]]
+    for _ in range(1, k):
+        d2 = np.min(((x[:, None] - np.array(centres)[None]) ** 2).sum(-1), axis=1)
+        p = d2 / d2.sum() if d2.sum() > 0 else np.full(len(x), 1 / len(x))
+        centres.append(x[rng.choice(len(x), p=p)])
+    c = np.array(centres)
+    labels = np.zeros(len(x), dtype=int)
+    for _ in range(iters):
+        labels = np.argmin(((x[:, None] - c[None]) ** 2).sum(-1), axis=1)
+        new = np.array([x[labels == j].mean(0) if np.any(labels == j) else c[j] for j in range(k)])
+        if np.allclose(new, c):
+            break
+        c = new
+    return labels, float(((x - c[labels]) ** 2).sum())
+
+
+def silhouette(x: np.ndarray, labels: np.ndarray) -> float:
+    """Mean silhouette of a labelling (points alone in their cluster score 0)."""
+    d = np.sqrt(((x[:, None] - x[None]) ** 2).sum(-1))
+    ks = np.unique(labels)
+    if len(ks) < 2:
+        return 0.0
+    scores = np.zeros(len(x))
+    for i in range(len(x)):
+        own = labels == labels[i]
+        if own.sum() <= 1:
+            continue
+        a = d[i, own].sum() / (own.sum() - 1)
+        b = min(d[i, labels == k].mean() for k in ks if k != labels[i])
+        scores[i] = (b - a) / max(a, b) if max(a, b) > 0 else 0.0
+    return float(scores.mean())
+
+
+def cluster(shapes: np.ndarray, seed: int = 0) -> np.ndarray:
+    """Mode labels (n,) of a set of path shapes, 0 = the most taken mode (all 0: one mode)."""
+    x = np.asarray(shapes, dtype=float)
+    one = np.zeros(len(x), dtype=int)
+    if len(x) < 4:
+        return one
+    rng = np.random.default_rng(seed)
+    best, best_s = None, -1.0
+    for k in range(2, min(K_MAX, len(x) - 1) + 1):
+        labels = min((_kmeans(x, k, rng) for _ in range(RESTARTS)), key=lambda r: r[1])[0]
+        s = silhouette(x, labels)
+        if s > best_s:
+            best, best_s = labels, s
+    if best is None or best_s < MIN_SILHOUETTE:
+        return one
+    order = np.argsort(-np.bincount(best))
+    return np.argsort(order)[best]
+
+
+def modes(shapes: np.ndarray, seed: int = 0) -> list[float]:
+    """The route modes of a set of path shapes: their shares, largest first (one mode: [1.0])."""
+    labels = cluster(shapes, seed)
+    if len(labels) == 0:
+        return [1.0]
+    shares = np.bincount(labels) / len(labels)
+    return [round(float(v), 4) for v in shares if v > 0]
+
+
+def route_paths(play: list[Trajectory]) -> dict[str, list[np.ndarray]]:
+    """Per subtask and transit, the tool-point path (T, 3) of every demo that has one."""
+    fk = ToolPoints()
+    try:
+        out: dict[str, list[np.ndarray]] = {}
+        for tr in play:
+            spans = route_spans(tr)
+            if not spans:
+                continue
+            lo, hi = min(a for a, _ in spans.values()), max(b for _, b in spans.values())
+            pts = fk(tr.observations[lo:hi, ROBOT_QPOS])
+            for key, (a, b) in spans.items():
+                path = pts[a - lo:b - lo]
+                out.setdefault(key, []).append(path if "->" in key else last_metres(path))
+        return out
+    finally:
+        fk.close()
+
+
+def route_modes(play: list[Trajectory], min_demos: int = MIN_DEMOS) -> dict[str, list[float]]:
+    """Per subtask and per transit taken by at least ``min_demos`` demos: its mode shares."""
+    paths = route_paths(play)
+    return {key: modes(np.stack([features(key, p) for p in ps])) for key, ps in sorted(paths.items())
+            if len(ps) >= min_demos}
