@@ -31,11 +31,13 @@ def style_of(cfg: DictConfig, stream: str) -> dict:
 
     d = cfg.data
     return Style(noise=float(d[stream].noise), labels=str(d[stream].labels), grasp=str(d.expert.grasp),
-                 push=str(d.expert.push)).to_dict()
+                 push=str(d.expert.push), world=str(d.world)).to_dict()
 
 
 def generate(cfg: DictConfig, recorder=None) -> Path:
     """Generate the dataset of ``cfg`` (play, subtask_local, ideal-*, targets-*); return its folder."""
+    from lit_switch.data.worlds import world_block, world_params
+
     d = cfg.data
     spec = dataset_spec(seed=int(cfg.seed), play_demos=int(d.play.demos), sets=int(d.play.sets),
                         max_steps=int(d.play.max_steps), target_demos=int(d.targets.demos),
@@ -45,8 +47,14 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
                         crop={"windows": str(d.crop.windows), "coverage": float(d.crop.coverage),
                               "lead": int(d.crop.lead)},
                         expert=expert_version() if recorder is None else getattr(recorder, "__name__", "custom"))
+    world = str(d.world)
+    version, params = world_params(world)
+    if params is not None:  # the demonstrator's parameters fix the arrays: part of the dataset fingerprint
+        spec["world"] = {"name": world, "version": version, "params": params}
+    protocol = {"test_seed": int(cfg.test_seed),
+                "heldout": {k: int(cfg.paper.heldout[k]) for k in ("count", "test_seed", "dev_seed")}}
     out, made = generate_dataset(output_dir(cfg), spec, workers=workers(cfg), preset=str(cfg.preset),
-                                 recorder=recorder)
+                                 recorder=recorder, world=world_block(world, spec, protocol))
     if made:
         print(f"wrote {out} (MINARI_DATASETS_PATH={out}; `lit-switch data stats {out}`)")
     else:

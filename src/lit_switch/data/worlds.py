@@ -1,0 +1,31 @@
+"""A world: the demonstrator, its data and the test streams, fixed together and fingerprinted.
+
+``data.world`` names the world; the human world's parameters are ``kitchen.expert.human.VERSIONS``.
+A world is fixed before any agent runs in it: a changed parameter is a new version, never an
+edit (``tests/test_realism.py`` pins each version's fingerprint). The manifest of every generated
+dataset records ``world`` = {name, version, params, protocol, fingerprint}: the fingerprint covers
+the demonstrator, the dataset spec and the seeds of the test protocol's demos and sequences
+(``test_seed``, ``paper.heldout``), so a result names the exact world it was measured in.
+"""
+
+from __future__ import annotations
+
+from lit_switch.data.store import fingerprint
+from lit_switch.kitchen.expert.human import CURRENT, VERSIONS
+
+
+def world_params(name: str, version: int | None = None) -> tuple[int, dict | None]:
+    """(version, the demonstrator's parameters as a dict) of a world; the default world has none."""
+    if name != "human":
+        return 1, None
+    v = CURRENT if version is None else int(version)
+    return v, VERSIONS[v].to_dict()
+
+
+def world_block(name: str, spec: dict, protocol: dict) -> dict:
+    """The manifest's world record: what it is, and one fingerprint of all that fixes it."""
+    version, params = world_params(name)
+    body = {"name": name, "version": version, "params": params, "protocol": protocol,
+            "spec": {k: v for k, v in spec.items() if k != "expert"}}
+    return {"name": name, "version": version, "params": params, "protocol": protocol,
+            "fingerprint": fingerprint(body)}

@@ -1,0 +1,139 @@
+"""The realism criteria (data/realism.py), the route modes (data/routes.py) and the human demonstrator."""
+
+import numpy as np
+import pytest
+
+from lit_switch.data.generation import Group, expert_bar
+from lit_switch.data.realism import checks, contact_span, table6_inside, targets_fit
+from lit_switch.data.routes import modes, route_spans, shape
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.errors import UserError
+from lit_switch.kitchen.expert.style import Style
+from lit_switch.kitchen.tasks import SUBTASKS
+
+
+def _traj(T, rewards, phases, grip):
+    comp = np.zeros((T, len(SUBTASKS)), dtype=bool)
+    for s, t in rewards.items():
+        comp[t, SUBTASKS.index(s)] = True
+    act = np.zeros((T, 9), dtype=np.float32)
+    act[:, 7] = grip
+    return Trajectory(observations=np.zeros((T + 1, 59), np.float32), actions=act, rewards=comp.sum(1).astype(np.float32),
+                      completions=comp, object_state=None, tasks=tuple(rewards), meta={"phases": phases})
+
+
+def test_contact_span_reads_the_onset_and_the_first_open_command_after_it():
+    grip = np.ones(60)
+    grip[20:35] = -1  # closed from step 20, opened at 35
+    tr = _traj(60, {"kettle": 30}, {"kettle": {"plan": 5, "approach": 12, "contact": 20, "end": 50}}, grip)
+    assert contact_span(tr, "kettle") == (20, 35)
+    # kettle window (-15, 34): onset 20 >= 30 - 15 and release 35 <= 64: inside
+    assert table6_inside([tr]) == {"kettle": 1.0}
+    late = _traj(60, {"kettle": 36}, {"kettle": {"plan": 5, "approach": 12, "contact": 20, "end": 50}}, grip)
+    assert table6_inside([tr, late]) == {"kettle": 0.5}  # 20 < 36 - 15: the onset is cut out
+    assert contact_span(_traj(60, {"kettle": 30}, {}, grip), "kettle") is None
+
+
+def test_targets_fit_counts_demos_done_before_the_episode_limit():
+    ok = _traj(300, {"kettle": 100}, {}, np.ones(300))
+    late = _traj(300, {"kettle": 285}, {}, np.ones(300))
+    assert targets_fit([ok, late]) == 0.5 and targets_fit([]) is None
+
+
+def test_shape_removes_the_chord_and_modes_count_well_separated_routes():
+    t = np.linspace(0, 1, 25)[:, None]
+    line = t * np.array([0.4, 0.2, 0.0])
+    assert np.allclose(shape(line), 0.0, atol=1e-9)
+    rng = np.random.default_rng(0)
+    bumps = [np.array([0, 0, 0.1]), np.array([0, -0.12, 0]), np.zeros(3)]
+    paths = [line + np.sin(np.pi * t) * bumps[i % 3] + rng.normal(0, 0.004, (25, 3)) for i in range(60)]
+    assert modes(np.stack([shape(p) for p in paths])) == [pytest.approx(1 / 3, abs=0.01)] * 3
+    blob = [line + np.sin(np.pi * t) * rng.normal(0, 0.02, 3) for _ in range(60)]
+    assert modes(np.stack([shape(p) for p in blob])) == [1.0]  # one Gaussian spread: no structure
+
+
+def test_route_spans_name_subtasks_and_transits_in_order():
+    phases = {"microwave": {"plan": 5, "contact": 20, "end": 40}, "kettle": {"plan": 48, "contact": 70, "end": 100}}
+    tr = _traj(120, {"microwave": 30, "kettle": 80}, phases, np.ones(120))
+    assert route_spans(tr) == {"microwave": (5, 21), "kettle": (48, 71), "microwave -> kettle": (40, 49)}
+
+
+def test_expert_bar_pools_the_attempts_a_dataset_used():
+    g = [Group("play/0", ("microwave", "kettle"), 0, 0, 2), Group("targets-x", ("microwave", "kettle"), 1, 1, 1)]
+    done = {"play/0": {0: (True, ("microwave", "kettle")), 1: (False, ("microwave",)), 2: (True, ("microwave", "kettle")),
+                       3: (True, ("microwave", "kettle"))},
+            "targets-x": {0: (True, ("microwave", "kettle"))}}
+    bar = expert_bar(g, done, {"play/0": 3, "targets-x": 1})  # attempt 3 came after the last kept one
+    assert bar == {"chains": {"microwave,kettle": 0.75}, "subtasks": {"kettle": 0.75, "microwave": 1.0}, "attempts": 4}
+
+
+def _block(**kw):
+    block = {"table6_inside": {"kettle": 0.96, "microwave": 1.0}, "removed_share": 0.3, "mean_play_length": 230.0,
+             "targets_fit": 1.0, "route_modes": {"kettle": [0.4, 0.3, 0.3]},
+             "expert_bar": {"subtasks": {"kettle": 0.99}, "chains": {"a": 0.96}}}
+    return {**block, **kw}
+
+
+def test_checks_meet_and_miss_each_criterion():
+    assert all(checks(_block()).values())
+    assert checks(_block(table6_inside={"kettle": 0.26}))["table6_inside"] is False
+    assert checks(_block(removed_share=0.239))["removed_share"] is False
+    assert checks(_block(mean_play_length=217.4))["mean_play_length"] is False
+    assert checks(_block(route_modes={"kettle": [0.5, 0.4, 0.1]}))["route_modes"] is False  # third mode under 15%
+    assert checks(_block(expert_bar={"subtasks": {"kettle": 0.97}, "chains": {"a": 0.99}}))["expert_bar"] is False
+    unknown = checks(_block(table6_inside={}, route_modes={}, expert_bar=None, targets_fit=None))
+    assert unknown["table6_inside"] is unknown["route_modes"] is unknown["expert_bar"] is unknown["targets_fit"] is None
+
+
+def test_style_world_is_checked_and_the_default_world_keeps_its_fingerprint_dict():
+    assert "world" not in Style().to_dict()  # a default-world dataset spec is unchanged by the key
+    assert Style(world="human").to_dict()["world"] == "human"
+    with pytest.raises(UserError, match="data.world='robot': use one of default, human"):
+        Style(world="robot")
+
+
+def test_the_human_demonstrator_varies_routes_and_is_deterministic():
+    from lit_switch.kitchen.expert import record_episode
+
+    style = Style(noise=0.05, labels="executed", world="human")
+    tasks = ("microwave", "kettle")
+    a = record_episode(tasks, 11, max_steps=200, style=style)
+    b = record_episode(tasks, 11, max_steps=200, style=style)
+    np.testing.assert_array_equal(a.actions, b.actions)
+    assert a.success
+    kinds = [(task, kind) for task, kind, _ in a.info["modes"]]
+    assert kinds == [("microwave", "approach"), ("microwave", "transit"), ("kettle", "approach"), ("kettle", "transit")]
+    np.testing.assert_array_equal(a.actions, a.executed)  # labels: the executed actions
+    plain = record_episode(tasks, 11, max_steps=200, style=Style(noise=0.05, labels="executed"))
+    assert "modes" not in plain.info and not np.array_equal(plain.actions, a.actions)
+
+
+def test_human_world_v1_is_pinned():
+    """A world is never edited in place: a changed parameter is a new entry of VERSIONS."""
+    from lit_switch.data.store import fingerprint
+    from lit_switch.kitchen.expert.human import VERSIONS
+
+    assert fingerprint(VERSIONS[1].to_dict()) == "8ec418080eb5ae71", (
+        "the human world's version 1 changed: restore it and add the new parameters as VERSIONS[2]")
+
+
+def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path):
+    import json
+
+    from conftest import fake_recorder
+    from lit_switch.pipelines.generate import generate
+
+    worlds = {}
+    for name, extra in (("human", ()), ("human", ("test_seed=5",)), ("default", ())):
+        out = tmp_path / f"{name}-{len(worlds)}"
+        generate(smoke_cfg(f"data.world={name}", f"out={out}", *extra), recorder=fake_recorder)
+        man = json.loads((out / "manifest.json").read_text())
+        worlds[(name, extra)] = man
+    human, reseeded, default = worlds.values()
+    assert human["world"]["name"] == "human" and human["world"]["version"] == 1
+    assert human["spec"]["world"]["params"]["tempo_sigma"] == 0.15
+    assert human["spec"]["style"]["play"]["world"] == "human"
+    assert default["world"]["params"] is None and "world" not in default["spec"]
+    # the test protocol's seeds belong to the world: another test_seed, another world fingerprint
+    assert reseeded["world"]["fingerprint"] != human["world"]["fingerprint"]
+    assert reseeded["fingerprint"] == human["fingerprint"]  # ... from the same arrays
