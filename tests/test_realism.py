@@ -132,8 +132,14 @@ def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path)
     human, reseeded, default = worlds.values()
     assert human["world"]["name"] == "human" and human["world"]["version"] == 1
     assert human["spec"]["world"]["params"]["tempo_sigma"] == 0.15
-    assert human["spec"]["style"]["play"]["world"] == "human"
+    assert human["spec"]["style"]["play"]["world"] == "human" and human["spec"]["style"]["play"]["world_version"] == 1
     assert default["world"]["params"] is None and "world" not in default["spec"]
     # the test protocol's seeds belong to the world: another test_seed, another world fingerprint
     assert reseeded["world"]["fingerprint"] != human["world"]["fingerprint"]
     assert reseeded["fingerprint"] == human["fingerprint"]  # ... from the same arrays
+
+
+def test_a_world_version_that_does_not_exist_is_refused():
+    assert Style(world="human").world_version == 1  # the current version, written into the dataset spec
+    with pytest.raises(UserError, match="data.world_version=7: the human world has version"):
+        Style(world="human", world_version=7)

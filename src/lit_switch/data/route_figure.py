@@ -42,6 +42,6 @@ def draw_routes(play: list[Trajectory], out: str, transits: int = 8) -> Path:
     fig.tight_layout()
     path = Path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=60)
     plt.close(fig)
     return path

@@ -21,7 +21,7 @@ import numpy as np
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.kitchen.env import ROBOT_QPOS
 
-APPROACH_M = 0.10
+APPROACH_M = 0.15
 POINTS = 12
 K_MAX = 6
 RESTARTS = 8

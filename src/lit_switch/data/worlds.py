@@ -22,9 +22,9 @@ def world_params(name: str, version: int | None = None) -> tuple[int, dict | Non
     return v, VERSIONS[v].to_dict()
 
 
-def world_block(name: str, spec: dict, protocol: dict) -> dict:
+def world_block(name: str, spec: dict, protocol: dict, version: int | None = None) -> dict:
     """The manifest's world record: what it is, and one fingerprint of all that fixes it."""
-    version, params = world_params(name)
+    version, params = world_params(name, version)
     body = {"name": name, "version": version, "params": params, "protocol": protocol,
             "spec": {k: v for k, v in spec.items() if k != "expert"}}
     return {"name": name, "version": version, "params": params, "protocol": protocol,

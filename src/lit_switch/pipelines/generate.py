@@ -31,7 +31,13 @@ def style_of(cfg: DictConfig, stream: str) -> dict:
 
     d = cfg.data
     return Style(noise=float(d[stream].noise), labels=str(d[stream].labels), grasp=str(d.expert.grasp),
-                 push=str(d.expert.push), world=str(d.world)).to_dict()
+                 push=str(d.expert.push), world=str(d.world), world_version=world_version(cfg)).to_dict()
+
+
+def world_version(cfg: DictConfig) -> int | None:
+    """``data.world_version`` (null: the named world's current version)."""
+    v = cfg.data.world_version
+    return None if v is None else int(v)
 
 
 def generate(cfg: DictConfig, recorder=None) -> Path:
@@ -48,13 +54,13 @@ def generate(cfg: DictConfig, recorder=None) -> Path:
                               "lead": int(d.crop.lead)},
                         expert=expert_version() if recorder is None else getattr(recorder, "__name__", "custom"))
     world = str(d.world)
-    version, params = world_params(world)
+    version, params = world_params(world, world_version(cfg))
     if params is not None:  # the demonstrator's parameters fix the arrays: part of the dataset fingerprint
         spec["world"] = {"name": world, "version": version, "params": params}
     protocol = {"test_seed": int(cfg.test_seed),
                 "heldout": {k: int(cfg.paper.heldout[k]) for k in ("count", "test_seed", "dev_seed")}}
     out, made = generate_dataset(output_dir(cfg), spec, workers=workers(cfg), preset=str(cfg.preset),
-                                 recorder=recorder, world=world_block(world, spec, protocol))
+                                 recorder=recorder, world=world_block(world, spec, protocol, version))
     if made:
         print(f"wrote {out} (MINARI_DATASETS_PATH={out}; `lit-switch data stats {out}`)")
     else:

@@ -9,7 +9,7 @@ import numpy as np
 
 from lit_switch.kitchen.env import EPISODE_STEPS, make_env
 from lit_switch.kitchen.expert.controller import OPEN, ToolController
-from lit_switch.kitchen.expert.human import Demonstrator
+from lit_switch.kitchen.expert.human import VERSIONS, Demonstrator
 from lit_switch.kitchen.expert.plans import build_plan
 from lit_switch.kitchen.expert.segments import run_plan
 from lit_switch.kitchen.expert.style import Style
@@ -153,7 +153,7 @@ def record_episode(tasks: Sequence[str], seed: int, *, max_steps: int = 320,
         rng = np.random.default_rng([int(seed), 7])
         rec = _Recorder(env, rng, style, max_steps, obs["observation"])
         log: list = []
-        human = Demonstrator(rng) if style.world == "human" else None
+        human = Demonstrator(rng, VERSIONS[style.world_version]) if style.world == "human" else None
 
         def plan_for(task: str):
             plan = build_plan(task, rec.ctrl, rng, style.grasp, style.push)

@@ -43,6 +43,7 @@ class Style:
     grasp: str = "visible"
     push: str = "approach"
     world: str = "default"  # human: the demonstrator of kitchen/expert/human.py draws timing and routes
+    world_version: int | None = None  # the human world's version (kitchen.expert.human.VERSIONS); None: the current
 
     def __post_init__(self):
         if not 0.0 <= float(self.noise) <= 0.5:
@@ -55,12 +56,20 @@ class Style:
             raise UserError(f"expert push={self.push!r}: use one of {', '.join(PUSHES)}")
         if self.world not in WORLDS:
             raise UserError(f"data.world={self.world!r}: use one of {', '.join(WORLDS)}")
+        if self.world == "human":
+            from lit_switch.kitchen.expert.human import CURRENT, VERSIONS
+
+            if self.world_version is None:
+                object.__setattr__(self, "world_version", CURRENT)
+            if self.world_version not in VERSIONS:
+                raise UserError(f"data.world_version={self.world_version}: the human world has version(s) "
+                                f"{', '.join(map(str, VERSIONS))}")
 
     def to_dict(self) -> dict:
         """The fields; ``world`` only when not the default (a default-world spec keeps its fingerprint)."""
         d = asdict(self)
         if d["world"] == "default":
-            del d["world"]
+            del d["world"], d["world_version"]
         return d
 
 
