@@ -57,6 +57,7 @@ from lit_switch.evaluation.episode import play  # noqa: E402
 from lit_switch.evaluation.rollout import run_episodes  # noqa: E402
 from lit_switch.kitchen.episode_start import vector_env  # noqa: E402
 from lit_switch.kitchen.tasks import TARGET_TASKS  # noqa: E402
+from lit_switch.stages.resolve import agent_settings  # noqa: E402
 
 TARGET = 0.8  # agent / random on all cores
 TARGET_SCALING = 1.7  # whole evaluation, all cores / one core (2 cores)
@@ -165,7 +166,7 @@ def main() -> None:
     demo = record_to_trajectory(record_episode(tasks, 1_000_000, max_steps=320, arm_std=arm_std), "targets")
     m = models(cfg)
     cores = os.cpu_count() or 1
-    agents = {n: build_agent(n, m, cfg, {"switch_vae": 1.0, "switch_oldvae": 1.0}) for n in AGENTS}
+    agents = {n: build_agent(n, m, agent_settings(cfg), {"switch_vae": 1.0, "switch_oldvae": 1.0}) for n in AGENTS}
     shipped = {}
     for name, agent in agents.items():
         t0 = time.perf_counter()

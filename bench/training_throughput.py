@@ -3,7 +3,7 @@
 For each of the five components, on the same data, net, optimiser and batch size:
 
 - lightning: ``datamodule_for`` + ``build_component`` + the Trainer of ``lit-switch pretrain``
-  (``pipelines.trainer.build_trainer``: checkpoint callback, MLFlowLogger into a temporary
+  (``stages.trainer.build_trainer``: checkpoint callback, MLFlowLogger into a temporary
   SQLite store, logging every ``trainer.log_every_n_steps``, the component's gradient clipping;
   progress bar off), batches drawn by the DataModule's sampler on the fly, ``trainer.steps_per_call``
   optimiser steps per Lightning training step (``components.chunking``);
@@ -57,7 +57,8 @@ from lit_switch.components import COMPONENTS, build_component, datamodule_for  #
 from lit_switch.config import load_config, project_root  # noqa: E402
 from lit_switch.data.trajectory import Trajectory  # noqa: E402
 from lit_switch.kitchen.tasks import SUBTASKS  # noqa: E402
-from lit_switch.pipelines.trainer import build_trainer, make_logger, set_threads  # noqa: E402
+from lit_switch.stages.resolve import threads_of  # noqa: E402
+from lit_switch.stages.trainer import build_trainer, make_logger, set_threads  # noqa: E402
 
 TARGET = 0.9
 SAMPLER_TARGET = 10.0
@@ -241,7 +242,7 @@ def main() -> None:
     if args.threads is not None:
         cfg.trainer.num_threads = args.threads
     threads = int(cfg.trainer.num_threads)
-    set_threads(cfg)  # as every pipeline: the threads and trainer.flush_denormal
+    set_threads(threads_of(cfg))  # as every stage: the threads and trainer.flush_denormal
     trajs, source = load_data(args.data)
     names = args.components.split(",")
     default_steps = {n: cfg[n].max_steps for n in names}

@@ -41,9 +41,9 @@ from lit_switch.data.crop import crop_bounds  # noqa: E402
 from lit_switch.data.store import load_split  # noqa: E402
 from lit_switch.data.trajectory import state_view  # noqa: E402
 from lit_switch.kitchen.tasks import TARGET_TASKS  # noqa: E402
-from lit_switch.pipelines.generate import output_dir  # noqa: E402
 from lit_switch.registry.aliases import pretrained_alias  # noqa: E402
 from lit_switch.registry.load import load_component  # noqa: E402
+from lit_switch.stages.resolve import output_dir  # noqa: E402
 
 H = 10
 

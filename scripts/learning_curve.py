@@ -41,24 +41,27 @@ def main() -> int:
     from omegaconf import OmegaConf
 
     from lit_switch.config import load_config
-    from lit_switch.pipelines.pretrain import check, load_dataset, run_key
     from lit_switch.pipelines.probe import probe
-    from lit_switch.pipelines.trainer import set_threads
     from lit_switch.registry.aliases import pretrained_alias
     from lit_switch.registry.store import checkpoints_dir
+    from lit_switch.stages.inputs import load_dataset
+    from lit_switch.stages.pretrain import run_key
+    from lit_switch.stages.resolve import probe_spec, threads_of
+    from lit_switch.stages.resolve_fits import check_pretrain, pretrain_spec
+    from lit_switch.stages.trainer import set_threads
 
     comp = a.component
     fit = [*a.overrides, f"components=[{comp}]", f"{comp}.max_steps={a.steps}", f"trainer.snapshot_every={a.every}",
            "trainer.progress_bar=false"]
     cfg = load_config(fit)
-    set_threads(cfg)
-    check(cfg)
+    set_threads(threads_of(cfg))
+    check_pretrain(cfg)
     cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
     if not a.skip_fit:
-        from lit_switch.pipelines.pretrain import pretrain
+        from lit_switch.stages.pretrain import pretrain
 
-        pretrain(load_config(fit))
-    _, tags = load_dataset(cfg)
+        pretrain(pretrain_spec(load_config(fit)))
+    _, tags = load_dataset(pretrain_spec(load_config(fit)).dataset)
     snaps = checkpoints_dir(cfg) / f"{comp}-{run_key(cfg, comp, tags)}" / "snapshots"
     steps = sorted(int(p.name.split("-")[1]) for p in snaps.glob("step-*"))
     if not steps:
@@ -81,7 +84,7 @@ def main() -> int:
                 continue
             over = [*a.overrides, f"task={task}", "demos=0", f"agents=[{','.join(agents)}]", "probe.diagnostics=[]",
                     f"trials={a.trials}", *[f"evaluate.models.{r}={snap}" for r in roles], "trainer.progress_bar=false"]
-            res = probe(load_config(over))
+            res = probe(probe_spec(load_config(over)))
             for agent, cells in res["agents"].items():
                 row = curve["agents"].setdefault(agent, {}).setdefault(task, [])
                 rates = [c["success_rate"] for c in cells.values()]

@@ -28,8 +28,8 @@ DB = "mlflow.db"
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    """The Lightning warnings ``pipelines/trainer.py`` silences (pytest resets filters set at import)."""
-    from lit_switch.pipelines.trainer import QUIET_WARNINGS
+    """The Lightning warnings ``stages/trainer.py`` silences (pytest resets filters set at import)."""
+    from lit_switch.stages.trainer import QUIET_WARNINGS
 
     for message in QUIET_WARNINGS:
         config.addinivalue_line("filterwarnings", f"ignore:{message}")
@@ -170,9 +170,10 @@ TINY_FINETUNE = ("finetune.skill_vae.epochs=2", "finetune.distance.epochs=2", "f
 def pretrained(mlflow_store, smoke_cfg, fake_dataset):
     """Smoke models pretrained on the fake dataset in this test's store; returns ``cfg(*extra)`` for task1
     with tiny fine-tuning and evaluation sizes."""
-    from lit_switch.pipelines.pretrain import pretrain
+    from lit_switch.stages.pretrain import pretrain
+    from lit_switch.stages.resolve_fits import pretrain_spec
 
-    pretrain(smoke_cfg(f"out={fake_dataset}"))
+    pretrain(pretrain_spec(smoke_cfg(f"out={fake_dataset}")))
 
     def cfg(*extra):
         return smoke_cfg(f"out={fake_dataset}", "task=task1", *TINY_FINETUNE, *extra)
@@ -183,11 +184,12 @@ def pretrained(mlflow_store, smoke_cfg, fake_dataset):
 @pytest.fixture
 def registered(mlflow_store: Path, smoke_cfg, fake_dataset: Path) -> DictConfig:
     """gcbc, distance and bc @pretrained, 2 steps each; returns the config that made them."""
-    from lit_switch.pipelines.pretrain import pretrain
+    from lit_switch.stages.pretrain import pretrain
+    from lit_switch.stages.resolve_fits import pretrain_spec
 
     cfg = smoke_cfg(f"out={fake_dataset}", "components=[gcbc,distance,bc]", "gcbc.max_steps=2",
                     "distance.max_steps=2", "bc.max_steps=2")
-    pretrain(cfg)
+    pretrain(pretrain_spec(cfg))
     return cfg
 
 

@@ -24,8 +24,8 @@ from conftest import fake_recorder  # noqa: E402
 
 import lit_switch.data.generation as G  # noqa: E402
 import lit_switch.evaluation.callback as E  # noqa: E402
-import lit_switch.pipelines.finetune as F  # noqa: E402
-import lit_switch.pipelines.pretrain as P  # noqa: E402
+import lit_switch.stages.finetune as F  # noqa: E402
+import lit_switch.stages.pretrain as P  # noqa: E402
 from lit_switch.cli import main  # noqa: E402
 
 MARKER = Path(sys.argv[1])

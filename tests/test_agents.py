@@ -18,6 +18,7 @@ from lit_switch.config import load_config
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import SUBTASKS
+from lit_switch.stages.resolve import agent_settings
 
 D = 30  # positions view
 
@@ -124,11 +125,11 @@ def test_batched_acting_equals_acting_env_by_env(name):
     rng = np.random.default_rng(3)
     obs_seq = [demo.observations[rng.integers(0, 41, 4)] + rng.normal(scale=0.05, size=(4, 59)) for _ in range(6)]
     alphas = alphas_for(models, demo)
-    batched = build_agent(name, models, cfg, alphas)
+    batched = build_agent(name, models, agent_settings(cfg), alphas)
     batched.reset(demo, seeds)
     got = np.stack([batched.act(o) for o in obs_seq])                          # (steps, N, 9)
     for i, seed in enumerate(seeds):
-        single = build_agent(name, models, cfg, alphas)
+        single = build_agent(name, models, agent_settings(cfg), alphas)
         single.reset(demo, [seed])
         one = np.stack([single.act(o[i : i + 1])[0] for o in obs_seq])
         np.testing.assert_allclose(got[:, i], one, atol=1e-5, err_msg=f"{name} env {i}")
@@ -165,12 +166,12 @@ def test_other_seed_other_skill_samples_and_mean_z_is_seed_free():
     cfg = load_config(["fist.sample_z=true"])
     models, demo = small_models(), random_demo()
     obs = demo.observations[[5, 5]]
-    a = build_agent("fist", models, cfg)
+    a = build_agent("fist", models, agent_settings(cfg))
     a.reset(demo, [1, 2])
     out = a.act(obs)
     assert not np.allclose(out[0], out[1])                    # same state, other noise stream
     cfg = load_config(["fist.sample_z=false"])
-    b = build_agent("fist", models, cfg)
+    b = build_agent("fist", models, agent_settings(cfg))
     b.reset(demo, [1, 2])
     out = b.act(obs)
     np.testing.assert_allclose(out[0], out[1], atol=1e-6)
@@ -227,7 +228,7 @@ def test_switch_vae_follows_the_scan_label_of_the_retrieved_subgoal():
 
 def test_replay_plays_the_demo_actions_then_zeros():
     demo = line_demo(3)
-    agent = build_agent("replay", {}, load_config())
+    agent = build_agent("replay", {}, agent_settings(load_config()))
     agent.reset(demo, [0, 1])
     out = [agent.act(np.zeros((2, 59)))[:, 0] for _ in range(5)]
     np.testing.assert_allclose(np.stack(out), [[0, 0], [0.01, 0.01], [0.02, 0.02], [0, 0], [0, 0]], atol=1e-7)
@@ -235,7 +236,7 @@ def test_replay_plays_the_demo_actions_then_zeros():
 
 def test_nn_acts_with_the_demo_action_at_the_nearest_demo_state():
     demo = line_demo(10)  # state i = i * e_0, action i = i / 100; the last state has no action of its own
-    agent = build_agent("nn", {}, load_config())
+    agent = build_agent("nn", {}, agent_settings(load_config()))
     agent.reset(demo, [0, 1, 2])
     obs = np.zeros((3, 59))
     obs[:, 0] = [3.2, 7.9, 12.0]
@@ -246,4 +247,4 @@ def test_nn_acts_with_the_demo_action_at_the_nearest_demo_state():
 
 def test_unknown_agent_is_a_user_error():
     with pytest.raises(UserError, match=r"unknown agent\(s\) \['oracle'\]"):
-        build_agent("oracle", {}, load_config())
+        build_agent("oracle", {}, agent_settings(load_config()))

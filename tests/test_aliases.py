@@ -6,8 +6,7 @@ from __future__ import annotations
 import pytest
 
 from lit_switch.config import load_config
-from lit_switch.evaluation.assemble import source_alias
-from lit_switch.registry.aliases import finetuned_alias, pretrained_alias
+from lit_switch.registry.aliases import finetuned_alias, pretrained_alias, source_alias
 
 
 @pytest.mark.parametrize(("overrides", "pre", "ft"), [

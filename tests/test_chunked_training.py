@@ -22,8 +22,8 @@ from lit_switch.components import COMPONENTS, GCBC, build_component, datamodule_
 from lit_switch.components.chunking import steps_per_call
 from lit_switch.config import load_config
 from lit_switch.errors import UserError
-from lit_switch.pipelines.step_callbacks import GradClip, StepProgressBar
-from lit_switch.pipelines.trainer import LAST_CKPT, build_trainer
+from lit_switch.stages.step_callbacks import GradClip, StepProgressBar
+from lit_switch.stages.trainer import LAST_CKPT, build_trainer
 
 pytestmark = pytest.mark.usefixtures("one_thread")  # conftest.py
 

@@ -150,7 +150,7 @@ def test_bad_component_config_is_a_user_error():
 
 
 def _fit_params(name: str, seed: int) -> dict[str, torch.Tensor]:
-    L.seed_everything(seed, verbose=False)  # what pipelines.pretrain does before building
+    L.seed_everything(seed, verbose=False)  # what stages.pretrain does before building
     cfg, dm, m = small(name, f"seed={seed}")
     L.Trainer(max_steps=8, accelerator="cpu", logger=False, enable_checkpointing=False,
               enable_progress_bar=False, enable_model_summary=False).fit(m, dm)

@@ -18,6 +18,7 @@ from lit_switch.evaluation.envs import KitchenEnvs
 from lit_switch.evaluation.probe import demo_start
 from lit_switch.evaluation.rollout import run_episodes
 from lit_switch.kitchen.expert import record_episode
+from lit_switch.stages.resolve import agent_settings
 
 TASKS = ("microwave", "light switch")
 
@@ -92,19 +93,19 @@ def test_agents_in_env_workers_play_the_episodes_of_this_process(demo):
         with KitchenEnvs(TASKS, 3, workers=workers, arm_std=0.1, max_steps=30, block=2) as envs:
             assert envs.workers == workers and envs.layout == ([[2, 1]] if workers == 1 else [[2], [1]])
             for name in ("replay", "switch_cls", "switch_vae", "fist"):
-                agent = build_agent(name, models, cfg, alphas)
+                agent = build_agent(name, models, agent_settings(cfg), alphas)
                 out[workers, name] = _played(run_episodes(agent, demo, envs, seeds, 30, keep=2), agent)
-            agent = build_agent("fist", models, cfg, alphas)
+            agent = build_agent("fist", models, agent_settings(cfg), alphas)
             eps = run_episodes(agent, demo, envs, seeds, 20, starts=mid, t0=t_mw + 1, tasks=("light switch",))
             out[workers, "probe"] = _played(eps, agent)
             if workers == 2:
                 with pytest.raises(UserError, match="the agent refused to act"):
                     run_episodes(FailingAgent(), demo, envs, seeds, 5)
-                unpicklable = build_agent("replay", models, cfg)
+                unpicklable = build_agent("replay", models, agent_settings(cfg))
                 unpicklable.hook = lambda: None
                 with pytest.raises(ValueError, match="cannot be copied to the env workers"):
                     run_episodes(unpicklable, demo, envs, seeds, 5)
-                again = build_agent("replay", models, cfg)  # the workers still serve after both errors
+                again = build_agent("replay", models, agent_settings(cfg))  # the workers still serve after both errors
                 assert _played(run_episodes(again, demo, envs, seeds, 30, keep=2), again)["dicts"] == \
                     out[2, "replay"]["dicts"]
     for key in ("replay", "switch_cls", "switch_vae", "fist", "probe"):

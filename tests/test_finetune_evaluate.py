@@ -12,9 +12,11 @@ from lit_switch.agents.build import AGENTS
 from lit_switch.cli import main
 from lit_switch.errors import UserError
 from lit_switch.pipelines.evaluate import evaluate
-from lit_switch.pipelines.finetune import finetune
 from lit_switch.registry.listing import list_versions
 from lit_switch.registry.store import client
+from lit_switch.stages.finetune import finetune
+from lit_switch.stages.resolve import evaluate_spec
+from lit_switch.stages.resolve_fits import finetune_spec
 
 
 def versions(cfg):
@@ -23,7 +25,7 @@ def versions(cfg):
 
 def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(pretrained):
     cfg = pretrained()
-    out = finetune(cfg)
+    out = finetune(finetune_spec(cfg))
     vs = versions(cfg)
     for comp in ("skill_vae", "distance", "gcbc", "bc", "classifier"):  # every component, as the paper (Sec. 4.3)
         v = vs[(comp, 2)]
@@ -49,17 +51,17 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
     arts = {a.path for a in client(cfg).list_artifacts(out["run_id"], "evaluation")}
     assert {"evaluation/results.json", "evaluation/table.md", "evaluation/episodes.json"} <= arts
 
-    again = finetune(cfg)                                 # same settings: reused, nothing new
+    again = finetune(finetune_spec(cfg))                                 # same settings: reused, nothing new
     assert all(r["reused"] for r in again["components"]) and len(versions(cfg)) == len(vs)
 
     skill_params = client(cfg).get_run(out["components"][0]["run_id"]).data.params
     assert skill_params["ft.demo_share"] == "0.1" and skill_params["ft.optimizer"] == "radam"  # what the module used
-    alone = finetune(pretrained("finetune.components=[skill_vae]", "finetune.evaluate=false",
-                                "finetune.skill_vae.demo_share=1.0"))   # the demo alone (paper C.2): a new version
+    alone = finetune(finetune_spec(pretrained("finetune.components=[skill_vae]", "finetune.evaluate=false",
+                                "finetune.skill_vae.demo_share=1.0")))   # the demo alone (paper C.2): a new version
     rec, = alone["components"]
     assert not rec["reused"] and rec["version"] == 3
     assert client(cfg).get_run(rec["run_id"]).data.params["ft.demo_share"] == "1.0"
-    slow = finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.lr=5e-5"))
+    slow = finetune(finetune_spec(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.lr=5e-5")))
     rec, = slow["components"]                             # another lr: a new version, fitted at that lr
     assert not rec["reused"] and client(cfg).get_run(rec["run_id"]).data.params["ft.lr"] == "5e-05"
 
@@ -70,8 +72,8 @@ def test_gcbc_ema_registers_the_average_and_a_vanishing_decay_the_last_weights(p
     from lit_switch.registry.load import load_component
 
     def fit(*extra):
-        out = finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.max_steps=20",
-                                  "trainer.steps_per_call=1", *extra))
+        out = finetune(finetune_spec(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.max_steps=20",
+                                  "trainer.steps_per_call=1", *extra)))
         rec, = out["components"]
         mod = load_component(f"models:/lit-switch-gcbc/{rec['version']}", cfg=pretrained())
         return rec, torch.cat([p.detach().flatten() for p in mod.parameters()])
@@ -89,16 +91,16 @@ def test_gcbc_ema_registers_the_average_and_a_vanishing_decay_the_last_weights(p
 
     before = runs()
     with pytest.raises(UserError, match=r"finetune.gcbc.ema=1.5: give a decay in \(0, 1\)"):
-        finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.ema=1.5"))
+        finetune(finetune_spec(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false", "finetune.gcbc.ema=1.5")))
     assert runs() == before                                  # refused before the store is touched
 
 
 def test_demos_zero_registers_nothing_and_frozen_skills_use_pretrained(pretrained):
-    out = finetune(pretrained("demos=0", "agents=[fist,switch_vae]"))
+    out = finetune(finetune_spec(pretrained("demos=0", "agents=[fist,switch_vae]")))
     assert out["components"] == [] and all(v == 1 for _, v in versions(pretrained()))
     assert out["evaluation"]["models"]["skills"] == "models:/lit-switch-skill_vae/1"
-    finetune(pretrained("finetune.evaluate=false"))
-    res = evaluate(pretrained("finetune_skills=false", "agents=[fist,switch_vae,gcbc]"))
+    finetune(finetune_spec(pretrained("finetune.evaluate=false")))
+    res = evaluate(evaluate_spec(pretrained("finetune_skills=false", "agents=[fist,switch_vae,gcbc]")))
     assert res["models"]["skills"] == "models:/lit-switch-skill_vae/1"      # Tables 3 and 5
     assert res["models"]["scan_vae"] == "models:/lit-switch-skill_vae/2"    # VAE still scans with the fine-tuned one
     assert res["models"]["gcbc"] == "models:/lit-switch-gcbc/2"
@@ -128,35 +130,35 @@ def test_evaluate_cli_prints_one_json_line_and_is_seeded(pretrained, fake_datase
 
 def test_bad_agent_task_and_missing_models_are_one_line_errors(pretrained, mlflow_store, smoke_cfg, fake_dataset):
     with pytest.raises(UserError, match=r"unknown agent\(s\) \['oracle'\]"):
-        evaluate(pretrained("agents=[gcbc,oracle]"))
+        evaluate(evaluate_spec(pretrained("agents=[gcbc,oracle]")))
     with pytest.raises(UserError, match="repeats kettle"):
-        evaluate(pretrained("task=K-K-MW-BB"))
+        evaluate(evaluate_spec(pretrained("task=K-K-MW-BB")))
     with pytest.raises(UserError, match="no model is registered as @nope"):
-        evaluate(pretrained("evaluate.alias=nope", "agents=[gcbc]"))
+        evaluate(evaluate_spec(pretrained("evaluate.alias=nope", "agents=[gcbc]")))
     with pytest.raises(UserError, match=r"run `lit-switch finetune task=task1 demos=1` first"):
-        evaluate(pretrained("agents=[gcbc]"))                    # demos=1 but nothing fine-tuned yet
+        evaluate(evaluate_spec(pretrained("agents=[gcbc]")))                    # demos=1 but nothing fine-tuned yet
     for bad, msg in (("seeds=0", "seeds=0"), ("retrieval.metric=cosine", "retrieval.metric"),
                      ("fist.replan_every=0", "replan_every"), ("switch.alpha_mode=median", "alpha_mode"),
                      ("switch.auto_scale=0", "auto_scale")):
         with pytest.raises(UserError, match=msg):
-            evaluate(pretrained(bad, "demos=0"))
+            evaluate(evaluate_spec(pretrained(bad, "demos=0")))
     with pytest.raises(UserError, match="is a GCBC, not a SkillVAE"):
-        evaluate(pretrained("agents=[fist]", "evaluate.models.skills=models:/lit-switch-gcbc/1"))
+        evaluate(evaluate_spec(pretrained("agents=[fist]", "evaluate.models.skills=models:/lit-switch-gcbc/1")))
     before = len(versions(pretrained()))
     with pytest.raises(UserError, match=r"finetune.skill_vae.demo_share=1.5 is outside \(0, 1\]"):
-        finetune(pretrained("finetune.skill_vae.demo_share=1.5"))
+        finetune(finetune_spec(pretrained("finetune.skill_vae.demo_share=1.5")))
     assert len(versions(pretrained())) == before                # nothing fine-tuned or registered
     exp = client(pretrained()).get_experiment_by_name("lit-switch-finetune")
     assert exp is None or not client(pretrained()).search_runs([exp.experiment_id])   # no run left behind
 
 
 def test_a_sequence_outside_the_paper_is_recorded_finetuned_and_evaluated(pretrained, fake_dataset):
-    out = finetune(pretrained("task=[microwave,'bottom burner','top burner','slide cabinet']",
-                              "agents=[replay,gcbc,switch_cls]", "finetune.components=[gcbc]"))
+    out = finetune(finetune_spec(pretrained("task=[microwave,'bottom burner','top burner','slide cabinet']",
+                              "agents=[replay,gcbc,switch_cls]", "finetune.components=[gcbc]")))
     assert out["alias"] == "MW-BB-TB-SC-1demo-s0-smoke"
     assert out["evaluation"]["tasks"] == ["microwave", "bottom burner", "top burner", "slide cabinet"]
     assert list((fake_dataset / "targets-cache").glob("MW-BB-TB-SC-*.npz"))      # the expert's demo, cached
-    res = evaluate(pretrained("task=MW-BB-TB-SC", "agents=[gcbc]", "seeds=1"))   # same task, other spelling
+    res = evaluate(evaluate_spec(pretrained("task=MW-BB-TB-SC", "agents=[gcbc]", "seeds=1")))   # same task, other spelling
     assert res["models"]["gcbc"] == f"models:/lit-switch-gcbc/{out['components'][0]['version']}"
 
 
@@ -171,7 +173,7 @@ def test_readme_pull_snippet_runs_as_printed(pretrained, mlflow_store, tmp_path)
     import sys
     from pathlib import Path
 
-    out = finetune(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false"))
+    out = finetune(finetune_spec(pretrained("finetune.components=[gcbc]", "finetune.evaluate=false")))
     assert main(["models", "promote", "gcbc", str(out["components"][0]["version"]), "task1-1demo-s0"]) == 0
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     block = next(b for b in re.findall(r"```bash\n(.*?)```", readme, re.S) if "MLFLOW_TRACKING_URI" in b)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from lit_switch.errors import UserError
-from lit_switch.pipelines.finetune import _key_settings, component_cfg, demo_only, finetune_key
+from lit_switch.stages.finetune import _key_settings, component_cfg, demo_only, finetune_key
 
 
 def test_the_default_mixes_and_the_demo_alone_keeps_the_earlier_key(smoke_cfg):
@@ -33,9 +33,10 @@ def test_the_progress_bar_does_not_change_the_key_and_a_fit_setting_does(smoke_c
 
 
 def test_a_mixed_batch_takes_the_same_steps_with_the_demo_share_of_it(smoke_cfg, fake_dataset):
-    from lit_switch.pipelines.finetune import prepare
+    from lit_switch.stages.inputs import read_inputs
+    from lit_switch.stages.resolve import inputs_of
 
-    demos = prepare(smoke_cfg(f"out={fake_dataset}", "task=task1"))[-1][:1]
+    demos = read_inputs(inputs_of(smoke_cfg(f"out={fake_dataset}", "task=task1"))).demos[:1]
     alone = component_cfg(smoke_cfg("finetune.skill_vae.demo_share=1.0"), "skill_vae", demos).skill_vae
     mixed = component_cfg(smoke_cfg("finetune.skill_vae.demo_share=0.25"), "skill_vae", demos).skill_vae
     assert alone.demo_share == 0.0 and mixed.demo_share == 0.25          # 0.0: every row is the demo's (no mixing)
@@ -65,7 +66,7 @@ def _traj(still: int, T: int = 12, step: float = 0.05):
 def test_the_start_pause_is_the_leading_still_steps_and_is_left_out_of_the_fit_when_asked(smoke_cfg):
     from lit_switch.data.targets import demo_fingerprint
     from lit_switch.data.trajectory import start_pause, without_start_pause
-    from lit_switch.pipelines.finetune import fit_demos
+    from lit_switch.stages.finetune import fit_demos
 
     assert start_pause(_traj(4)) == 4 and start_pause(_traj(0)) == 0
     assert start_pause(_traj(12)) == 0                                   # never moves: nothing to cut

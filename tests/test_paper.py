@@ -133,10 +133,11 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
         mlflow_store, mlflow_template, smoke_cfg, fake_dataset, tmp_path, capsys, monkeypatch):
     """Store A: a local Ray of two CPUs (workers=2), then a rerun on one (all reused) and
     report=true; store B: one CPU from scratch. The four write-ups hold the same numbers."""
-    from lit_switch.pipelines.pretrain import pretrain
     from lit_switch.registry.store import client
+    from lit_switch.stages.pretrain import pretrain
+    from lit_switch.stages.resolve_fits import pretrain_spec
 
-    pretrain(smoke_cfg(f"out={fake_dataset}"))
+    pretrain(pretrain_spec(smoke_cfg(f"out={fake_dataset}")))
     base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", *TINY]
     with pytest.raises(UserError, match=r"^(\d+) of \1 jobs are not in the store yet \(pretrain/pretrain_seed=1, .*\): "
                                         r"run them first"):
@@ -182,7 +183,7 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     first = measured_json(json.loads((tmp_path / "docs" / "results.json").read_text()))
 
     _fresh_store(monkeypatch, tmp_path / "b" / "mlruns", mlflow_template)
-    pretrain(smoke_cfg(f"out={fake_dataset}"))
+    pretrain(pretrain_spec(smoke_cfg(f"out={fake_dataset}")))
     one = paper([*base, "workers=1", f"paper.out={tmp_path / 'docs-b'}"]).read_text()
     err = capsys.readouterr().err
     reused = [line for line in err.splitlines() if line.startswith("paper: [") and "reused run" in line]

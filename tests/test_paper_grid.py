@@ -149,7 +149,7 @@ def test_the_code_digest_follows_every_file_of_src_and_configs(tmp_path):
 
 def test_a_job_key_and_a_fine_tuning_key_hold_the_code_unless_reuse_is_any(mlflow_store, monkeypatch):
     from lit_switch.paper import runner
-    from lit_switch.pipelines import finetune as F
+    from lit_switch.stages import finetune as F
 
     job = J.Job("main", "finetune", ("task=task1", "demos=1"))
     base = ["preset=smoke"]
@@ -176,7 +176,7 @@ def test_a_run_registers_under_aliases_of_its_own():
 
 
 def test_a_bad_protocol_or_demo_index_is_one_line():
-    from lit_switch.evaluation.callback import check_settings
+    from lit_switch.stages.resolve import check_settings
 
     with pytest.raises(UserError, match="protocol='final': use one of development, test"):
         check_settings(load_config(["protocol=final"]))

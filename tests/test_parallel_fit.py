@@ -1,13 +1,14 @@
-"""Components fitted side by side (pipelines/parallel_fit.py): the plan, and the same weights as in sequence."""
+"""Components fitted side by side (stages/parallel_fit.py): the plan, and the same weights as in sequence."""
 
 from __future__ import annotations
 
 import mlflow
 import torch
 
-from lit_switch.pipelines.parallel_fit import plan_groups
-from lit_switch.pipelines.pretrain import pretrain
 from lit_switch.registry.load import load_component
+from lit_switch.stages.parallel_fit import plan_groups
+from lit_switch.stages.pretrain import pretrain
+from lit_switch.stages.resolve_fits import pretrain_spec
 
 NAMES = ["skill_vae", "distance", "gcbc", "bc", "classifier"]
 
@@ -44,7 +45,7 @@ def test_side_by_side_fit_gives_the_sequential_weights(tmp_path, mlflow_template
         mlflow.set_tracking_uri(uri)
         mlflow.set_registry_uri(uri)
         cfg = smoke_cfg(f"out={fake_dataset}", f"workers={workers}")
-        res = pretrain(cfg)
+        res = pretrain(pretrain_spec(cfg))
         assert [r["component"] for r in res] == NAMES and all(r["version"] == 1 for r in res), (workers, res)
         got[workers] = _weights(cfg)
     for n in NAMES:

@@ -13,9 +13,10 @@ import mlflow
 import pytest
 
 from lit_switch.errors import UserError
-from lit_switch.pipelines import pretrain as P
 from lit_switch.registry.listing import list_versions
 from lit_switch.registry.store import client
+from lit_switch.stages import pretrain as P
+from lit_switch.stages.resolve_fits import check_pretrain, pretrain_spec
 
 ALL = ("skill_vae", "distance", "gcbc", "bc", "classifier")
 
@@ -45,12 +46,12 @@ def _cfg(smoke_cfg, fake_dataset, *extra):
 
 def test_bad_selection_is_a_user_error(smoke_cfg):
     with pytest.raises(UserError, match=r"unknown component\(s\) \['oven'\]"):
-        P.check(smoke_cfg("components=[gcbc,oven]"))
+        check_pretrain(smoke_cfg("components=[gcbc,oven]"))
     with pytest.raises(UserError, match="dataset=ideal needs task="):
-        P.check(smoke_cfg("dataset=ideal"))
+        check_pretrain(smoke_cfg("dataset=ideal"))
     with pytest.raises(UserError, match="unknown dataset"):
-        P.check(smoke_cfg("dataset=play"))
-    assert P.check(smoke_cfg("dataset=ideal", "task=task2", "components=[bc]")) == ["bc"]
+        check_pretrain(smoke_cfg("dataset=play"))
+    assert check_pretrain(smoke_cfg("dataset=ideal", "task=task2", "components=[bc]")) == ["bc"]
     from lit_switch.cli import main
 
     assert main(["pretrain", "preset=smoke", "components=[oven]"]) == 2
@@ -59,7 +60,7 @@ def test_bad_selection_is_a_user_error(smoke_cfg):
 
 def test_smoke_pretrain_registers_all_five_loadable_in_a_fresh_python(mlflow_store, smoke_cfg, fake_dataset):
     cfg = _cfg(smoke_cfg, fake_dataset)
-    res = P.pretrain(cfg)
+    res = P.pretrain(pretrain_spec(cfg))
     assert [(r["component"], r["version"], r["skipped"]) for r in res] == [(c, 1, False) for c in ALL]
     rows = list_versions(cfg, ALL)
     assert [(r["component"], r["name"], r["version"], r["aliases"]) for r in rows] == [
@@ -93,14 +94,14 @@ def test_smoke_pretrain_registers_all_five_loadable_in_a_fresh_python(mlflow_sto
     assert got["mean"] == vae.state_mean.tolist() and any(m != 0.0 for m in got["mean"])
 
     # a plain re-run trains again: a new version takes the alias, the old one stays
-    again = P.pretrain(_cfg(smoke_cfg, fake_dataset, "components=[gcbc]"))
+    again = P.pretrain(pretrain_spec(_cfg(smoke_cfg, fake_dataset, "components=[gcbc]")))
     assert again[0]["version"] == 2 and again[0]["run_id"] != res[2]["run_id"]
     gcbc = [r for r in list_versions(cfg, ALL) if r["component"] == "gcbc"]
     assert [(r["version"], r["aliases"]) for r in gcbc] == [(1, []), (2, ["pretrained-smoke"])]
 
 
 def test_ideal_dataset_of_a_task(mlflow_store, smoke_cfg, fake_dataset):
-    res = P.pretrain(_cfg(smoke_cfg, fake_dataset, "dataset=ideal", "task=task1", "components=[bc]"))
+    res = P.pretrain(pretrain_spec(_cfg(smoke_cfg, fake_dataset, "dataset=ideal", "task=task1", "components=[bc]")))
     man = json.loads((fake_dataset / "manifest.json").read_text())
     tags = client(smoke_cfg()).get_run(res[0]["run_id"]).data.tags
     assert (tags["dataset_split"], tags["task"]) == ("ideal", "task1")
@@ -168,7 +169,7 @@ def test_resume_continues_the_interrupted_run_without_duplicates(mlflow_store, s
 
     monkeypatch.setattr(P, "build_trainer", crashing)
     with pytest.raises(RuntimeError, match="simulated crash"):
-        P.pretrain(_cfg(smoke_cfg, fake_dataset, "components=[gcbc,bc]"))
+        P.pretrain(pretrain_spec(_cfg(smoke_cfg, fake_dataset, "components=[gcbc,bc]")))
     cfg = _cfg(smoke_cfg, fake_dataset, "components=[gcbc,bc]", "resume=true")
     assert [(r["component"], r["version"]) for r in list_versions(cfg, ALL)] == [("gcbc", 1)]
     crashed = [r for r in mlflow.search_runs(search_all_experiments=True, output_format="list")
@@ -176,7 +177,7 @@ def test_resume_continues_the_interrupted_run_without_duplicates(mlflow_store, s
     assert len(crashed) == 1 and crashed[0].info.status == "FAILED"
 
     monkeypatch.setattr(P, "build_trainer", lambda cfg, name, d, lg, cbs=(): build(cfg, name, d, lg, [*cbs, probe]))
-    res = P.pretrain(cfg)
+    res = P.pretrain(pretrain_spec(cfg))
     assert [(r["component"], r["skipped"], r["resumed"], r["version"]) for r in res] == [
         ("gcbc", True, False, 1), ("bc", False, True, 1)]
     assert res[1]["run_id"] == crashed[0].info.run_id  # the same MLflow run, continued
@@ -187,7 +188,7 @@ def test_resume_continues_the_interrupted_run_without_duplicates(mlflow_store, s
     steps = [m.step for m in client(cfg).get_metric_history(res[1]["run_id"], "train/loss")]
     assert sorted(set(steps)) == [4, 9, 14, 19]  # one curve across both fits
     # resuming again changes nothing
-    assert all(r["skipped"] for r in P.pretrain(cfg))
+    assert all(r["skipped"] for r in P.pretrain(pretrain_spec(cfg)))
 
 
 def test_the_store_knows_a_registered_fit_when_its_local_files_are_gone(mlflow_store, smoke_cfg, fake_dataset):
@@ -196,13 +197,13 @@ def test_the_store_knows_a_registered_fit_when_its_local_files_are_gone(mlflow_s
     import shutil
 
     cfg = _cfg(smoke_cfg, fake_dataset, "components=[bc]", "resume=true")
-    assert P.registered_fits(cfg) is None                  # nothing yet
-    first = P.pretrain(cfg)[0]
+    assert P.registered_fits(pretrain_spec(cfg)) is None                  # nothing yet
+    first = P.pretrain(pretrain_spec(cfg))[0]
     shutil.rmtree(mlflow_store / "checkpoints")
-    again = P.pretrain(cfg)[0]
+    again = P.pretrain(pretrain_spec(cfg))[0]
     assert (again["skipped"], again["run_id"], again["version"]) == (True, first["run_id"], 1)
-    assert [(r["component"], r["run_id"], r["version"]) for r in P.registered_fits(cfg)] == [("bc", first["run_id"], 1)]
-    assert P.registered_fits(_cfg(smoke_cfg, fake_dataset, "components=[bc]", "bc.max_steps=21")) is None  # another fit
+    assert [(r["component"], r["run_id"], r["version"]) for r in P.registered_fits(pretrain_spec(cfg))] == [("bc", first["run_id"], 1)]
+    assert P.registered_fits(pretrain_spec(_cfg(smoke_cfg, fake_dataset, "components=[bc]", "bc.max_steps=21"))) is None  # another fit
     assert [r["version"] for r in list_versions(cfg, ("bc",))] == [1]
 
 
@@ -213,7 +214,7 @@ def test_a_fit_interrupted_on_one_machine_resumes_on_another_from_the_servers_ch
     machine B, with no local files, continues the same run from step 10 and registers version 1."""
     from mlflow.tracking import MlflowClient
 
-    from lit_switch.pipelines.trainer import CKPT_ARTIFACT
+    from lit_switch.stages.trainer import CKPT_ARTIFACT
 
     url, _ = tracking_server
     monkeypatch.setenv("MLFLOW_TRACKING_URI", url)
@@ -222,14 +223,14 @@ def test_a_fit_interrupted_on_one_machine_resumes_on_another_from_the_servers_ch
     build, probe = P.build_trainer, _FirstStep()
     monkeypatch.setattr(P, "build_trainer", lambda cfg, name, d, lg, cbs=(): build(cfg, name, d, lg, [*cbs, _FailAt(15)]))
     with pytest.raises(RuntimeError, match="simulated crash"):
-        P.pretrain(_cfg(smoke_cfg, fake_dataset, "components=[bc]", f"paths.mlruns={tmp_path / 'a'}"))
+        P.pretrain(pretrain_spec(_cfg(smoke_cfg, fake_dataset, "components=[bc]", f"paths.mlruns={tmp_path / 'a'}")))
     crashed = MlflowClient(url).search_runs([MlflowClient(url).get_experiment_by_name("lit-switch-pretrain").experiment_id])
     assert [r.info.status for r in crashed] == ["FAILED"]
     assert CKPT_ARTIFACT in [f.path for f in MlflowClient(url).list_artifacts(crashed[0].info.run_id, "last")]
 
     monkeypatch.setattr(P, "build_trainer", lambda cfg, name, d, lg, cbs=(): build(cfg, name, d, lg, [*cbs, probe]))
     b = tmp_path / "b"
-    res = P.pretrain(_cfg(smoke_cfg, fake_dataset, "components=[bc]", "resume=true", f"paths.mlruns={b}"))[0]
+    res = P.pretrain(pretrain_spec(_cfg(smoke_cfg, fake_dataset, "components=[bc]", "resume=true", f"paths.mlruns={b}")))[0]
     assert (res["resumed"], res["run_id"], res["version"]) == (True, crashed[0].info.run_id, 1)
     assert probe.first == 10 and (b / "checkpoints").is_dir()
 

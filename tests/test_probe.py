@@ -15,6 +15,7 @@ from lit_switch.evaluation.probe import dev_seeds, probe_starts
 from lit_switch.kitchen.tasks import SUBTASKS
 from lit_switch.pipelines.evaluate import evaluate
 from lit_switch.registry.store import client
+from lit_switch.stages.resolve import evaluate_spec, probe_spec
 
 TASKS = ("microwave", "kettle")
 
@@ -68,14 +69,14 @@ def test_probe_refuses_bad_settings(pretrained):
     from lit_switch.pipelines.probe import probe
 
     with pytest.raises(UserError, match="trials=0"):
-        probe(pretrained("trials=0"))
+        probe(probe_spec(pretrained("trials=0")))
     with pytest.raises(UserError, match="probe.budget_factor"):
-        probe(pretrained("probe.budget_factor=0"))
+        probe(probe_spec(pretrained("probe.budget_factor=0")))
 
 
 def test_evaluation_from_the_demos_start_on_the_development_stream(pretrained):
-    res = evaluate(pretrained("demos=0", "agents=[replay]", "evaluate.start=demo", "evaluate.start_std=0.0",
-                              "evaluate.stream=development"))
+    res = evaluate(evaluate_spec(pretrained("demos=0", "agents=[replay]", "evaluate.start=demo", "evaluate.start_std=0.0",
+                              "evaluate.stream=development")))
     assert res["start"] == "demo" and res["stream"] == "development" and res["arm_std"] == 0.0
     with pytest.raises(UserError, match="evaluate.start="):
-        evaluate(pretrained("demos=0", "evaluate.start=nowhere"))
+        evaluate(evaluate_spec(pretrained("demos=0", "evaluate.start=nowhere")))

@@ -28,6 +28,8 @@ from lit_switch.errors import UserError
 from lit_switch.registry import pull as P
 from lit_switch.registry.load import load_component
 from lit_switch.registry.weights import from_weights
+from lit_switch.stages.resolve import evaluate_spec
+from lit_switch.stages.resolve_fits import pretrain_spec
 
 ALL = ("skill_vae", "distance", "gcbc", "bc", "classifier")
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory, mlflow_template, fake_dataset):
     """A store of this module with the five smoke components at version 1 (@pretrained-smoke)."""
-    from lit_switch.pipelines.pretrain import pretrain
+    from lit_switch.stages.pretrain import pretrain
 
     tmp = tmp_path_factory.mktemp("pull-store")
     store = tmp / "mlruns"
@@ -50,7 +52,7 @@ def trained(tmp_path_factory, mlflow_template, fake_dataset):
         mlflow.set_tracking_uri(uri)
         mlflow.set_registry_uri(uri)
         overrides = ["preset=smoke", "trainer.progress_bar=false", f"out={fake_dataset}"]
-        pretrain(load_config(overrides))
+        pretrain(pretrain_spec(load_config(overrides)))
         yield SimpleNamespace(overrides=overrides, uri=uri, data=fake_dataset)
 
 
@@ -168,15 +170,15 @@ def test_evaluate_takes_pulled_folders_and_matches_the_registry(trained, tmp_pat
             "evaluate.max_steps=8", "evaluate.workers=1"]
     folders = [f"evaluate.models.{role}={tmp_path / comp}"
                for role, comp in (("gcbc", "gcbc"), ("skills", "skill_vae"), ("scan_oldvae", "skill_vae"))]
-    reg = evaluate(load_config(base))
-    local = evaluate(load_config([*base, *folders]))
+    reg = evaluate(evaluate_spec(load_config(base)))
+    local = evaluate(evaluate_spec(load_config([*base, *folders])))
     assert local["models"]["gcbc"] == str(tmp_path / "gcbc") and reg["models"]["gcbc"] == "models:/lit-switch-gcbc/1"
     assert local["agents"] == reg["agents"]                               # same weights, same episodes
     assert local["alpha"] == reg["alpha"]
     with pytest.raises(UserError, match=r"holds a gcbc .*not a skill_vae"):   # wrong component for the role
-        evaluate(load_config([*base, f"evaluate.models.skills={tmp_path / 'gcbc'}"]))
+        evaluate(evaluate_spec(load_config([*base, f"evaluate.models.skills={tmp_path / 'gcbc'}"])))
     with pytest.raises(UserError, match="is not a folder written by"):
-        evaluate(load_config([*base, f"evaluate.models.gcbc={tmp_path / 'typo'}"]))
+        evaluate(evaluate_spec(load_config([*base, f"evaluate.models.gcbc={tmp_path / 'typo'}"])))
 
 
 def test_readme_weights_only_snippet_runs_as_printed(trained, tmp_path, capsys):

@@ -22,8 +22,9 @@ import mlflow
 import pytest
 from test_pretrain import _FirstStep
 
-from lit_switch.pipelines import pretrain as P
 from lit_switch.registry.listing import list_versions
+from lit_switch.stages import pretrain as P
+from lit_switch.stages.resolve_fits import pretrain_spec
 
 CHILD = Path(__file__).with_name("signal_child.py")
 FIT = ("trainer.progress_bar=false", "trainer.checkpoint_every_n_steps=10")
@@ -78,7 +79,7 @@ def test_pretrain_signalled_is_failed_then_resumes_from_its_checkpoint(sig, mlfl
     probe = _FirstStep()
     build = P.build_trainer
     monkeypatch.setattr(P, "build_trainer", lambda c, n, d, lg, cbs=(): build(c, n, d, lg, [*cbs, probe]))
-    (res,) = P.pretrain(cfg)
+    (res,) = P.pretrain(pretrain_spec(cfg))
     assert res["resumed"] and res["run_id"] == run.info.run_id and res["version"] == 1
     assert probe.first == 10                                   # from the step-10 checkpoint, not 0
     assert [r.info.status for r in runs(component="gcbc")] == ["FINISHED"]

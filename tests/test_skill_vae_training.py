@@ -24,12 +24,13 @@ from lit_switch.components import SkillVAE, build_component, datamodule_for
 from lit_switch.config import load_config
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
-from lit_switch.pipelines import pretrain as P
-from lit_switch.pipelines.step_callbacks import GradClip
-from lit_switch.pipelines.trainer import StopOnNonFinite, build_trainer
 from lit_switch.registry import store
 from lit_switch.registry.listing import list_versions
 from lit_switch.registry.log import log_and_register
+from lit_switch.stages import pretrain as P
+from lit_switch.stages.resolve_fits import pretrain_spec
+from lit_switch.stages.step_callbacks import GradClip
+from lit_switch.stages.trainer import StopOnNonFinite, build_trainer
 
 STEPS = 80  # the old optimiser went to NaN at step 3-4; the fixed one is checked well past that
 
@@ -144,7 +145,7 @@ def test_a_diverged_pretrain_fails_its_run_and_registers_nothing(mlflow_store, s
     monkeypatch.setattr(SkillVAE, "_shared_step", diverging)
     cfg = smoke_cfg(f"out={fake_dataset}", "components=[skill_vae,bc]")
     with pytest.raises(UserError, match=r"^skill_vae: loss is non-finite \(inf\) at step 7:"):
-        P.pretrain(cfg)
+        P.pretrain(pretrain_spec(cfg))
     assert list_versions(cfg, ("skill_vae", "bc")) == []  # bc never started either
     assert not list(mlflow_store.rglob("MLmodel"))
     runs = mlflow.search_runs(search_all_experiments=True, output_format="list")

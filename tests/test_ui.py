@@ -10,6 +10,7 @@ import urllib.request
 import pytest
 
 from lit_switch.registry.ui import free_port, server_command, start, stop
+from lit_switch.stages.resolve import evaluate_spec
 
 
 def _get(url: str) -> dict:
@@ -27,7 +28,7 @@ def _post(url: str, body: dict) -> dict:
 def test_the_ui_serves_runs_metrics_and_registered_models(pretrained, mlflow_store, tmp_path):
     from lit_switch.pipelines.evaluate import evaluate
 
-    res = evaluate(pretrained("agents=[replay,gcbc]", "demos=0"))
+    res = evaluate(evaluate_spec(pretrained("agents=[replay,gcbc]", "demos=0")))
     proc, url = start(server_command(mlflow_store, free_port()), tmp_path / "ui.log")
     try:
         api = f"{url}/api/2.0/mlflow"

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from lit_switch.evaluation.video import caption
+from lit_switch.stages.resolve import evaluate_spec
 
 needs_gl = pytest.mark.skipif(not ctypes.util.find_library("OSMesa") and "MUJOCO_GL" not in os.environ,
                               reason="offscreen rendering needs Debian's libosmesa6 (or MUJOCO_GL=egl on a GPU)")
@@ -26,7 +27,7 @@ def test_no_video_by_default_but_curves_and_the_success_chart_are_logged_as_imag
     from lit_switch.registry.store import client
 
     cfg = pretrained("agents=[replay,gcbc]", "demos=0")
-    res = evaluate(cfg)
+    res = evaluate(evaluate_spec(cfg))
     c = client(cfg)
     assert "videos" not in res
     assert {a.path for a in c.list_artifacts(res["run_id"], "evaluation")} >= {"evaluation/success.png"}
@@ -41,7 +42,7 @@ def test_video_one_renders_an_mp4_and_a_still_into_the_evaluation_run(pretrained
     from lit_switch.registry.store import client
 
     cfg = pretrained("agents=[gcbc]", "demos=0", "video=1", "evaluate.max_steps=3", "evaluate.video_size=[64,48]")
-    res = evaluate(cfg)
+    res = evaluate(evaluate_spec(cfg))
     assert len(res["videos"]) == 1 and res["videos"][0].endswith(".mp4")
     names = {a.path for a in client(cfg).list_artifacts(res["run_id"], "evaluation/videos")}
     mp4 = next(n for n in names if n.endswith(".mp4"))

@@ -1,6 +1,6 @@
 """Work done in child processes and reported to the parent on a pipe.
 
-Used by ``pipelines.parallel_fit`` (components fitted side by side), which starts its children
+Used by ``stages.parallel_fit`` (components fitted side by side), which starts its children
 from multiprocessing's forkserver, cheap once the server runs. The server is started by the first child of a Python process and hands
 every later child ITS environment and working folder, not the parent's current ones: a caller
 that has since pointed ``MLFLOW_TRACKING_URI`` at another store (tests do, per test) would see

@@ -1,4 +1,4 @@
-"""Command line: argument parsing and config merging only; the work is in ``pipelines``."""
+"""Command line: argument parsing, config merging and its specs (``stages.resolve``); the work is in ``pipelines`` and ``stages``."""
 
 from __future__ import annotations
 
@@ -133,30 +133,34 @@ def _run(args) -> int:
         return 0
     if args.cmd == "pretrain":
         from lit_switch.config import load_config
-        from lit_switch.pipelines.pretrain import pretrain
+        from lit_switch.stages.pretrain import pretrain
+        from lit_switch.stages.resolve_fits import pretrain_spec
 
-        pretrain(load_config(args.overrides))
+        pretrain(pretrain_spec(load_config(args.overrides)))
         return 0
     if args.cmd == "finetune":
         from lit_switch.config import load_config
-        from lit_switch.pipelines.evaluate import print_result
-        from lit_switch.pipelines.finetune import finetune
+        from lit_switch.stages.evaluate import print_result
+        from lit_switch.stages.finetune import finetune
+        from lit_switch.stages.resolve_fits import finetune_spec
 
-        out = finetune(load_config(args.overrides))
+        out = finetune(finetune_spec(load_config(args.overrides)))
         if out["evaluation"] is not None:
             print_result(out["evaluation"], args.json)
         return 0
     if args.cmd == "evaluate":
         from lit_switch.config import load_config
         from lit_switch.pipelines.evaluate import evaluate
+        from lit_switch.stages.resolve import evaluate_spec
 
-        evaluate(load_config(args.overrides), as_json=args.json)
+        evaluate(evaluate_spec(load_config(args.overrides)), as_json=args.json)
         return 0
     if args.cmd == "probe":
         from lit_switch.config import load_config
         from lit_switch.pipelines.probe import probe
+        from lit_switch.stages.resolve import probe_spec
 
-        probe(load_config(args.overrides), as_json=args.json)
+        probe(probe_spec(load_config(args.overrides)), as_json=args.json)
         return 0
     if args.cmd == "ui":
         from lit_switch.config import load_config

@@ -1,6 +1,6 @@
 """Which code made a result: a content digest of ``src/`` and ``configs/``, and the git commit.
 
-The digest goes into every reuse key (``paper.runner.job_key``, ``pipelines.finetune.finetune_key``):
+The digest goes into every reuse key (``paper.runner.job_key``, ``stages.finetune.finetune_key``):
 the same code always gives the same key, and a changed line of code or config makes the next
 ``make paper`` run the job again instead of reusing a run older code made. The commit (with
 ``+dirty`` where ``src/`` or ``configs/`` differ from it) is what ``results.md`` names.

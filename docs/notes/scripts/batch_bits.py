@@ -28,10 +28,13 @@ def main() -> int:
     from lit_switch.agents.build import build_agent
     from lit_switch.config import load_config
     from lit_switch.evaluation.callback import EvaluationCallback
-    from lit_switch.pipelines.finetune import prepare
+    from lit_switch.stages.inputs import read_inputs
+    from lit_switch.stages.resolve import inputs_of
 
     cfg = load_config([f"agents=[{','.join(AGENTS)}]", *sys.argv[1:]])
-    name, tasks, offline, _, demos = prepare(cfg)
+    spec = inputs_of(cfg)
+    got = read_inputs(spec)
+    name, tasks, offline, demos = spec.task_name, spec.tasks, got.offline, got.demos
     demo = demos[0]
     _, models, alphas, view = EvaluationCallback(cfg, name, tasks, demo, offline).models()
     used = {k: v["used"] for k, v in alphas.items()}

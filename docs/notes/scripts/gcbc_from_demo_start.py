@@ -32,8 +32,9 @@ from lit_switch.evaluation.callback import eval_seeds  # noqa: E402
 from lit_switch.evaluation.envs import KitchenEnvs  # noqa: E402
 from lit_switch.evaluation.probe import demo_start  # noqa: E402
 from lit_switch.evaluation.rollout import run_episodes  # noqa: E402
-from lit_switch.pipelines.finetune import target_demos_of  # noqa: E402
 from lit_switch.registry.load import load_component  # noqa: E402
+from lit_switch.stages.inputs import read_demos  # noqa: E402
+from lit_switch.stages.resolve import inputs_of  # noqa: E402
 
 
 def main() -> int:
@@ -44,7 +45,8 @@ def main() -> int:
     ap.add_argument("--demo-grip", action="store_true", help="finger commands from the demo at the same step")
     args, overrides = ap.parse_known_args()
     cfg = load_config(overrides)
-    _, tasks, demos = target_demos_of(cfg)  # the demo only: GCBC's retrieval needs no offline data
+    spec = inputs_of(cfg)
+    tasks, demos = spec.tasks, read_demos(spec)  # the demo only: GCBC's retrieval needs no offline data
     demo = demos[0]
     gcbc = load_component(args.gcbc, cfg=cfg)
     gcbc.eval()

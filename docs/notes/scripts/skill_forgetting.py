@@ -30,8 +30,9 @@ import torch  # noqa: E402
 from lit_switch.config import load_config  # noqa: E402
 from lit_switch.data import samplers as S  # noqa: E402
 from lit_switch.data.datamodule import FlatBuffer  # noqa: E402
-from lit_switch.pipelines.finetune import prepare  # noqa: E402
 from lit_switch.registry.load import load_component  # noqa: E402
+from lit_switch.stages.inputs import read_inputs  # noqa: E402
+from lit_switch.stages.resolve import inputs_of  # noqa: E402
 
 
 def window_errors(vae, states: torch.Tensor, actions: torch.Tensor) -> dict[str, float]:
@@ -58,7 +59,8 @@ def main() -> int:
     ap.add_argument("--windows", type=int, default=4096, help="windows sampled (seeded) from the demo and from the offline data")
     args, overrides = ap.parse_known_args()
     cfg = load_config(overrides)
-    _, _, offline, _, demos = prepare(cfg)
+    got = read_inputs(inputs_of(cfg))
+    offline, demos = got.offline, got.demos
     H = int(cfg.skill_vae.horizon)
     view = str(cfg.data.state_view)
     demo_w = windows(FlatBuffer.build(demos[:1], view), H, args.windows, int(cfg.seed))

@@ -40,7 +40,7 @@ from lit_switch.components import build_component, datamodule_for  # noqa: E402
 from lit_switch.config import load_config  # noqa: E402
 from lit_switch.data.store import load_split  # noqa: E402
 from lit_switch.errors import UserError  # noqa: E402
-from lit_switch.pipelines.trainer import build_trainer  # noqa: E402
+from lit_switch.stages.trainer import build_trainer  # noqa: E402
 
 TAIL = 50  # steps averaged for the "final" figures
 
@@ -74,7 +74,7 @@ class Record(Callback):
 def fit_seed(seed: int, steps: int, trajs: list, overrides: list[str]) -> dict:
     cfg = load_config([f"seed={seed}", f"skill_vae.max_steps={steps}", "trainer.progress_bar=false",
                        "trainer.log_every_n_steps=1", *overrides])
-    L.seed_everything(seed, workers=True, verbose=False)  # as pipelines.pretrain.train_one
+    L.seed_everything(seed, workers=True, verbose=False)  # as stages.pretrain.train_one
     dm = datamodule_for("skill_vae", cfg, trajs)
     model = build_component("skill_vae", cfg, dm)
     rec = Record()

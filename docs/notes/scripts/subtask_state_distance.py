@@ -21,8 +21,8 @@ from lit_switch.config import load_config
 from lit_switch.data.store import load_split
 from lit_switch.data.trajectory import state_view
 from lit_switch.kitchen.tasks import SUBTASKS
-from lit_switch.pipelines.finetune import target_demos_of
-from lit_switch.pipelines.generate import output_dir
+from lit_switch.stages.inputs import read_demos
+from lit_switch.stages.resolve import inputs_of, output_dir
 
 
 def main() -> int:
@@ -40,7 +40,7 @@ def main() -> int:
     play = np.concatenate([state_view(t.observations, view, has_velocities=t.has_velocities) for t in crops])
     out = {}
     for task in args.tasks:
-        _, _, demos = target_demos_of(load_config([*overrides, f"task={task}"]))
+        demos = read_demos(inputs_of(load_config([*overrides, f"task={task}"])))
         demo = demos[0]
         r = demo.reward_steps().get(args.subtask)
         if r is None:

@@ -10,14 +10,13 @@ Roles (what ``evaluation.assemble`` loads from the registry):
 
 from __future__ import annotations
 
-from omegaconf import DictConfig
-
 from lit_switch.agents.base import Agent
 from lit_switch.agents.fist import FISTAgent
 from lit_switch.agents.flat import BCAgent, GCBCAgent, ReplayAgent
 from lit_switch.agents.nearest import NearestNeighborAgent
 from lit_switch.agents.switch import SwitchAgent
 from lit_switch.errors import UserError
+from lit_switch.specs.agents import AgentSettings
 
 AGENT_ROLES: dict[str, tuple[str, ...]] = {
     "replay": (),
@@ -57,15 +56,14 @@ def roles_of(names, metric: str = "learned") -> list[str]:
     return out
 
 
-def retriever_args(cfg: DictConfig, models: dict) -> dict:
+def retriever_args(settings: AgentSettings, models: dict) -> dict:
     """GoalRetriever keywords: horizon, metric, and the distance or GCBC's (else the skills') normaliser."""
-    metric = str(cfg.retrieval.metric)
-    return {"horizon": int(cfg.retrieval.horizon), "metric": metric,
-            "distance": models.get("distance") if metric == "learned" else None,
+    return {"horizon": settings.horizon, "metric": settings.metric,
+            "distance": models.get("distance") if settings.metric == "learned" else None,
             "normalizer": models.get("gcbc", models.get("skills", models.get("bc")))}
 
 
-def build_agent(name: str, models: dict, cfg: DictConfig, alphas: dict[str, float] | None = None,
+def build_agent(name: str, models: dict, settings: AgentSettings, alphas: dict[str, float] | None = None,
                 view: str = "positions") -> Agent:
     """The agent ``name`` from loaded ``models`` (role -> module); ``alphas`` for the VAE scans."""
     check_agents([name])
@@ -76,17 +74,17 @@ def build_agent(name: str, models: dict, cfg: DictConfig, alphas: dict[str, floa
         return NearestNeighborAgent(view)
     if name == "bc":
         return BCAgent(models["bc"])
-    r = retriever_args(cfg, models)
+    r = retriever_args(settings, models)
     if name == "gcbc":
         return GCBCAgent(models["gcbc"], r)
-    skill = {"replan_every": int(cfg.fist.replan_every), "sample_z": bool(cfg.fist.sample_z)}
+    skill = {"replan_every": settings.replan_every, "sample_z": settings.sample_z}
     if name == "fist":
         return FISTAgent(models["skills"], r, **skill)
     if name in ("fist_mean", "fist_oracle"):
-        return FISTAgent(models["skills"], r, int(cfg.fist.replan_every), sample_z=False, name=name,
+        return FISTAgent(models["skills"], r, settings.replan_every, sample_z=False, name=name,
                          oracle=name == "fist_oracle")
     if name == "switch_cls":
         return SwitchAgent(name, "cls", models["skills"], models["gcbc"], r, classifier=models["classifier"],
-                           threshold=float(cfg.switch.cls_threshold), **skill)
+                           threshold=settings.cls_threshold, **skill)
     scan = models["scan_vae" if name == "switch_vae" else "scan_oldvae"]
     return SwitchAgent(name, "vae", models["skills"], models["gcbc"], r, scan_vae=scan, alpha=alphas[name], **skill)

@@ -3,7 +3,7 @@
 ``datamodule_for(name, cfg, trajectories)`` builds the component's ``KitchenDataModule``
 from ``cfg[name]`` (batch size, horizons, demo share, ...), ``cfg.seed``,
 ``cfg.data.state_view`` and the chunk size ``chunking.steps_per_call(cfg, name)`` (the one
-``pipelines.trainer.build_trainer`` assumes); ``build_component(name, cfg, dm)`` builds the module from the
+``stages.trainer.build_trainer`` assumes); ``build_component(name, cfg, dm)`` builds the module from the
 ``cfg[name]`` keys its constructor names, with the dims and normaliser of the datamodule.
 """
 

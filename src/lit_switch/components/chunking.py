@@ -78,7 +78,7 @@ def run_chunk(module: Component, batches: list[dict[str, torch.Tensor]]):
         loss, metrics = module._shared_step(batch, "train")
         opt.zero_grad()
         module.manual_backward(loss)
-        opt.step()  # gradient clipping: pipelines.step_callbacks.GradClip (on_before_optimizer_step)
+        opt.step()  # gradient clipping: stages.step_callbacks.GradClip (on_before_optimizer_step)
         done += 1
         if trainer.strategy.reduce_boolean_decision(not math.isfinite(loss.item()), all=False):
             break  # .item(): 0.2 us on CPU where torch.isfinite + bool took 5 us

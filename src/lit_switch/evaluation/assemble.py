@@ -1,8 +1,8 @@
 """Which registered versions the agents use, loading them, and the VAE scans' thresholds.
 
 Per role (``agents.build``): an explicit ``evaluate.models.<role>`` URI wins; else the
-fine-tuned alias ``<task>-<N>demo-s<seed>`` (``finetuned_alias``) where that component has it,
-else the source alias (``pretrained_alias``: ``pretrained``, ``pretrained-smoke``, ``pretrained-ideal-<task>``, ...).
+fine-tuned alias ``<task>-<N>demo-s<seed>`` (``ModelsSpec.finetuned``) where that component has it,
+else the source alias (``ModelsSpec.source``: ``pretrained``, ``pretrained-smoke``, ``pretrained-ideal-<task>``, ...).
 An explicit ``evaluate.models.<role>`` may also be a folder written by ``lit-switch models pull``
 (its weights-only form is loaded: nothing is unpickled).
 ``skills`` is the fine-tuned skill VAE unless ``finetune_skills=false``; ``scan_oldvae`` is
@@ -18,26 +18,22 @@ from omegaconf import DictConfig
 from lit_switch.agents.build import ROLE_COMPONENT
 from lit_switch.agents.scan import calibrate_alpha
 from lit_switch.errors import UserError
-from lit_switch.registry.aliases import finetuned_alias, pretrained_alias
-from lit_switch.registry.load import load_component
-from lit_switch.registry.log import registered_name
+from lit_switch.registry.load import load_version
 from lit_switch.registry.pull import load_pulled, pulled_info, require_pulled
 from lit_switch.registry.store import client
+from lit_switch.specs.agents import AgentSettings
+from lit_switch.specs.models import ModelsSpec
+from lit_switch.specs.store import Store
 
 CLASS_OF = {"skill_vae": "SkillVAE", "distance": "Distance", "gcbc": "GCBC", "bc": "BC", "classifier": "Classifier"}
 
 
-def source_alias(cfg: DictConfig, task_name: str | None = None) -> str:
-    """The alias fine-tuning starts from: finetune.source_alias, else the pretrained alias."""
-    return str(cfg.finetune.source_alias) if cfg.finetune.source_alias else pretrained_alias(cfg, task_name)
-
-
-def aliases(cfg: DictConfig, component: str) -> dict[str, str]:
-    """alias -> version of a component's registered model ({} if it is not registered)."""
+def aliases(store: Store | DictConfig, name: str) -> dict[str, str]:
+    """alias -> version of the registered model ``name`` ({} if it is not registered)."""
     from mlflow.exceptions import MlflowException
 
     try:
-        return dict(client(cfg).get_registered_model(registered_name(cfg, component)).aliases or {})
+        return dict(client(store).get_registered_model(name).aliases or {})
     except MlflowException:
         return {}
 
@@ -45,7 +41,7 @@ def aliases(cfg: DictConfig, component: str) -> dict[str, str]:
 FINETUNED_ROLES = ("skills", "scan_vae", "distance", "gcbc", "bc", "classifier")  # scan_oldvae: always the source
 
 
-def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
+def resolve_uris(spec: ModelsSpec, roles) -> dict[str, str]:
     """role -> ``models:/<name>/<version>`` for every role (see the module docstring).
 
     ``evaluate.alias`` replaces the fine-tuned alias (components without it fall back to the
@@ -53,36 +49,35 @@ def resolve_uris(cfg: DictConfig, task_name: str, roles) -> dict[str, str]:
     finding the fine-tuned alias, this is an error: evaluating ``@pretrained`` under a
     one-demo label would mislead.
     """
-    src = source_alias(cfg, task_name)
-    ft = str(cfg.evaluate.alias) if cfg.evaluate.alias else finetuned_alias(cfg, task_name)
-    wants_ft = bool(cfg.evaluate.alias) or int(cfg.demos) > 0
+    src, ft = spec.source, spec.finetuned
     out, got_ft = {}, False
     for role in roles:
-        explicit = cfg.evaluate.models.get(role)
+        explicit = spec.explicit_uri(role)
         if explicit:
-            if ":/" not in str(explicit):
-                require_pulled(str(explicit))  # a pulled folder: checked before any data is made
-            out[role] = str(explicit)
+            if ":/" not in explicit:
+                require_pulled(explicit)  # a pulled folder: checked before any data is made
+            out[role] = explicit
             continue
-        comp = ROLE_COMPONENT[role]
-        have = aliases(cfg, comp)
-        want = wants_ft and role in FINETUNED_ROLES and not (role == "skills" and not cfg.finetune_skills)
+        name = spec.registered_name(ROLE_COMPONENT[role])
+        have = aliases(spec.store, name)
+        want = spec.wants_finetuned and role in FINETUNED_ROLES and not (role == "skills" and not spec.finetune_skills)
         alias = ft if want and ft in have else src
         got_ft |= alias == ft and want
         if alias not in have:
-            raise UserError(f"{registered_name(cfg, comp)} has no version @{alias} (for {role}): run `lit-switch pretrain` "
+            raise UserError(f"{name} has no version @{alias} (for {role}): run `lit-switch pretrain` "
                             "first, or see `lit-switch models list`")
-        out[role] = f"models:/{registered_name(cfg, comp)}/{have[alias]}"
-    needs_ft = [r for r in out if r in FINETUNED_ROLES and not cfg.evaluate.models.get(r)
-                and not (r == "skills" and not cfg.finetune_skills)]
-    if wants_ft and needs_ft and not got_ft:
-        raise UserError(f"no model is registered as @{ft}: run `lit-switch finetune task={task_name} demos={int(cfg.demos)}` "
-                        "first, or evaluate the pretrained versions with demos=0")
+        out[role] = f"models:/{name}/{have[alias]}"
+    needs_ft = [r for r in out if r in FINETUNED_ROLES and not spec.explicit_uri(r)
+                and not (r == "skills" and not spec.finetune_skills)]
+    if spec.wants_finetuned and needs_ft and not got_ft:
+        raise UserError(f"no model is registered as @{ft}: run `lit-switch finetune task={spec.task_name} "
+                        f"demos={spec.demos}` first, or evaluate the pretrained versions with demos=0")
     return out
 
 
-def load_models(cfg: DictConfig, uris: dict[str, str]) -> dict[str, torch.nn.Module]:
-    """Load each role's module (frozen, eval mode), refusing a version of the wrong component.
+def load_models(store: Store, uris: dict[str, str], state_view: str) -> dict[str, torch.nn.Module]:
+    """Load each role's module (frozen, eval mode), refusing a version of the wrong component or
+    of another state view than ``state_view`` (``data.state_view``).
 
     A value without ``:/`` is a pulled folder: its weights-only form is loaded (``load_pulled``).
     """
@@ -91,7 +86,7 @@ def load_models(cfg: DictConfig, uris: dict[str, str]) -> dict[str, torch.nn.Mod
     for role, uri in uris.items():
         if uri not in cache:
             local = ":/" not in uri
-            cache[uri] = load_pulled(uri, ROLE_COMPONENT[role]) if local else load_component(uri, cfg=cfg)
+            cache[uri] = load_pulled(uri, ROLE_COMPONENT[role]) if local else load_version(uri, store)
         m = cache[uri]
         want = CLASS_OF[ROLE_COMPONENT[role]]
         if type(m).__name__ != want:
@@ -102,13 +97,13 @@ def load_models(cfg: DictConfig, uris: dict[str, str]) -> dict[str, torch.nn.Mod
     if len(views) > 1:
         raise UserError(f"the models were trained on different state views {sorted(views)}: use versions of one data.state_view")
     for role, m in out.items():
-        check_view(m, uris[role], cfg)
+        check_view(m, uris[role], state_view)
     return out
 
 
-def check_view(module: torch.nn.Module, uri: str, cfg: DictConfig) -> None:
-    """UserError when ``module`` was trained on another state view than ``data.state_view``."""
-    have, want = str(module.hparams.state_view), str(cfg.data.state_view)
+def check_view(module: torch.nn.Module, uri: str, want: str) -> None:
+    """UserError when ``module`` was trained on another state view than ``want`` (``data.state_view``)."""
+    have = str(module.hparams.state_view)
     if have != want:
         raise UserError(f"{uri} was trained on data.state_view={have}, but this run sets data.state_view={want}: "
                         f"drop the override, or pretrain (and fine-tune) with data.state_view={want}")
@@ -124,35 +119,34 @@ def offline_windows(trajs, horizon: int, n: int, seed: int, view: str) -> tuple[
     return buf.states[torch.from_numpy(s_rows)][:, :horizon], buf.actions[torch.from_numpy(a_rows)]
 
 
-def is_finetuned(cfg: DictConfig, uri: str) -> bool:
+def is_finetuned(store: Store, uri: str) -> bool:
     """Whether a ``models:/<name>/<version>`` version (or a pulled folder) was fine-tuned (has a ``finetuned_from`` tag)."""
     if ":/" not in uri:
         return "finetuned_from" in pulled_info(uri).get("tags", {})
     name, _, ver = uri[len("models:/"):].partition("/")
     if not uri.startswith("models:/") or not ver.isdigit():
         return False
-    return "finetuned_from" in client(cfg).get_model_version(name, ver).tags
+    return "finetuned_from" in client(store).get_model_version(name, ver).tags
 
 
-def scan_alphas(cfg: DictConfig, models: dict, uris: dict, agents, offline, demo_windows) -> dict[str, dict]:
+def scan_alphas(store: Store, settings: AgentSettings, models: dict, uris: dict, agents, offline,
+                demo_windows) -> dict[str, dict]:
     """Per VAE-switch agent: {'fixed', 'auto', 'used', 'mode', 'calibrated_on'} alpha.
 
     Auto: ``switch.auto_scale`` x the scanning VAE's mean error on its own training windows:
     the demo's windows (``demo_windows(H)``) for a fine-tuned version, seeded offline windows
     (``offline(H)``) for a pretrained one, H being the scanning VAE's horizon.
     """
-    mode = str(cfg.switch.alpha_mode)
-    if mode not in ("auto", "fixed"):
-        raise UserError(f"switch.alpha_mode={mode!r}: use auto or fixed")
+    mode = settings.alpha_mode
     out = {}
-    for name, role, key in (("switch_vae", "scan_vae", "alpha_vae"), ("switch_oldvae", "scan_oldvae", "alpha_oldvae")):
+    for name, role, fixed in (("switch_vae", "scan_vae", settings.alpha_vae),
+                              ("switch_oldvae", "scan_oldvae", settings.alpha_oldvae)):
         if name not in agents:
             continue
-        fixed = float(cfg.switch[key])
-        where = "demo" if is_finetuned(cfg, uris[role]) else "offline"
+        where = "demo" if is_finetuned(store, uris[role]) else "offline"
         H = int(models[role].hparams.horizon)  # the scan's own window length
         windows = demo_windows(H) if where == "demo" else offline(H)
-        auto = calibrate_alpha(models[role], *windows, float(cfg.switch.auto_scale))
+        auto = calibrate_alpha(models[role], *windows, settings.auto_scale)
         out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode,
                      "calibrated_on": where}
     return out

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import json
 
-from omegaconf import DictConfig
+from lit_switch.specs.evaluation import EvaluationSpec
+from lit_switch.specs.store import Store
 
 METRICS = ("success_rate", "mean_reward", "ordered_success_rate", "mean_length", "skill_steps", "skill_share")
 
@@ -39,26 +40,26 @@ def format_table(result: dict) -> str:
     return "\n".join([head, "", *rows, "", one] + (["", alpha] if alpha else [])) + "\n"
 
 
-def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, run_id: str | None) -> str:
+def log_evaluation(spec: EvaluationSpec, result: dict, episodes: dict, table: str, run_id: str | None) -> str:
     """Log into ``run_id`` (the fine-tuning run) or a new evaluation run; return the run id."""
     from mlflow.entities import Metric, Param, RunTag
 
     from lit_switch.registry.store import client, experiment_id, mark_failed
 
-    c = client(cfg)
+    c = client(spec.store)
     tags = {"task": result["task"], "task_sequence": ",".join(result["tasks"]), "kind": "evaluation",
             "agents": ",".join(result["agents"]), "demo_fingerprint": result["demo_fingerprint"],
-            "preset": str(cfg.preset), **{f"model.{r}": u for r, u in result["models"].items()}}
+            "preset": spec.preset, **{f"model.{r}": u for r, u in result["models"].items()}}
     own = run_id is None
     if own:
-        exp = experiment_id(cfg, str(cfg.evaluate.experiment))
+        exp = experiment_id(spec.store, spec.experiment)
         name = f"eval-{result['task']}-{result['demos']}demo-{'ft' if result['finetune_skills'] else 'frozen'}-{result['retrieval']}"
         run_id = c.create_run(exp, run_name=name, tags=tags).info.run_id
     params = {"eval.seeds": result["seeds"], "eval.task": result["task"], "eval.retrieval": result["retrieval"],
               "eval.arm_std": result["arm_std"], "eval.finetune_skills": result["finetune_skills"],
               "eval.start": result.get("start", "reset"), "eval.stream": result.get("stream", "evaluation"),
-              "eval.replan_every": cfg.fist.replan_every, "eval.sample_z": cfg.fist.sample_z,
-              "eval.cls_threshold": cfg.switch.cls_threshold, "eval.alpha_mode": cfg.switch.alpha_mode}
+              "eval.replan_every": spec.agent.replan_every, "eval.sample_z": spec.agent.sample_z,
+              "eval.cls_threshold": spec.agent.cls_threshold, "eval.alpha_mode": spec.agent.alpha_mode}
     for k, v in result.get("alpha", {}).items():
         params[f"eval.{k}.alpha"] = f"{v['used']:.6g}"
     metrics = [Metric(f"{a}.{k}", float(m[k]), 0, 0) for a, m in result["agents"].items() for k in METRICS]
@@ -70,7 +71,7 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
         from lit_switch.evaluation.charts import log_success_chart
 
         log_success_chart(c, run_id, result)
-        if cfg.evaluate.traces:
+        if spec.traces:
             c.log_text(run_id, json.dumps(episodes), "evaluation/episodes.json")
     except BaseException as e:
         if own:
@@ -81,8 +82,8 @@ def log_evaluation(cfg: DictConfig, result: dict, episodes: dict, table: str, ru
     return run_id
 
 
-def log_videos(cfg: DictConfig, run_id: str, filmed: dict) -> list[str]:
-    """Render each kept episode to ``evaluation/videos/<agent>-<seed>.mp4`` (+ a PNG still) in ``run_id``."""
+def log_videos(store: Store, size: tuple[int, int], run_id: str, filmed: dict) -> list[str]:
+    """Render each kept episode (``size``: width, height) to ``evaluation/videos/<agent>-<seed>.mp4`` (+ a PNG still) in ``run_id``."""
     import sys
     import tempfile
     import time
@@ -93,8 +94,8 @@ def log_videos(cfg: DictConfig, run_id: str, filmed: dict) -> list[str]:
     from lit_switch.evaluation.video import render_frames, write_mp4
     from lit_switch.registry.store import client
 
-    c = client(cfg)
-    w, h = (int(x) for x in cfg.evaluate.video_size)
+    c = client(store)
+    w, h = size
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         for agent, eps in filmed.items():

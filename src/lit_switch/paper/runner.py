@@ -12,8 +12,9 @@ search and reads its ``evaluation/results.json`` and ``evaluation/episodes.json`
 interrupted job leaves no tag (its run is FAILED), so the rerun runs it again, reusing the
 versions it had already fine-tuned (``finetune_key``).
 
-The pipeline functions a job calls come in as ``Stages`` (from ``pipelines.paper``): this
-package sits below the pipelines and imports none of them. ``find_record`` reads a job's result
+The stage functions a job calls come in as ``Stages`` (from ``pipelines.paper``), each handed
+the spec of the job's config (``stages.resolve``): on its node a job resolves its config as the
+command line does. This package sits below the pipelines and imports none of them. ``find_record`` reads a job's result
 from the store without running anything (``report=true``).
 """
 
@@ -33,19 +34,23 @@ from omegaconf import DictConfig
 from lit_switch.config import load_config, to_container
 from lit_switch.paper.jobs import Job
 from lit_switch.provenance import code_digest, git_commit
+from lit_switch.specs.stages import EvaluateSpec, FinetuneSpec, PretrainSpec, ProbeSpec
+from lit_switch.stages.resolve import evaluate_spec, probe_spec
+from lit_switch.stages.resolve_fits import finetune_spec, pretrain_spec
 
 QUIET = ("trainer.progress_bar=false",)
 
 
 @dataclass(frozen=True)
 class Stages:
-    """The pipeline functions jobs run: module-level functions, so a job process can receive them."""
+    """The stage functions jobs run (``lit_switch.stages``): module-level functions, so a job process
+    can receive them; each is handed the spec ``stages.resolve`` makes of the job's config."""
 
-    pretrain: Callable[[DictConfig], list[dict]]         # pretrain's result, one dict per component
-    registered: Callable[[DictConfig], list[dict] | None]  # the same from the store alone; None if not all there
-    finetune: Callable[[DictConfig], dict]               # finetune's result (its "evaluation" has the run id)
-    evaluate: Callable[[DictConfig], dict]               # evaluate's result (with "run_id")
-    probe: Callable[[DictConfig], dict] | None = None    # probe's result (with "run_id"), for probe jobs
+    pretrain: Callable[[PretrainSpec], list[dict]]         # pretrain's result, one dict per component
+    registered: Callable[[PretrainSpec], list[dict] | None]  # the same from the store alone; None if not all there
+    finetune: Callable[[FinetuneSpec], dict]               # finetune's result (its "evaluation" has the run id)
+    evaluate: Callable[[EvaluateSpec], dict]               # evaluate's result (with "run_id")
+    probe: Callable[[ProbeSpec], dict] | None = None       # probe's result (with "run_id"), for probe jobs
 
 
 @dataclass
@@ -65,11 +70,13 @@ class Record:
 def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
     """Fingerprint of the dataset in ``data_dir`` + the source alias's version of every component."""
     from lit_switch.data.store import dataset_fingerprint
-    from lit_switch.evaluation.assemble import aliases, source_alias
+    from lit_switch.evaluation.assemble import aliases
+    from lit_switch.registry.aliases import source_alias
+    from lit_switch.registry.log import registered_name
 
     alias = source_alias(cfg)
     blob = {"data": dataset_fingerprint(data_dir), "alias": alias,
-            "versions": {c: aliases(cfg, c).get(alias) for c in cfg.components}}
+            "versions": {c: aliases(cfg, registered_name(cfg, c)).get(alias) for c in cfg.components}}
     return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -96,12 +103,14 @@ def settings_digest(cfg: DictConfig) -> str:
 def job_world(cfg: DictConfig, world: str) -> str:
     """``world`` with the versions the job's own pretraining registered (its ``pretrain_seed`` or ideal
     dataset: ``source_alias``), so a re-pretraining makes its jobs run again."""
-    from lit_switch.evaluation.assemble import aliases, source_alias
+    from lit_switch.evaluation.assemble import aliases
     from lit_switch.kitchen.tasks import resolve_task
+    from lit_switch.registry.aliases import source_alias
+    from lit_switch.registry.log import registered_name
 
     task = resolve_task(cfg.task)[0] if cfg.task is not None else None
     alias = source_alias(cfg, task)
-    versions = {str(c): aliases(cfg, str(c)).get(alias) for c in cfg.components}
+    versions = {str(c): aliases(cfg, registered_name(cfg, str(c))).get(alias) for c in cfg.components}
     return hashlib.sha256(json.dumps({"world": world, "alias": alias, "versions": versions},
                                      sort_keys=True).encode()).hexdigest()[:16]
 
@@ -173,7 +182,7 @@ def find_record(base: list[str], job: Job, world: str, stages: Stages) -> Record
     """The job's record from the store alone (nothing runs), None while it is not there."""
     cfg = job_config(base, job)
     if job.kind == "pretrain":
-        fits = stages.registered(cfg)
+        fits = stages.registered(pretrain_spec(cfg))
         return None if fits is None else _pretrain_record(cfg, job, fits, True)
     return _stored(cfg, job_key(base, job, world), job)
 
@@ -186,7 +195,7 @@ def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[
 
     cfg = job_config(base, job, extra)
     if job.kind == "pretrain":
-        out = stages.pretrain(cfg)  # resume=true: a registered component is skipped
+        out = stages.pretrain(pretrain_spec(cfg))  # resume=true: a registered component is skipped
         for r in out:
             for k, v in (tags or {}).items():
                 if not r["skipped"]:
@@ -200,11 +209,11 @@ def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[
     print(f"paper: {job.name}: running ({job.kind} {' '.join(job.overrides)})", file=sys.stderr)
     t0 = time.perf_counter()
     if job.kind == "finetune":
-        run_id = stages.finetune(cfg)["evaluation"]["run_id"]
+        run_id = stages.finetune(finetune_spec(cfg))["evaluation"]["run_id"]
     elif job.kind == "probe":
-        run_id = stages.probe(cfg)["run_id"]
+        run_id = stages.probe(probe_spec(cfg))["run_id"]
     else:
-        run_id = stages.evaluate(cfg)["run_id"]
+        run_id = stages.evaluate(evaluate_spec(cfg))["run_id"]
     wall = round(time.perf_counter() - t0, 1)
     c = client(cfg)
     commit = git_commit()

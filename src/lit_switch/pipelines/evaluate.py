@@ -1,77 +1,19 @@
-"""``lit-switch evaluate``: the evaluation callback alone, on the registered versions.
+"""``lit-switch evaluate``: the evaluation stage (``stages.evaluate``) on the spec the command line resolved.
 
-Prints the table and, as the last line, one JSON object ``{"task", "seeds", "agents": {...}}``.
-Under ``torchrun --nproc_per_node K`` (or any launcher that sets RANK / WORLD_SIZE /
-MASTER_ADDR) each process joins a gloo process group and runs its shard of the episodes;
-rank 0 gathers, prints and logs.
+Prints the table and, with ``--json``, as the last line one JSON object ``{"task", "seeds", "agents": {...}}``.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import sys
 
-from omegaconf import DictConfig
-
-from lit_switch.pipelines.trainer import set_threads
-
-JSON_KEYS = ("success_rate", "success_ci95", "mean_reward", "reward_ci95", "ordered_success_rate", "mean_length",
-             "skill_share")
+from lit_switch.specs.stages import EvaluateSpec
+from lit_switch.stages.evaluate import run_evaluation, summary_json
 
 
-def summary_json(result: dict) -> dict:
-    """The last-line JSON of an evaluation result."""
-    return {"task": result["task"], "seeds": result["seeds"], "run_id": result.get("run_id"),
-            "alpha": {k: {"used": v["used"], "fixed": v["fixed"], "auto": v["auto"]} for k, v in result["alpha"].items()},
-            "agents": {a: {k: m[k] for k in JSON_KEYS} for a, m in result["agents"].items()}}
-
-
-def _init_distributed() -> bool:
-    import torch.distributed as dist
-
-    if int(os.environ.get("WORLD_SIZE", "1")) > 1 and not dist.is_initialized():
-        dist.init_process_group("gloo")
-        return True
-    return False
-
-
-def print_result(result: dict, as_json: bool) -> None:
-    from lit_switch.evaluation.report import format_table
-
-    print(format_table(result))
-    print(f"logged to MLflow run {result['run_id']} ({result['wall_s']} s of episodes)", file=sys.stderr)
-    if as_json:
+def evaluate(spec: EvaluateSpec, as_json: bool = False) -> dict | None:
+    """Evaluate ``spec.evaluation.agents`` on its task; return the result on rank 0."""
+    result = run_evaluation(spec)
+    if result is not None and as_json:
         print(json.dumps(summary_json(result)))
-
-
-def evaluate(cfg: DictConfig, as_json: bool = False) -> dict | None:
-    """Evaluate ``agents`` on ``task`` with the versions the config names; return the result on rank 0."""
-    from lit_switch.evaluation.callback import EvaluationCallback
-    from lit_switch.pipelines.finetune import prepare
-
-    set_threads(cfg)
-    started = _init_distributed()
-    try:
-        from lit_switch.agents.build import roles_of
-        from lit_switch.data.targets import demo_fingerprint
-        from lit_switch.evaluation.assemble import resolve_uris
-        from lit_switch.evaluation.callback import check_settings
-        from lit_switch.kitchen.tasks import resolve_task
-
-        check_settings(cfg)  # bad settings and missing models fail before any data is made
-        resolve_uris(cfg, resolve_task(cfg.task)[0], roles_of(cfg.agents, str(cfg.retrieval.metric)))
-        name, tasks, offline, _, demos = prepare(cfg)
-
-        n = int(cfg.demos)
-        cb = EvaluationCallback(cfg, name, tasks, demos[0], offline,
-                                demo_fingerprint=demo_fingerprint(demos[:n]) if n else "")
-        result = cb.run()
-        if result is not None:
-            print_result(result, as_json)
-        return result
-    finally:
-        if started:
-            import torch.distributed as dist
-
-            dist.destroy_process_group()
+    return result

@@ -18,8 +18,8 @@ reuses its finished MLflow run (``paper.runner``), so an interrupted run continu
 - ``report=true``: only the write-up, from what the store holds.
 
 The plan is checked against the data (``paper.checks``) and the pretrained versions before the
-first job runs. The stage functions jobs call are handed to ``paper`` here (``STAGES``): the
-paper package sits below the pipelines and imports none.
+first job runs. The stage functions jobs call (``lit_switch.stages``) are handed to ``paper`` here
+(``STAGES``): the paper package sits below the pipelines and imports none.
 """
 
 from __future__ import annotations
@@ -46,14 +46,16 @@ from lit_switch.paper.heldout import draw_both
 from lit_switch.paper.results import build
 from lit_switch.paper.runner import REUSE, Stages, experiments, find_record, world_fingerprint
 from lit_switch.paper.runs import check_grid
-from lit_switch.pipelines.evaluate import evaluate
-from lit_switch.pipelines.finetune import finetune
-from lit_switch.pipelines.generate import output_dir, workers
-from lit_switch.pipelines.pretrain import load_dataset, pretrain, registered_fits
-from lit_switch.pipelines.probe import probe
+from lit_switch.stages.evaluate import run_evaluation
+from lit_switch.stages.finetune import finetune
+from lit_switch.stages.inputs import load_dataset
+from lit_switch.stages.pretrain import pretrain, registered_fits
+from lit_switch.stages.probe import run_probe_stage
+from lit_switch.stages.resolve import dataset_of, output_dir, workers
 
 EXPERIMENT = "lit-switch-paper"
-STAGES = Stages(pretrain=pretrain, registered=registered_fits, finetune=finetune, evaluate=evaluate, probe=probe)
+STAGES = Stages(pretrain=pretrain, registered=registered_fits, finetune=finetune, evaluate=run_evaluation,
+                probe=run_probe_stage)
 
 
 def _manifest(cfg: DictConfig) -> dict | None:
@@ -186,11 +188,12 @@ def _check(cfg: DictConfig) -> None:
 def _require_pretrained(cfg: DictConfig) -> None:
     """Every component at its source alias: the jobs' keys hash those versions, so a plan started
     before the pretraining ends (on another machine) would never match the others' results."""
-    from lit_switch.evaluation.assemble import aliases, source_alias
+    from lit_switch.evaluation.assemble import aliases
+    from lit_switch.registry.aliases import source_alias
     from lit_switch.registry.log import registered_name
 
     alias = source_alias(cfg)
-    missing = [str(c) for c in cfg.components if alias not in aliases(cfg, str(c))]
+    missing = [str(c) for c in cfg.components if alias not in aliases(cfg, registered_name(cfg, str(c)))]
     if missing:
         raise UserError(f"{', '.join(registered_name(cfg, c) for c in missing)} has no version @{alias}: run "
                         f"`lit-switch pretrain preset={cfg.preset} resume=true` first (on one machine only when "
@@ -232,7 +235,7 @@ def paper(overrides: list[str]) -> Path | None:
         jobs = plan(cfg, heldout_draws(cfg, performs=lambda seq: True))
         print(dry_run(cfg, jobs, later_jobs(cfg, jobs)))
         return None
-    load_dataset(cfg)  # generates the default dataset if missing (as pretrain does)
+    load_dataset(dataset_of(cfg))  # generates the default dataset if missing (as pretrain does)
     _require_pretrained(cfg)
     draws = heldout_draws(cfg)  # the expert's check of each candidate: a minute or two, once (cached)
     jobs = plan(cfg, draws)

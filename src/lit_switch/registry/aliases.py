@@ -59,3 +59,8 @@ def finetuned_alias(cfg: DictConfig, task_name: str) -> str:
     """``task1-1demo-s0`` plus the run and the qualifier (``task1-1demo-s0-smoke``, ``...-ideal``,
     ``task1-1demo-s3-d3-t0-p1``)."""
     return f"{task_name}-{int(cfg.demos)}demo-s{int(cfg.seed)}{run_part(cfg)}{qualifier(cfg)}"
+
+
+def source_alias(cfg: DictConfig, task_name: str | None = None) -> str:
+    """The alias fine-tuning starts from: ``finetune.source_alias``, else the pretrained alias."""
+    return str(cfg.finetune.source_alias) if cfg.finetune.source_alias else pretrained_alias(cfg, task_name)

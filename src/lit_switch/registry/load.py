@@ -20,6 +20,7 @@ from lit_switch.errors import UserError
 from lit_switch.registry.aliases import pretrained_alias
 from lit_switch.registry.lookup import full_name
 from lit_switch.registry.store import ensure_store
+from lit_switch.specs.store import Store
 
 
 def model_uri(name_or_uri: str, alias: str, cfg: DictConfig) -> str:
@@ -40,16 +41,20 @@ def _config(cfg: DictConfig | None) -> DictConfig:
 def load_component(name_or_uri: str, alias: str | None = None, cfg: DictConfig | None = None,
                    freeze: bool = True) -> torch.nn.Module:
     """The registered module ``name_or_uri`` (``"gcbc"``, ``"models:/lit-switch-gcbc/3"``, or a pulled folder)."""
-    import mlflow.pytorch
-    from mlflow.exceptions import MlflowException
-
     from lit_switch.registry.pull import is_pulled, load_pulled
 
     if ":/" not in name_or_uri and is_pulled(name_or_uri):
         return load_pulled(name_or_uri, freeze=freeze)
     cfg = _config(cfg)
-    ensure_store(cfg)
-    uri = model_uri(name_or_uri, alias or pretrained_alias(cfg), cfg)
+    return load_version(model_uri(name_or_uri, alias or pretrained_alias(cfg), cfg), cfg, freeze)
+
+
+def load_version(uri: str, store: Store | DictConfig, freeze: bool = True) -> torch.nn.Module:
+    """The module at ``uri`` (``models:/<name>/<version>``, ``models:/<name>@<alias>``) of ``store``, on the CPU, in eval mode."""
+    import mlflow.pytorch
+    from mlflow.exceptions import MlflowException
+
+    ensure_store(store)
     try:
         model = mlflow.pytorch.load_model(uri, map_location="cpu")
     except MlflowException as e:

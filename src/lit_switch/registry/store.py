@@ -23,6 +23,7 @@ from omegaconf import DictConfig
 from lit_switch.config import project_root
 from lit_switch.errors import UserError
 from lit_switch.signals import release_unwound
+from lit_switch.specs.store import Store
 
 SQLITE_PREFIX = "sqlite:///"
 DB_NAME = "mlflow.db"
@@ -34,12 +35,14 @@ os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
 os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
 
 
-def mlruns_dir(cfg: DictConfig) -> Path:
-    """The local store folder: ``paths.mlruns`` (relative to the project root unless absolute)."""
-    return (project_root() / str(cfg.paths.mlruns)).resolve()
+def mlruns_dir(cfg: Store | DictConfig) -> Path:
+    """The local store folder: ``paths.mlruns`` (relative to the project root unless absolute), of a
+    ``Store`` spec or of a config (the fits, which log their whole config, still hand that)."""
+    mlruns = cfg.mlruns if isinstance(cfg, Store) else cfg.paths.mlruns
+    return (project_root() / str(mlruns)).resolve()
 
 
-def tracking_uri(cfg: DictConfig) -> str:
+def tracking_uri(cfg: Store | DictConfig) -> str:
     """``MLFLOW_TRACKING_URI`` if set, else the SQLite DB in ``mlruns_dir``."""
     env = os.environ.get("MLFLOW_TRACKING_URI")
     if env:
@@ -47,7 +50,7 @@ def tracking_uri(cfg: DictConfig) -> str:
     return f"{SQLITE_PREFIX}{mlruns_dir(cfg) / DB_NAME}"
 
 
-def registry_uri(cfg: DictConfig) -> str:
+def registry_uri(cfg: Store | DictConfig) -> str:
     """``MLFLOW_REGISTRY_URI`` if set, else the tracking URI (registry in the same DB)."""
     return os.environ.get("MLFLOW_REGISTRY_URI") or tracking_uri(cfg)
 
@@ -56,12 +59,12 @@ def _sqlite_path(uri: str) -> Path | None:
     return Path(uri[len(SQLITE_PREFIX):]) if uri.startswith(SQLITE_PREFIX) else None
 
 
-def sqlite_db(cfg: DictConfig) -> Path | None:
+def sqlite_db(cfg: Store | DictConfig) -> Path | None:
     """The SQLite file of the tracking store, None for a tracking server."""
     return _sqlite_path(tracking_uri(cfg))
 
 
-def local_dir(cfg: DictConfig) -> Path:
+def local_dir(cfg: Store | DictConfig) -> Path:
     """The folder beside a SQLite store (artifacts, checkpoints), else ``mlruns_dir``.
 
     A test pointing ``MLFLOW_TRACKING_URI`` at ``sqlite:///<tmp>/mlflow.db`` thus keeps its
@@ -71,14 +74,14 @@ def local_dir(cfg: DictConfig) -> Path:
     return db.parent.resolve() if db is not None else mlruns_dir(cfg)
 
 
-def artifact_location(cfg: DictConfig, experiment: str) -> str | None:
+def artifact_location(cfg: Store | DictConfig, experiment: str) -> str | None:
     """Artifact root of a new experiment: ``<store>/<experiment>`` beside a SQLite DB; None lets a server decide."""
     if sqlite_db(cfg) is None:
         return None
     return (local_dir(cfg) / experiment).as_uri()
 
 
-def checkpoints_dir(cfg: DictConfig) -> Path:
+def checkpoints_dir(cfg: Store | DictConfig) -> Path:
     """Lightning checkpoints: ``<store>/checkpoints`` (inside git-ignored mlruns/, never the top level)."""
     return local_dir(cfg) / "checkpoints"
 
@@ -131,7 +134,7 @@ def roll_back_interrupted_writes() -> None:
         event.listen(Pool, "invalidate", _roll_back)
 
 
-def ensure_store(cfg: DictConfig) -> str:
+def ensure_store(cfg: Store | DictConfig) -> str:
     """Create and migrate a missing SQLite DB once, serially (or check a server answers); set the
     MLflow URIs; roll back any write a signal cuts (``roll_back_interrupted_writes``); return the
     tracking URI."""
@@ -156,7 +159,7 @@ def ensure_store(cfg: DictConfig) -> str:
     return uri
 
 
-def client(cfg: DictConfig):
+def client(cfg: Store | DictConfig):
     """An ``MlflowClient`` on the store (created if missing)."""
     from mlflow.tracking import MlflowClient
 
@@ -173,7 +176,7 @@ def mark_failed(c, run_id: str, exc: BaseException) -> None:
     c.set_terminated(run_id, "FAILED")
 
 
-def experiment_id(cfg: DictConfig, name: str) -> str:
+def experiment_id(cfg: Store | DictConfig, name: str) -> str:
     """The id of experiment ``name``, created (artifacts beside the DB) if missing or deleted.
 
     Processes side by side (paper jobs, shards on other machines) may create it at once: the

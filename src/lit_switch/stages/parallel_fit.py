@@ -58,8 +58,9 @@ def fit_groups(cfg: DictConfig, names: list[str], trajs: list, data_tags: dict, 
 
 def _child(ctx: dict, cfg_yaml: str, names: list[str], conn, load: Callable, fit: Callable) -> None:
     """One process: load the data, fit its components, report each result (or the error) on ``conn``."""
-    from lit_switch.pipelines.trainer import set_threads
     from lit_switch.signals import unwinding
+    from lit_switch.stages.resolve import threads_of
+    from lit_switch.stages.trainer import set_threads
     from lit_switch.terminal import configure, verbose
 
     adopt(ctx)
@@ -67,7 +68,7 @@ def _child(ctx: dict, cfg_yaml: str, names: list[str], conn, load: Callable, fit
 
     def fit_all() -> None:
         cfg = OmegaConf.create(cfg_yaml)
-        set_threads(cfg)
+        set_threads(threads_of(cfg))
         trajs, data_tags = load(cfg)
         for n in names:
             conn.send(("done", fit(cfg, n, trajs, data_tags)))
@@ -85,7 +86,7 @@ def run_groups(cfg: DictConfig, groups: list[list[str]], load: Callable, fit: Ca
     """Fit every group in its own process; {component: ``fit``'s result}.
 
     ``load(cfg) -> (trajs, data_tags)`` and ``fit(cfg, name, trajs, data_tags)`` are the caller's
-    (pipelines/pretrain.py: ``load_dataset``, ``train_one``), module-level functions that each
+    (stages/pretrain.py: ``load_dataset``, ``train_one``), module-level functions that each
     process receives by reference, so this module imports nothing of the pipeline that uses it."""
     ctx = mp.get_context("forkserver")
     cfg_yaml = OmegaConf.to_yaml(OmegaConf.merge(cfg, {"trainer": {"progress_bar": False}}))

@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import shutil
 import time
+from pathlib import Path
 
 import lightning as L
 from omegaconf import DictConfig, OmegaConf
@@ -30,16 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 from lit_switch.config import to_container
 from lit_switch.errors import UserError
 from lit_switch.evaluation.charts import log_curves
-from lit_switch.kitchen.tasks import TARGET_TASKS
-from lit_switch.pipelines.trainer import (
-    LAST_CKPT,
-    RegisterOnFitEnd,
-    build_trainer,
-    fetch_checkpoint,
-    make_logger,
-    set_threads,
-)
-from lit_switch.registry.aliases import pretrain_seed, pretrained_alias
+from lit_switch.registry.aliases import pretrain_seed
 from lit_switch.registry.log import REGISTERED_TAG, log_and_register, registered_name
 from lit_switch.registry.store import (
     HTTP_PREFIXES,
@@ -48,8 +39,18 @@ from lit_switch.registry.store import (
     ensure_store,
     experiment_id,
 )
+from lit_switch.specs.stages import PretrainSpec
+from lit_switch.stages.inputs import key_tags, load_dataset, written
+from lit_switch.stages.resolve import dataset_of, global_rank
+from lit_switch.stages.trainer import (
+    LAST_CKPT,
+    RegisterOnFitEnd,
+    build_trainer,
+    fetch_checkpoint,
+    make_logger,
+    set_threads,
+)
 
-DATASETS = ("subtask_local", "ideal")
 STATE_FILE = "run.json"  # <ckpt_dir>/run.json: {"run_id", "component", "key", "version"}
 
 
@@ -60,61 +61,9 @@ def _components():
     return comps
 
 
-def global_rank(cfg: DictConfig) -> int:
-    """This process's DDP rank from the launcher's environment (0 outside DDP)."""
-    if "RANK" in os.environ:
-        return int(os.environ["RANK"])
-    node, local = int(os.environ.get("NODE_RANK", 0)), int(os.environ.get("LOCAL_RANK", 0))
-    return node * int(cfg.trainer.devices) + local
-
-
-def check(cfg: DictConfig) -> list[str]:
-    """The components to train, after checking names, dataset and task (UserError otherwise)."""
-    known = tuple(_components().COMPONENTS)
-    names = [str(c) for c in cfg.components]
-    bad = [c for c in names if c not in known]
-    if bad or not names:
-        raise UserError(f"unknown component(s) {bad or names}: components=[...] takes {', '.join(known)}")
-    if cfg.dataset not in DATASETS:
-        raise UserError(f"unknown dataset {cfg.dataset!r}: use dataset=subtask_local or dataset=ideal task=task1")
-    if cfg.dataset == "ideal" and cfg.task not in TARGET_TASKS:
-        raise UserError(f"dataset=ideal needs task= one of {', '.join(TARGET_TASKS)} (got {cfg.task})")
-    return names
-
-
-def _data_folder(cfg: DictConfig):
-    from lit_switch.pipelines.generate import output_dir
-
-    return output_dir(cfg)  # where `data generate` writes for this config
-
-
-def key_tags(cfg: DictConfig, folder) -> dict[str, str]:
-    """The dataset tags ``run_key`` reads (split, task, fingerprint), without loading the data."""
-    from lit_switch.data.store import dataset_fingerprint
-
-    return {"dataset_split": str(cfg.dataset), "task": str(cfg.task if cfg.dataset == "ideal" else None),
-            "dataset_fingerprint": dataset_fingerprint(folder)}
-
-
-def load_dataset(cfg: DictConfig) -> tuple[list, dict[str, str]]:
-    """Generate the dataset if missing, read the split; return (trajectories, dataset tags).
-
-    An existing folder with a manifest (or an ``out=`` D4RL / Minari file) is used as it is;
-    its fingerprint goes into the tags, so a version names the exact data it was trained on.
-    """
-    from lit_switch.data.store import MANIFEST, load_split
-    from lit_switch.pipelines.generate import generate
-
-    folder = _data_folder(cfg)
-    if not (folder / MANIFEST).is_file() and not folder.is_file():
-        if global_rank(cfg) != 0:
-            raise UserError(f"rank {global_rank(cfg)} finds no dataset at {folder}: generate it before a multi-node run")
-        print(f"no dataset at {folder}: generating it (preset {cfg.preset})")
-        folder = generate(cfg)
-    trajs = load_split(folder, str(cfg.dataset), task=cfg.task if cfg.dataset == "ideal" else None)
-    tags = {"dataset_path": str(folder), **key_tags(cfg, folder), "preset": str(cfg.preset),
-            "seed": str(cfg.seed), "episodes": str(len(trajs))}
-    return trajs, tags
+def load_fit_data(cfg: DictConfig) -> tuple[list, dict[str, str]]:
+    """``stages.inputs.load_dataset`` of a fit's config (what each side-by-side fit process reads)."""
+    return load_dataset(dataset_of(cfg))
 
 
 def run_key(cfg: DictConfig, name: str, data_tags: dict[str, str]) -> str:
@@ -159,19 +108,14 @@ def stored_runs(cfg: DictConfig, name: str, key: str) -> list:
                          max_results=50, order_by=["attributes.start_time DESC"])
 
 
-def registered_fits(cfg: DictConfig) -> list[dict] | None:
-    """What ``pretrain(cfg)`` with ``resume=true`` would return, from the store alone (nothing is
+def registered_fits(spec: PretrainSpec) -> list[dict] | None:
+    """What ``pretrain(spec)`` with ``resume=true`` would return, from the store alone (nothing is
     trained or generated), or None while a component has no registered fit of this config."""
-    from lit_switch.data.store import MANIFEST
-
-    names = check(cfg)
-    cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
-    folder = _data_folder(cfg)
-    if not (folder / MANIFEST).is_file() and not folder.is_file():
+    if not written(spec.dataset):
         return None
-    tags, out = key_tags(cfg, folder), []
-    cfg = fit_seed(cfg)  # the fits' keys hold the seed they were fitted with
-    for n in names:
+    tags, out = key_tags(spec.dataset, Path(spec.dataset.folder)), []
+    cfg = fit_seed(spec.fit.config)  # the fits' keys hold the seed they were fitted with
+    for n in spec.components:
         runs = [r for r in stored_runs(cfg, n, run_key(cfg, n, tags)) if REGISTERED_TAG in r.data.tags]
         version = _registered_version(cfg, n, runs[0].info.run_id) if runs else None
         if version is None:
@@ -260,32 +204,28 @@ def fit_seed(cfg: DictConfig) -> DictConfig:
     return cfg if ps is None else OmegaConf.merge(cfg, {"seed": ps, "pretrain_seed": None})
 
 
-def pretrain(cfg: DictConfig) -> list[dict]:
-    """Train ``cfg.components`` on ``cfg.dataset`` and register each; return one dict per component.
+def pretrain(spec: PretrainSpec) -> list[dict]:
+    """Train the spec's components on its dataset and register each; return one dict per component.
 
     With ``workers`` > 1 (0 = all cores) and more than one component, the components are fitted
-    side by side in that many processes (``pipelines.parallel_fit``): the same fits, seeds and
+    side by side in that many processes (``stages.parallel_fit``): the same fits, seeds and
     weights as one after another, in less wall time.
     """
-    from lit_switch.pipelines.parallel_fit import fit_groups, plan_groups, run_groups
+    from lit_switch.stages.parallel_fit import fit_groups, plan_groups, run_groups
 
-    names = check(cfg)
-    # the preset's and dataset's own alias: a smoke or ideal run never moves @pretrained
-    cfg = OmegaConf.merge(cfg, {"registry": {"alias": pretrained_alias(cfg)}})
-    set_threads(cfg)
-    trajs, data_tags = load_dataset(cfg)
+    names = list(spec.components)
+    set_threads(spec.threads)
+    trajs, data_tags = load_dataset(spec.dataset)
     if not trajs:
-        raise UserError(f"dataset {data_tags['dataset_path']} has no {cfg.dataset} episodes: regenerate it (lit-switch data generate)")
-    cfg = fit_seed(cfg)
-    ensure_store(cfg)
+        raise UserError(f"dataset {data_tags['dataset_path']} has no {spec.dataset.split} episodes: regenerate it (lit-switch data generate)")
+    cfg = fit_seed(spec.fit.config)
+    ensure_store(spec.store)
     groups = plan_groups(cfg, names)
     if len(groups) > 1:
-        by_name = run_groups(cfg, groups, load_dataset, train_one)
+        by_name = run_groups(cfg, groups, load_fit_data, train_one)
         results = [by_name[n] for n in names]
     else:
         results = fit_groups(cfg, names, trajs, data_tags, train_one)
     if global_rank(cfg) == 0:
         print(json.dumps(results))
     return results
-
-

@@ -26,8 +26,9 @@ from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.components.chunking import steps_per_call
 from lit_switch.errors import UserError
-from lit_switch.pipelines.step_callbacks import GradClip, Snapshots, StepProgressBar
 from lit_switch.signals import deferred, release_unwound
+from lit_switch.specs.stages import Threads
+from lit_switch.stages.step_callbacks import GradClip, Snapshots, StepProgressBar
 
 LAST_CKPT = "last.ckpt"
 CKPT_ARTIFACT = "last/last.ckpt"  # where MLFlowLogger(log_model="all") logs last.ckpt in the run (<stem>/<name>)
@@ -98,7 +99,7 @@ class StopOnNonFinite(Callback):
                 f"{self.component}.lr and rerun (docs/components.md)")
 
 
-def set_threads(cfg: DictConfig) -> None:
+def set_threads(threads: Threads) -> None:
     """The process's CPU math: ``torch.set_num_threads(trainer.num_threads)`` when positive, and
     float32 denormals flushed to zero when ``trainer.flush_denormal``.
 
@@ -113,8 +114,8 @@ def set_threads(cfg: DictConfig) -> None:
     bit-identical over 1000 steps: bench/denormals.py, docs/benchmarks.md). The flag belongs to
     the calling thread and the threads it starts later, so it is set before the thread count.
     """
-    torch.set_flush_denormal(bool(cfg.trainer.flush_denormal))
-    n = int(cfg.trainer.num_threads)
+    torch.set_flush_denormal(threads.flush_denormal)
+    n = threads.num_threads
     if n > 0:
         torch.set_num_threads(n)
 

@@ -32,16 +32,12 @@ from lit_switch.components.chunking import steps_per_call
 from lit_switch.config import to_container
 from lit_switch.data import samplers as S
 from lit_switch.data.datamodule import FlatBuffer
-from lit_switch.data.protocol import check_protocol
-from lit_switch.data.targets import demo_fingerprint, target_demos
+from lit_switch.data.targets import demo_fingerprint
 from lit_switch.data.trajectory import without_start_pause
 from lit_switch.errors import UserError
-from lit_switch.evaluation.assemble import aliases, check_view, source_alias
+from lit_switch.evaluation.assemble import aliases, check_view
 from lit_switch.evaluation.charts import log_curves
-from lit_switch.kitchen.tasks import resolve_task
-from lit_switch.pipelines.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
 from lit_switch.provenance import code_digest
-from lit_switch.registry.aliases import finetuned_alias
 from lit_switch.registry.load import load_component
 from lit_switch.registry.log import log_and_register, registered_name
 from lit_switch.registry.store import (
@@ -51,6 +47,8 @@ from lit_switch.registry.store import (
     experiment_id,
     mark_failed,
 )
+from lit_switch.specs.stages import FinetuneSpec
+from lit_switch.stages.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
 
 DEMO_ONLY = ("skill_vae", "distance")  # epochs over the demo (paper C.2: the demo alone; the skill VAE mixes offline
                                        # windows in below demo_share 1); the rest mix in offline data for max_steps
@@ -147,7 +145,7 @@ def _key_settings(cfg: DictConfig, comp: str) -> dict:
 
 def _reusable(cfg: DictConfig, comp: str, alias: str, key: str) -> int | None:
     """The version already fine-tuned with this key under ``alias``, else None."""
-    ver = aliases(cfg, comp).get(alias)
+    ver = aliases(cfg, registered_name(cfg, comp)).get(alias)
     if ver is None:
         return None
     mv = client(cfg).get_model_version(registered_name(cfg, comp), ver)
@@ -162,7 +160,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
 
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     module = load_component(source_uri, cfg=cfg, freeze=False)
-    check_view(module, source_uri, cfg)
+    check_view(module, source_uri, str(cfg.data.state_view))
     sec = cfg.finetune[comp]
     for key in ("lr", "optimizer"):  # finetune.<comp>.lr / .optimizer: null keeps the pretrained setting
         if sec.get(key) is not None:
@@ -224,73 +222,32 @@ def ema_decay(sec, comp: str) -> float | None:
     return None if ema is None else float(ema)
 
 
-def _demo_count(cfg: DictConfig) -> int:
-    n = int(cfg.demos)
-    if n < 0:
-        raise UserError(f"demos={n}: give 0 (no fine-tuning) or more")
-    return n
+def finetune(spec: FinetuneSpec) -> dict:
+    """Fine-tune the spec's components on the first ``demos`` demos of its task; evaluate if asked."""
+    from lit_switch.evaluation.callback import EvaluationCallback
+    from lit_switch.stages.inputs import read_inputs
 
-
-def target_demos_of(cfg: DictConfig):
-    """(task name, subtasks, target demos (>= 1)) for a config, without reading the offline data: the
-    protocol's demos from ``demo_index`` on (``data.targets.target_demos``)."""
-    from lit_switch.pipelines.generate import output_dir
-
-    name, tasks = resolve_task(cfg.task)
-    check_protocol(cfg.protocol, cfg.demo_index)
-    demos = target_demos(output_dir(cfg), name, tasks, max(1, _demo_count(cfg)), demo_path=cfg.demo,
-                         seed=int(cfg.seed), arm_std=float(cfg.kitchen.reset.arm_std),
-                         max_steps=int(cfg.data.play.max_steps), first=int(cfg.demo_index),
-                         protocol=str(cfg.protocol), test_seed=int(cfg.test_seed))
-    return name, tasks, demos
-
-
-def prepare(cfg: DictConfig):
-    """(task name, subtasks, offline trajectories, data tags, target demos (>= 1)) for a config."""
-    from lit_switch.pipelines.pretrain import load_dataset
-
-    name, _ = resolve_task(cfg.task)
-    _demo_count(cfg)  # bad input fails before the offline data is read
-    data_cfg = OmegaConf.merge(cfg, {"task": name}) if str(cfg.dataset) == "ideal" else cfg
-    offline, data_tags = load_dataset(data_cfg)
-    name, tasks, demos = target_demos_of(cfg)
-    return name, tasks, offline, data_tags, demos
-
-
-def finetune(cfg: DictConfig) -> dict:
-    """Fine-tune ``finetune.components`` on the first ``demos`` demos of ``task``; evaluate if asked."""
-    from lit_switch.agents.build import check_agents
-    from lit_switch.evaluation.callback import EvaluationCallback, check_settings
-
-    set_threads(cfg)
-    comps = [str(c) for c in cfg.finetune.components]
-    bad = [c for c in comps if c not in FINETUNABLE]
-    if bad:
-        raise UserError(f"unknown component(s) {bad} in finetune.components: use {', '.join(FINETUNABLE)}")
-    # typos and a bad demo_share fail before data is read, demos recorded or the store touched
-    for comp in set(comps) & set(DEMO_ONLY):
-        skill_demo_share(cfg, comp)
-    for comp in comps:  # a bad ema decay likewise
-        ema_decay(cfg.finetune[comp], comp)
-    if cfg.finetune.evaluate:
-        check_agents(cfg.agents)
-        check_settings(cfg)
-    name, tasks, offline, data_tags, demos = prepare(cfg)
-    n = int(cfg.demos)
+    set_threads(spec.threads)
+    cfg = spec.fit.config
+    comps = list(spec.components)
+    inputs = read_inputs(spec.inputs)
+    name, tasks, offline, data_tags, demos = (spec.inputs.task_name, spec.inputs.tasks, inputs.offline, inputs.tags,
+                                              inputs.demos)
+    n = spec.inputs.demos
     used = demos[:n] if n else []
     fp = demo_fingerprint(used) if used else ""
-    alias, src = finetuned_alias(cfg, name), source_alias(cfg, name)
-    ensure_store(cfg)
-    c = client(cfg)
-    exp = experiment_id(cfg, str(cfg.finetune.experiment))
+    alias, src = spec.alias, spec.source
+    ensure_store(spec.store)
+    c = client(spec.store)
+    exp = experiment_id(spec.store, spec.experiment)
     tags = {"task": name, "task_sequence": ",".join(tasks), "demos": str(n), "finetune_seed": str(cfg.seed),
             "protocol": str(cfg.protocol), "demo_index": str(cfg.demo_index), "code_digest": code_digest(),
             **({"test_seed": str(cfg.test_seed)} if str(cfg.protocol) == "test" else {}),
             **({"pretrain_seed": str(cfg.pretrain_seed)} if cfg.pretrain_seed is not None else {}),
             "demo_fingerprint": fp, "preset": str(cfg.preset), "dataset_split": data_tags["dataset_split"],
             "dataset_fingerprint": data_tags["dataset_fingerprint"], "alias": alias if n else src}
-    evaluation = EvaluationCallback(cfg, name, tasks, demos[0], offline, demo_fingerprint=fp) \
-        if cfg.finetune.evaluate else None  # checks agents and settings before anything runs
+    evaluation = EvaluationCallback(spec.evaluation, demos[0], offline, demo_fingerprint=fp) \
+        if spec.evaluation is not None else None
     parent = c.create_run(exp, run_name=f"finetune-{alias if n else name + '-0demo'}", tags={**tags, "kind": "finetune"}).info.run_id
     if evaluation is not None:
         evaluation.run_id = parent
@@ -298,7 +255,7 @@ def finetune(cfg: DictConfig) -> dict:
     try:
         todo = []
         for comp in comps if n else []:
-            have = aliases(cfg, comp)
+            have = aliases(spec.store, registered_name(cfg, comp))
             if src not in have:
                 raise UserError(f"{registered_name(cfg, comp)} has no version @{src} to fine-tune: run `lit-switch pretrain` first")
             uri = f"models:/{registered_name(cfg, comp)}/{have[src]}"

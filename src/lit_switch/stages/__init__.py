@@ -1,0 +1,1 @@
+"""The stages the commands and the paper jobs compose: what two pipelines share sits here, below them."""

@@ -1,0 +1,86 @@
+"""What the stages read from disk: the offline dataset (generated where missing) and the target demos.
+
+``read_inputs`` is the evaluation's and the fine-tuning's: the offline trajectories (the auto
+alpha's windows, the fine-tuning's offline share), the dataset's tags and the target demos.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from lit_switch.data.protocol import check_protocol
+from lit_switch.data.store import MANIFEST, dataset_fingerprint, load_split
+from lit_switch.data.targets import target_demos
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.errors import UserError
+from lit_switch.specs.inputs import DatasetSpec, InputsSpec
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """``offline``: the dataset's split; ``tags``: its tags (``dataset_tags``); ``demos``: the target
+    demos (at least one: the agents' reference demo is the first, also with ``demos=0``)."""
+
+    offline: list[Trajectory]
+    tags: dict[str, str]
+    demos: list[Trajectory]
+
+
+def write_dataset(dataset: DatasetSpec, recorder=None) -> Path:
+    """Write the dataset ``dataset`` names (play, subtask_local, ideal-*, targets-*); return its folder."""
+    from lit_switch.data.generation import generate_dataset
+
+    out, made = generate_dataset(Path(dataset.folder), dataset.spec, workers=dataset.workers, preset=dataset.preset,
+                                 recorder=recorder)
+    if made:
+        print(f"wrote {out} (MINARI_DATASETS_PATH={out}; `lit-switch data stats {out}`)")
+    else:
+        print(f"{out} already holds the dataset of this config: nothing to do", file=sys.stderr)
+    return out
+
+
+def key_tags(dataset: DatasetSpec, folder: Path) -> dict[str, str]:
+    """The dataset tags a pretraining's ``run_key`` reads (split, task, fingerprint), without loading the data."""
+    return {"dataset_split": dataset.split, "task": str(dataset.task if dataset.split == "ideal" else None),
+            "dataset_fingerprint": dataset_fingerprint(folder)}
+
+
+def written(dataset: DatasetSpec) -> bool:
+    """Whether the dataset's folder holds a manifest (or ``out=`` names a D4RL / Minari file)."""
+    folder = Path(dataset.folder)
+    return (folder / MANIFEST).is_file() or folder.is_file()
+
+
+def load_dataset(dataset: DatasetSpec) -> tuple[list, dict[str, str]]:
+    """Generate the dataset if missing, read the split; return (trajectories, dataset tags).
+
+    An existing folder with a manifest (or an ``out=`` D4RL / Minari file) is used as it is;
+    its fingerprint goes into the tags, so a version names the exact data it was trained on.
+    """
+    folder = Path(dataset.folder)
+    if not written(dataset):
+        if dataset.rank != 0:
+            raise UserError(f"rank {dataset.rank} finds no dataset at {folder}: generate it before a multi-node run")
+        print(f"no dataset at {folder}: generating it (preset {dataset.preset})")
+        folder = write_dataset(dataset)
+    trajs = load_split(folder, dataset.split, task=dataset.task if dataset.split == "ideal" else None)
+    tags = {"dataset_path": str(folder), **key_tags(dataset, folder), "preset": dataset.preset,
+            "seed": str(dataset.seed), "episodes": str(len(trajs))}
+    return trajs, tags
+
+
+def read_demos(spec: InputsSpec) -> list[Trajectory]:
+    """The target demos (>= 1) without reading the offline data: the protocol's from ``demo_index`` on
+    (``data.targets.target_demos``)."""
+    check_protocol(spec.protocol, spec.demo_index)
+    return target_demos(Path(spec.dataset.folder), spec.task_name, spec.tasks, max(1, spec.demos),
+                        demo_path=spec.demo_path, seed=spec.seed, arm_std=spec.arm_std, max_steps=spec.max_steps,
+                        first=spec.demo_index, protocol=spec.protocol, test_seed=spec.test_seed)
+
+
+def read_inputs(spec: InputsSpec) -> Inputs:
+    """The offline data (generated where missing), its tags and the target demos."""
+    offline, tags = load_dataset(spec.dataset)
+    return Inputs(offline, tags, read_demos(spec))
