@@ -28,8 +28,9 @@ def test_smoke_preset_end_to_end(tmp_path, capsys):
         got = {s: int(np.flatnonzero(rec[:, j])[0]) for j, s in enumerate(SUBTASKS) if rec[:, j].any()}
         assert {s: got.get(s) for s in tr.tasks} == {s: tr.reward_steps()[s] for s in tr.tasks}
     capsys.readouterr()
-    assert main(["data", "stats", str(out), "--json"]) == 0
+    assert main(["data", "stats", str(out), "--json", "--routes", str(tmp_path / "routes.png")]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (tmp_path / "routes.png").stat().st_size > 0
     sl = result["splits"]["subtask_local"]
     assert sl["crops"] == 48 and 0 < sl["removed_share"] < 1
     real = result["realism"]  # every generated world reports the block (data/realism.py)

@@ -6,14 +6,15 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_switch.data.routes import MIN_DEMOS, cluster, features, route_paths
+from lit_switch.data.routes import cluster, features, route_paths
 from lit_switch.data.trajectory import Trajectory
 
 COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
-def draw_routes(play: list[Trajectory], out: str, transits: int = 8) -> Path:
-    """Draw the 7 subtasks' approach paths and the ``transits`` most taken transits to ``out`` (PNG).
+def draw_routes(play: list[Trajectory], out: str, transits: int = 8, min_demos: int = 4) -> Path:
+    """Draw the subtasks' approach paths and the ``transits`` most taken transits to ``out`` (PNG),
+    each route that at least ``min_demos`` demos take (the realism block counts those of 20 or more).
 
     One 3-D panel per route (world x, y, z in metres), one line per demo in its mode's colour;
     the title gives the mode shares (``data.routes.cluster``).
@@ -23,7 +24,7 @@ def draw_routes(play: list[Trajectory], out: str, transits: int = 8) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    paths = {k: v for k, v in route_paths(play).items() if len(v) >= MIN_DEMOS}
+    paths = {k: v for k, v in route_paths(play).items() if len(v) >= min_demos}
     subtasks = sorted(k for k in paths if "->" not in k)
     moves = sorted((k for k in paths if "->" in k), key=lambda k: -len(paths[k]))[:transits]
     keys = subtasks + moves
