@@ -143,3 +143,24 @@ def test_a_world_version_that_does_not_exist_is_refused():
     assert Style(world="human").world_version == 1  # the current version, written into the dataset spec
     with pytest.raises(UserError, match="data.world_version=7: the human world has version"):
         Style(world="human", world_version=7)
+
+
+def test_the_release_is_the_final_opening_and_a_hand_closed_at_the_cut_has_none():
+    grip = np.ones(60)
+    grip[20:24] = -1  # the first close, opened for a regrasp at 24
+    grip[27:46] = -1  # closed again; released at 46
+    phases = {"microwave": {"plan": 5, "approach": 12, "contact": 20, "end": 50}}
+    tr = _traj(60, {"microwave": 30}, phases, grip)
+    assert contact_span(tr, "microwave") == (20, 46)
+    assert table6_inside([tr]) == {"microwave": 0.0}  # window (-25, 14): 46 > 30 + 14 (the regrasp opened at 24)
+    cut = np.ones(45)
+    cut[20:] = -1  # still closed where the demo was cut
+    held = _traj(45, {"microwave": 30}, {"microwave": {"plan": 5, "contact": 20, "end": 50}}, cut)
+    assert contact_span(held, "microwave") == (20, None) and table6_inside([held]) == {"microwave": 0.0}
+
+
+def test_style_dicts_carry_the_world_version_through_a_round_trip():
+    d = Style(noise=0.05, labels="executed", world="human").to_dict()
+    assert Style(**d) == Style(noise=0.05, labels="executed", world="human", world_version=1)
+    assert Style(**Style(noise=0.1).to_dict()).to_dict() == {"noise": 0.1, "labels": "executed", "grasp": "visible",
+                                                              "push": "approach"}

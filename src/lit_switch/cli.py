@@ -132,7 +132,7 @@ def _run(args) -> int:
         push = str(cfg.data.expert.push) if args.push is None else args.push
         expert_eval(episodes=args.episodes, chains=args.chains, workers=args.workers,
                     seed=args.seed, as_json=args.json, arm_std=arm_std, noise=noise, grasp=grasp, push=push,
-                    world=str(cfg.data.world))
+                    world=str(cfg.data.world), world_version=cfg.data.world_version)
         return 0
     if args.cmd == "pretrain":
         from lit_switch.config import load_config

@@ -7,8 +7,9 @@ ran in the human world (docs/worlds.md). ``realism(...)`` measures a dataset aga
 - ``table6_inside``: per subtask, the share of play demos whose contact onset and release both
   lie inside the Table 6 window as printed (the paper's crops were cut to human timing, so a
   human-like world keeps each contact inside them). Onset and release come from the expert's
-  phase log: the onset is ``meta["phases"][s]["contact"]``, the release the first step after it
-  whose gripper command (action dim 7) opens the hand.
+  phase log: the onset is ``meta["phases"][s]["contact"]``, the release the step after the last
+  closed gripper command (action dim 7) of the subtask's plan (after a regrasp, the final
+  opening). A hand still closed where the demo ends has no release inside any window.
 - ``removed_share``: the share of play steps that the Table 6 crops leave out (paper: 30%,
   92k of about 130k steps kept).
 - ``mean_play_length``: the paper's demos run about 227-229 steps; ``targets_fit`` is the
@@ -41,15 +42,21 @@ CLUSTERING = (f"k-means (k = 2..6, k-means++ seeding) on tool-point paths resamp
               f"chord removed; the k of highest mean silhouette if it is >= {MIN_SILHOUETTE}, else one mode")
 
 
-def contact_span(traj: Trajectory, subtask: str) -> tuple[int, int] | None:
-    """(onset, release) steps of ``subtask`` in a generated demo, None without a phase log."""
+def contact_span(traj: Trajectory, subtask: str) -> tuple[int, int | None] | None:
+    """(onset, release) steps of ``subtask`` in a generated demo, None without a phase log.
+
+    The release is the first step after the plan's last closed-gripper command, None when the hand
+    is still closed at the plan's end or where the demo was cut.
+    """
     ph = (traj.meta.get("phases") or {}).get(subtask)
     if not ph or "contact" not in ph:
         return None
-    onset, end = int(ph["contact"]), int(ph.get("end", len(traj)))
-    opens = np.flatnonzero(traj.actions[onset:min(end, len(traj)), GRIP] >= 0)
-    release = onset + int(opens[0]) if opens.size else min(end, len(traj)) - 1
-    return onset, release
+    onset, stop = int(ph["contact"]), min(int(ph.get("end", len(traj))), len(traj))
+    closed = np.flatnonzero(traj.actions[onset:stop, GRIP] < 0)
+    if not closed.size:
+        return onset, onset  # a close the labels do not show: the release is not after the onset
+    release = onset + int(closed[-1]) + 1
+    return onset, (release if release < stop else None)
 
 
 def table6_inside(play: list[Trajectory]) -> dict[str, float]:
@@ -62,7 +69,8 @@ def table6_inside(play: list[Trajectory]) -> dict[str, float]:
             if span is None:
                 continue
             pre, post = CROP_WINDOWS[s]
-            hits.setdefault(s, []).append(steps[s] + pre <= span[0] and span[1] <= steps[s] + post)
+            inside = span[1] is not None and steps[s] + pre <= span[0] and span[1] <= steps[s] + post
+            hits.setdefault(s, []).append(inside)
     return {s: round(float(np.mean(v)), 4) for s, v in sorted(hits.items())}
 
 

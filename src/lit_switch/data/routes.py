@@ -116,6 +116,7 @@ def _kmeans(x: np.ndarray, k: int, rng: np.random.Generator, iters: int = 50) ->
         if np.allclose(new, c):
             break
         c = new
+    labels = np.argmin(((x[:, None] - c[None]) ** 2).sum(-1), axis=1)
     return labels, float(((x - c[labels]) ** 2).sum())
 
 

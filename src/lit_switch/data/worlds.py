@@ -4,7 +4,8 @@
 A world is fixed before any agent runs in it: a changed parameter is a new version, never an
 edit (``tests/test_realism.py`` pins each version's fingerprint). The manifest of every generated
 dataset records ``world`` = {name, version, params, protocol, fingerprint}: the fingerprint covers
-the demonstrator, the dataset spec and the seeds of the test protocol's demos and sequences
+the demonstrator (its parameters, and its code through the spec's ``expert`` version), the dataset
+spec and the seeds of the test protocol's demos and sequences
 (``test_seed``, ``paper.heldout``), so a result names the exact world it was measured in.
 """
 
@@ -25,7 +26,6 @@ def world_params(name: str, version: int | None = None) -> tuple[int, dict | Non
 def world_block(name: str, spec: dict, protocol: dict, version: int | None = None) -> dict:
     """The manifest's world record: what it is, and one fingerprint of all that fixes it."""
     version, params = world_params(name, version)
-    body = {"name": name, "version": version, "params": params, "protocol": protocol,
-            "spec": {k: v for k, v in spec.items() if k != "expert"}}
+    body = {"name": name, "version": version, "params": params, "protocol": protocol, "spec": spec}
     return {"name": name, "version": version, "params": params, "protocol": protocol,
             "fingerprint": fingerprint(body)}

@@ -100,16 +100,17 @@ def _table(summary: dict, episodes: int, wall: float) -> str:
 
 def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
                 as_json: bool, arm_std: float | None = None, noise: float = 0.05, grasp: str = "visible",
-                push: str = "approach", world: str = "default") -> dict:
+                push: str = "approach", world: str = "default", world_version: int | None = None) -> dict:
     """Evaluate the expert; print a table (and the JSON summary last); return the summary.
 
     ``arm_std``: the reset perturbation (rad); None = ``kitchen.reset.DEFAULT_ARM_STD``.
     ``noise``, ``grasp``, ``push``, ``world``: the expert's action noise, grasp and push style, and
-    its world (``kitchen.expert.style``).
+    its world and version (``kitchen.expert.style``).
     """
     from lit_switch.kitchen.expert.style import Style
 
-    style = Style(noise=float(noise), grasp=str(grasp), push=str(push), world=str(world)).to_dict()
+    style = Style(noise=float(noise), grasp=str(grasp), push=str(push), world=str(world),
+                  world_version=None if world_version is None else int(world_version)).to_dict()
     if arm_std is None:
         from lit_switch.kitchen.reset import DEFAULT_ARM_STD
 
