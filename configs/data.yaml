@@ -4,6 +4,7 @@ data:
   world: default         # default: the scripted expert | human: a person's tempo, route modes, pauses, overshoots and
                          # regrasps (kitchen/expert/human.py; preset=human sets it with the rest of that world)
   world_version: null    # the human world's version (kitchen/expert/human.py VERSIONS); null: its current one
+  draft_world: false     # true: train and evaluate in a human world that misses a realism criterion (a draft)
   play:
     demos: 600           # long-horizon demos kept (each does 4 distinct subtasks, all completed)
     sets: 24             # distinct 4-subtask sets covered (the original data has 24); the 5 targets always among them

@@ -38,6 +38,7 @@ def test_smoke_preset_end_to_end(tmp_path, capsys):
                                    "route_modes", "expert_bar"}
     assert set(real["table6_inside"]) == set(SUBTASKS) and real["targets_fit"] == 1.0
     assert len(real["expert_bar"]["chains"]) == 7 and real["expert_bar"]["attempts"] >= 22
+    assert man["realism"]["checks"] == real["checks"]  # the same block, written at generation
     # a second run finds it complete and does nothing
     assert main(["data", "generate", "preset=smoke", f"out={out}"]) == 0
     assert "nothing to do" in capsys.readouterr().err

@@ -164,3 +164,31 @@ def test_style_dicts_carry_the_world_version_through_a_round_trip():
     assert Style(**d) == Style(noise=0.05, labels="executed", world="human", world_version=1)
     assert Style(**Style(noise=0.1).to_dict()).to_dict() == {"noise": 0.1, "labels": "executed", "grasp": "visible",
                                                               "push": "approach"}
+
+
+def test_a_draft_human_world_is_refused_to_agents_unless_asked(tmp_path):
+    import json
+
+    from lit_switch.data.worlds import check_fixed
+
+    def folder(name, world, checks):
+        f = tmp_path / name
+        f.mkdir()
+        man = {"world": {"name": world, "version": 1}}
+        if checks is not None:
+            man["realism"] = {"checks": checks}
+        (f / "manifest.json").write_text(json.dumps(man))
+        return f
+
+    all_met = dict.fromkeys(("table6_inside", "removed_share", "mean_play_length", "targets_fit", "route_modes",
+                             "expert_bar"), True)
+    check_fixed(folder("fixed", "human", all_met))
+    check_fixed(folder("default", "default", {**all_met, "route_modes": False}))  # no claim to be human-like
+    draft = folder("draft", "human", {**all_met, "route_modes": False, "expert_bar": False, "targets_fit": None})
+    with pytest.raises(UserError, match="human world v1, which misses expert_bar, route_modes of the realism "
+                                        "criteria .* set data.draft_world=true"):
+        check_fixed(draft)
+    check_fixed(draft, allow_draft=True)
+    with pytest.raises(UserError, match="has no realism block"):
+        check_fixed(folder("old", "human", None))
+    check_fixed(tmp_path / "a-d4rl-file.hdf5")  # not a generated folder: nothing to check

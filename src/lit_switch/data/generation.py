@@ -431,13 +431,17 @@ def generate_dataset(out: Path, spec: dict, *, workers: int, preset: str | None 
         for task, idx in ideal_indices(play).items():
             manifest_splits[f"ideal-{task}"] = {"of": "play", "indices": idx, "episodes": len(idx),
                                                 "steps": int(sum(len(play[i]) for i in idx))}
+        from lit_switch.data.realism import realism
+
+        targets = [tr for g in groups if g.stream == TARGET_STREAM for tr in got[g.name]]
         manifest = {"fingerprint": fp, "config_fingerprint": config_fingerprint(spec), "preset": preset, "seed": seed, "spec": spec,
                     "crop": crop,
                     "sets": [",".join(g.tasks) for g in groups if g.stream == PLAY_STREAM],
                     "splits": manifest_splits,
                     "attempts": {"play": sum(v for k, v in used.items() if k.startswith("play/")),
                                  "targets": sum(v for k, v in used.items() if k.startswith("targets-"))},
-                    "expert_bar": tally, "world": world, "seconds": round(time.time() - t0, 1)}
+                    "expert_bar": tally, "world": world, "realism": realism(play, targets, tally),
+                    "seconds": round(time.time() - t0, 1)}
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1))
         if out.exists():
             out.rmdir()  # empty (check_out refused anything else)

@@ -11,7 +11,8 @@ spec and the seeds of the test protocol's demos and sequences
 
 from __future__ import annotations
 
-from lit_switch.data.store import fingerprint
+from lit_switch.data.store import fingerprint, read_manifest
+from lit_switch.errors import UserError
 from lit_switch.kitchen.expert.human import CURRENT, VERSIONS
 
 
@@ -29,3 +30,23 @@ def world_block(name: str, spec: dict, protocol: dict, version: int | None = Non
     body = {"name": name, "version": version, "params": params, "protocol": protocol, "spec": spec}
     return {"name": name, "version": version, "params": params, "protocol": protocol,
             "fingerprint": fingerprint(body)}
+
+
+def check_fixed(folder, allow_draft: bool = False) -> None:
+    """Refuse to train or evaluate in a human world that misses a realism criterion.
+
+    The manifest's ``realism.checks`` (written at generation) say which criteria the world meets;
+    a draft is refused unless ``allow_draft`` (``data.draft_world=true``). The default world and
+    data from other tools are not checked: they make no claim to be human-like.
+    """
+    man = read_manifest(folder) or {}
+    world = man.get("world") or {}
+    if world.get("name") != "human" or allow_draft:
+        return
+    checks = (man.get("realism") or {}).get("checks")
+    missed = sorted(k for k, ok in (checks or {}).items() if ok is False)
+    if checks is None or missed:
+        what = f"misses {', '.join(missed)}" if missed else "has no realism block (generated before it existed)"
+        raise UserError(f"{folder} holds the human world v{world.get('version')}, which {what} of the realism "
+                        "criteria (docs/worlds.md): no agent runs in a world before it is fixed; set "
+                        "data.draft_world=true to run in the draft anyway")

@@ -22,6 +22,7 @@ class DatasetSpec:
     workers: int = 1
     rank: int = 0
     world: dict | None = field(default=None, compare=False, hash=False)  # data.worlds.world_block, for the manifest
+    draft_world: bool = False  # data.draft_world: run in a human world that misses a realism criterion
 
 
 @dataclass(frozen=True)

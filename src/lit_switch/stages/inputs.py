@@ -14,6 +14,7 @@ from lit_switch.data.protocol import check_protocol
 from lit_switch.data.store import MANIFEST, dataset_fingerprint, load_split
 from lit_switch.data.targets import target_demos
 from lit_switch.data.trajectory import Trajectory
+from lit_switch.data.worlds import check_fixed
 from lit_switch.errors import UserError
 from lit_switch.specs.inputs import DatasetSpec, InputsSpec
 
@@ -65,6 +66,7 @@ def load_dataset(dataset: DatasetSpec) -> tuple[list, dict[str, str]]:
             raise UserError(f"rank {dataset.rank} finds no dataset at {folder}: generate it before a multi-node run")
         print(f"no dataset at {folder}: generating it (preset {dataset.preset})")
         folder = write_dataset(dataset)
+    check_fixed(folder, dataset.draft_world)
     trajs = load_split(folder, dataset.split, task=dataset.task if dataset.split == "ideal" else None)
     tags = {"dataset_path": str(folder), **key_tags(dataset, folder), "preset": dataset.preset,
             "seed": str(dataset.seed), "episodes": str(len(trajs))}

@@ -87,7 +87,8 @@ def dataset_of(cfg: DictConfig, task: str | None = None, recorder=None) -> Datas
     task = cfg.task if task is None else task
     return DatasetSpec(folder=str(output_dir(cfg)), split=str(cfg.dataset), task=None if task is None else str(task),
                        preset=str(cfg.preset), seed=int(cfg.seed), spec=spec, workers=workers(cfg),
-                       rank=global_rank(cfg), world=world_block(world, spec, protocol, version))
+                       rank=global_rank(cfg), world=world_block(world, spec, protocol, version),
+                       draft_world=bool(d.draft_world))
 
 
 def threads_of(cfg: DictConfig) -> Threads:
