@@ -243,3 +243,12 @@ def test_the_expert_check_of_a_held_out_sequence_runs_once_and_is_cached(tmp_pat
     assert len(calls) == 3  # the failing one stops at its first failure
     assert P.expert_performs(cfg)(TARGET_TASKS["task1"]) and len(calls) == 3  # read from heldout-check.json
     assert (tmp_path / "heldout-check.json").is_file()
+
+
+def test_the_measured_part_of_results_json_leaves_out_what_one_store_alone_fixes():
+    from lit_switch.paper.document import measured_json
+
+    res = {"commit": "abc", "tables": {"probe": {"task1": {"models": {"gcbc": "models:/lit-switch-gcbc/3"},
+                                                        "run_id": "r1", "wall_s": 3.0, "success": 0.5}}}}
+    # a version number is the order of registration, which side-by-side jobs do not fix
+    assert measured_json(res) == {"tables": {"probe": {"task1": {"success": 0.5}}}}

@@ -224,10 +224,12 @@ def measured_part(text: str) -> str:
 
 
 def measured_json(res: dict) -> dict:
-    """``results.json`` without its commits, run ids and wall times: what two stores of the same plan share."""
+    """``results.json`` without its commits, run ids, model versions and wall times: what two stores of
+    the same plan share (a version number is the order in which a store registered its fits, which
+    side-by-side jobs do not fix)."""
     def strip(x):
         if isinstance(x, dict):
-            return {k: strip(v) for k, v in x.items() if k not in ("run_id", "commit", "commits", "wall_s")}
+            return {k: strip(v) for k, v in x.items() if k not in ("run_id", "commit", "commits", "wall_s", "models")}
         if isinstance(x, list):
             return [strip(v) for v in x]
         return x
