@@ -45,8 +45,11 @@ def check_fixed(folder, allow_draft: bool = False) -> None:
         return
     checks = (man.get("realism") or {}).get("checks")
     missed = sorted(k for k, ok in (checks or {}).items() if ok is False)
-    if checks is None or missed:
-        what = f"misses {', '.join(missed)}" if missed else "has no realism block (generated before it existed)"
-        raise UserError(f"{folder} holds the human world v{world.get('version')}, which {what} of the realism "
-                        "criteria (docs/worlds.md): no agent runs in a world before it is fixed; set "
-                        "data.draft_world=true to run in the draft anyway")
+    where = f"{folder} holds the human world v{world.get('version')}"
+    if checks is None:
+        raise UserError(f"{where} and has no realism block (it was generated before the block existed): delete "
+                        "the folder and generate it again, or set data.draft_world=true to run in it anyway")
+    if missed:
+        raise UserError(f"{where}, which misses {', '.join(missed)} of the realism criteria (docs/worlds.md): "
+                        "no agent runs in a world before it is fixed; set data.draft_world=true to run in the "
+                        "draft anyway")
