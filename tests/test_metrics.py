@@ -43,3 +43,22 @@ def test_a_wilson_interval_holds_its_proportion_at_every_count():
         for k in (0, n // 2, n):
             lo, hi = wilson(k, n)
             assert 0.0 <= lo <= k / n <= hi <= 1.0, (k, n)  # 10 of 10 gave an upper end of 1 - 1e-16
+
+
+def test_the_bootstrap_intervals_repeat_and_leave_numpys_global_generator_as_it_was():
+    """rliable resamples from numpy's global generator whatever random_state it is given: the
+    intervals moved by a few points between calls until rliable_estimates seeded it."""
+    import numpy as np
+
+    from lit_switch.paper.aggregate import cell_interval, probability_of_improvement
+
+    runs = [0.7, 0.4, 1.0, 0.8, 0.1]
+    first = cell_interval(runs, [10] * 5, 2000, 0)
+    np.random.seed(123)
+    before = np.random.get_state()[1].copy()
+    again = [cell_interval(runs, [10] * 5, 2000, 0) for _ in range(5)]
+    assert all(a == first for a in again)
+    assert np.array_equal(np.random.get_state()[1], before)  # the caller's stream is untouched
+    x, y = np.random.default_rng(1).random((5, 3)), np.random.default_rng(2).random((5, 3))
+    p = [probability_of_improvement({"x>y": (x, y)}, 500, 0) for _ in range(3)]
+    assert p[0] == p[1] == p[2]

@@ -31,17 +31,30 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
 
 
 def rliable_estimates(scores: dict, func, reps: int, seed: int, confidence: float = 0.95):
-    """rliable's ``get_interval_estimates`` (stratified bootstrap over runs) from
-    ``numpy.random.RandomState(seed)``, so the same scores always give the same intervals; arch's
-    notice that RandomState will give way to Generator is silenced. Returns (points, intervals)."""
-    import warnings
+    """rliable's ``get_interval_estimates`` (stratified bootstrap over runs, percentile intervals),
+    drawn from ``numpy.random.RandomState(seed)``, so the same scores always give the same intervals.
 
-    from rliable import library as rly
+    rliable's ``StratifiedBootstrap`` draws its resamples from numpy's global generator
+    (``np.random.choice``), whatever ``random_state`` it is given, so the intervals moved by a few
+    points from call to call. Here the global generator is seeded for the call and restored after
+    it, and arch's own generator gets ``seed`` too. Returns (points, intervals).
+    """
+    from rliable.library import StratifiedBootstrap, StratifiedIndependentBootstrap
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
-        return rly.get_interval_estimates(scores, func, reps=int(reps), confidence_interval_size=confidence,
-                                          random_state=np.random.RandomState(int(seed)))
+    saved = np.random.get_state()
+    np.random.seed(int(seed))
+    rs = np.random.RandomState(int(seed))
+    try:
+        points, intervals = {}, {}
+        for key, x in scores.items():
+            if isinstance(x, np.ndarray):
+                bs, points[key] = StratifiedBootstrap(x, seed=rs), func(x)
+            else:
+                bs, points[key] = StratifiedIndependentBootstrap(*x, seed=rs), func(*x)
+            intervals[key] = bs.conf_int(func, reps=int(reps), size=confidence, method="percentile")
+        return points, intervals
+    finally:
+        np.random.set_state(saved)
 
 
 def bootstrap_mean(values: Sequence[float], n_boot: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:
