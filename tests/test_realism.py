@@ -121,6 +121,7 @@ def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path)
     import json
 
     from conftest import fake_recorder
+
     from lit_switch.pipelines.generate import generate
 
     worlds = {}

@@ -66,7 +66,7 @@ def route_spans(traj: Trajectory) -> dict[str, tuple[int, int]]:
         ph = phases[s]
         if "contact" in ph and ph["contact"] > ph["plan"]:
             out[s] = (int(ph["plan"]), int(ph["contact"]) + 1)
-    for a, b in zip(done, done[1:]):
+    for a, b in zip(done, done[1:], strict=False):
         start, stop = int(phases[a]["end"]), int(phases[b]["plan"]) + 1
         if stop - start >= 2:
             out[f"{a} -> {b}"] = (start, stop)

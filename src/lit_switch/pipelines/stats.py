@@ -7,7 +7,13 @@ import json
 from lit_switch.data.crop import coverage_report, subtask_local
 from lit_switch.data.realism import realism
 from lit_switch.data.stats import crop_stats, split_stats
-from lit_switch.data.store import available_splits, crop_windows, is_generated, load_split, read_manifest
+from lit_switch.data.store import (
+    available_splits,
+    crop_windows,
+    is_generated,
+    load_split,
+    read_manifest,
+)
 
 
 def dataset_stats(path: str) -> dict:
