@@ -5,8 +5,8 @@ not the episodes, are the bootstrap's axis). Per cell: the mean over runs with a
 interval from rliable's stratified bootstrap over runs; a cell of one run keeps the Wilson
 interval over its episodes (nothing to resample). Per agent: the IQM over every task and run.
 Between agents: rliable's probability of improvement P(X > Y), averaged over tasks, with its
-interval. Every bootstrap starts from ``numpy.random.RandomState(seed)``, so the same runs
-always give the same intervals.
+interval. Every bootstrap draws from generators seeded with ``seed``
+(``evaluation.metrics.rliable_estimates``), so the same runs always give the same intervals.
 """
 
 from __future__ import annotations

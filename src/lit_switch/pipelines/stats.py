@@ -16,8 +16,9 @@ from lit_switch.data.store import (
 )
 
 
-def dataset_stats(path: str) -> dict:
-    """{split: statistics} for every split of ``path`` (subtask_local gains its crop figures).
+def dataset_stats(path: str) -> tuple[dict, dict]:
+    """({split: statistics}, {split: trajectories}) for every split of ``path`` (subtask_local gains
+    its crop figures; the trajectories are read once, for the realism block too).
 
     For a D4RL or Minari file the crops are cut from the play demos read once, and a file in
     which no demo completes a subtask (random play) is described with 0 crops; only training

@@ -107,12 +107,12 @@ class _Recorder:
             self.reward_steps.setdefault(task, t)
         self.t += 1
 
-    def hold(self, n: int | None = None) -> None:
-        """Hold the current pose with the gripper open for n steps (None: until the end)."""
+    def hold(self, n: int | None = None, grip: float = OPEN) -> None:
+        """Hold the current pose, the gripper at ``grip`` (open), for n steps (None: until the end)."""
         p, r = self.ctrl.tool_pose()
         k = 0
         while n is None or k < n:
-            self.step(self.ctrl.cartesian_action(p, r, OPEN, 0.03, 0.1, 0.05))
+            self.step(self.ctrl.cartesian_action(p, r, grip, 0.03, 0.1, 0.05))
             k += 1
 
 

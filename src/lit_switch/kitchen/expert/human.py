@@ -88,7 +88,7 @@ class Demonstrator:
             run_move(self._via(mid + np.array([side, -rng.uniform(*p.wide_reach), 0.0]), plan), runner)
         kind = transit(runner, prev, plan)
         if rng.random() < p.pause_p:
-            hold(runner, plan, int(rng.integers(p.pause_steps[0], p.pause_steps[1] + 1)))
+            runner.hold(int(rng.integers(p.pause_steps[0], p.pause_steps[1] + 1)), plan.grip)
         return f"{kind}-{mode}"
 
     def vary(self, plan: Plan) -> Plan:
@@ -140,10 +140,3 @@ def _with_regrasp(segs: list) -> list:
             return segs[: i + 1] + again + segs[i + 1:]
     return segs
 
-
-def hold(runner: Runner, plan: Plan, n: int) -> None:
-    """Stay where the hand is for n steps, the fingers as the next plan starts them."""
-    ctrl = runner.ctrl
-    p, r = ctrl.tool_pose()
-    for _ in range(n):
-        runner.step(ctrl.cartesian_action(p, r, plan.grip, 0.03, 0.1, 0.05))

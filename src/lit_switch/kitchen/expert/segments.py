@@ -32,6 +32,8 @@ class Runner(Protocol):
 
     def done(self, task: str) -> bool: ...
 
+    def hold(self, n: int | None = None, grip: float = 1.0) -> None: ...
+
 
 @dataclass
 class Move:
