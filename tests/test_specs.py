@@ -75,3 +75,20 @@ def test_the_stages_take_specs_not_the_config():
     assert inspect.get_annotations(EvaluationCallback.__init__, eval_str=True)["spec"] is EvaluationSpec
     with pytest.raises(AttributeError):
         evaluate(load_config(["task=task1"]))  # the config tree is not a spec
+
+
+@pytest.mark.parametrize("demos", [0, 2])
+def test_the_inputs_hold_the_used_demos_fingerprint_and_the_tags_stay_the_datasets(smoke_cfg, fake_dataset, demos):
+    from lit_switch.data.targets import demo_fingerprint
+    from lit_switch.stages.inputs import dataset_tags, load_dataset, read_demos, read_inputs
+    from lit_switch.stages.resolve import inputs_of
+
+    spec = inputs_of(smoke_cfg(f"out={fake_dataset}", "task=task1", f"demos={demos}"))
+    got = read_inputs(spec)
+    assert len(got.demos) == max(1, demos) and got.folder == fake_dataset
+    assert got.demo_fingerprint == (demo_fingerprint(read_demos(spec)[:demos]) if demos else "")
+    offline, tags = load_dataset(spec.dataset)
+    assert len(got.offline) == len(offline) > 0
+    assert dataset_tags(spec.dataset, got.folder, len(got.offline)) == tags
+    assert tags["dataset_path"] == str(fake_dataset) and tags["episodes"] == str(len(offline))
+

@@ -45,7 +45,6 @@ def print_result(result: dict, as_json: bool = False) -> None:
 
 def run_evaluation(spec: EvaluateSpec) -> dict | None:
     """Evaluate the spec's agents on its task; print the table and return the result on rank 0."""
-    from lit_switch.data.targets import demo_fingerprint
     from lit_switch.evaluation.assemble import resolve_uris
     from lit_switch.evaluation.callback import EvaluationCallback
     from lit_switch.stages.inputs import read_inputs
@@ -55,9 +54,8 @@ def run_evaluation(spec: EvaluateSpec) -> dict | None:
     try:
         resolve_uris(spec.evaluation.models, spec.evaluation.roles)  # missing models fail before any data is made
         inputs = read_inputs(spec.inputs)
-        n = spec.inputs.demos
         cb = EvaluationCallback(spec.evaluation, inputs.demos[0], inputs.offline,
-                                demo_fingerprint=demo_fingerprint(inputs.demos[:n]) if n else "")
+                                demo_fingerprint=inputs.demo_fingerprint)
         result = cb.run()
         if result is not None:
             print_result(result)

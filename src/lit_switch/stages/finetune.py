@@ -225,17 +225,17 @@ def ema_decay(sec, comp: str) -> float | None:
 def finetune(spec: FinetuneSpec) -> dict:
     """Fine-tune the spec's components on the first ``demos`` demos of its task; evaluate if asked."""
     from lit_switch.evaluation.callback import EvaluationCallback
-    from lit_switch.stages.inputs import read_inputs
+    from lit_switch.stages.inputs import dataset_tags, read_inputs
 
     set_threads(spec.threads)
     cfg = spec.fit.config
     comps = list(spec.components)
     inputs = read_inputs(spec.inputs)
-    name, tasks, offline, data_tags, demos = (spec.inputs.task_name, spec.inputs.tasks, inputs.offline, inputs.tags,
-                                              inputs.demos)
+    name, tasks, offline, demos, fp = (spec.inputs.task_name, spec.inputs.tasks, inputs.offline, inputs.demos,
+                                       inputs.demo_fingerprint)
+    data_tags = dataset_tags(spec.inputs.dataset, inputs.folder, len(offline))
     n = spec.inputs.demos
     used = demos[:n] if n else []
-    fp = demo_fingerprint(used) if used else ""
     alias, src = spec.alias, spec.source
     ensure_store(spec.store)
     c = client(spec.store)
