@@ -92,3 +92,23 @@ def test_the_inputs_hold_the_used_demos_fingerprint_and_the_tags_stay_the_datase
     assert dataset_tags(spec.dataset, got.folder, len(got.offline)) == tags
     assert tags["dataset_path"] == str(fake_dataset) and tags["episodes"] == str(len(offline))
 
+
+def test_the_evaluation_stage_resolves_the_versions_once_and_hands_them_on(smoke_cfg, fake_dataset, monkeypatch):
+    from lit_switch.evaluation import assemble, callback
+    from lit_switch.stages.evaluate import run_evaluation
+
+    calls, handed = [], []
+
+    def resolve(models, roles):
+        calls.append(tuple(roles))
+        return {r: f"models:/lit-switch-{r}/1" for r in roles}
+
+    monkeypatch.setattr(assemble, "resolve_uris", resolve)
+    monkeypatch.setattr(callback, "resolve_uris", resolve)
+    monkeypatch.setattr(callback.EvaluationCallback, "run", lambda self, uris: handed.append((self, uris)))
+    spec = evaluate_spec(smoke_cfg(f"out={fake_dataset}", "task=task1", "agents=[gcbc]", "demos=1"))
+    assert run_evaluation(spec) is None
+    assert calls == [spec.evaluation.roles]                   # once, before the data is read
+    (cb, uris), = handed
+    assert uris == {r: f"models:/lit-switch-{r}/1" for r in spec.evaluation.roles}
+    assert cb.demo_fingerprint and cb.demo is not None and len(cb.offline) > 0

@@ -1,4 +1,5 @@
-"""Which registered versions the agents use, loading them, and the VAE scans' thresholds.
+"""Which registered versions the agents use, loading them, and the VAE scans' thresholds
+(``assemble``: all three, for the evaluation and the probe).
 
 Per role (``agents.build``): an explicit ``evaluate.models.<role>`` URI wins; else the
 fine-tuned alias ``<task>-<N>demo-s<seed>`` (``ModelsSpec.finetuned``) where that component has it,
@@ -11,17 +12,21 @@ always the source version; ``scan_vae`` the fine-tuned one.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import torch
 from omegaconf import DictConfig
 
 from lit_switch.agents.build import ROLE_COMPONENT
-from lit_switch.agents.scan import calibrate_alpha
+from lit_switch.agents.scan import calibrate_alpha, windows
+from lit_switch.data.trajectory import Trajectory, state_view
 from lit_switch.errors import UserError
 from lit_switch.registry.load import load_version
 from lit_switch.registry.pull import load_pulled, pulled_info, require_pulled
 from lit_switch.registry.store import client
 from lit_switch.specs.agents import AgentSettings
+from lit_switch.specs.evaluation import EvaluationSpec
 from lit_switch.specs.models import ModelsSpec
 from lit_switch.specs.store import Store
 
@@ -145,8 +150,30 @@ def scan_alphas(store: Store, settings: AgentSettings, models: dict, uris: dict,
             continue
         where = "demo" if is_finetuned(store, uris[role]) else "offline"
         H = int(models[role].hparams.horizon)  # the scan's own window length
-        windows = demo_windows(H) if where == "demo" else offline(H)
-        auto = calibrate_alpha(models[role], *windows, settings.auto_scale)
+        ws, wa = demo_windows(H) if where == "demo" else offline(H)
+        auto = calibrate_alpha(models[role], ws, wa, settings.auto_scale)
         out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode,
                      "calibrated_on": where}
     return out
+
+
+def assemble(spec: EvaluationSpec, uris: dict[str, str], demo: Trajectory,
+             offline: list[Trajectory]) -> tuple[dict, dict, str]:
+    """(role -> module, agent -> alpha dict, state view) of the versions ``uris`` for ``spec.agents``:
+    the evaluation's and the probe's models, the switches' alphas calibrated on ``demo`` or on
+    ``offline`` (``scan_alphas``)."""
+    models = load_models(spec.store, uris, spec.state_view)
+    view = next((str(m.hparams.state_view) for m in models.values()), spec.state_view)
+
+    @functools.cache  # both VAE scans may calibrate on the same offline windows
+    def offline_of(H: int):
+        return offline_windows(offline, H, spec.agent.auto_windows, spec.seed, view)
+
+    def demo_of(H: int):
+        s = torch.as_tensor(state_view(demo.observations, view, has_velocities=demo.has_velocities))
+        ws, wa, _ = windows(s, torch.as_tensor(demo.actions), H)
+        if len(ws) == 0:
+            raise UserError(f"the demo has {len(demo)} steps, fewer than the skill horizon {H}: give a longer demo")
+        return ws, wa
+
+    return models, scan_alphas(spec.store, spec.agent, models, uris, spec.agents, offline_of, demo_of), view

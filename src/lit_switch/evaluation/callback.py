@@ -1,9 +1,11 @@
 """The evaluation Callback: registered versions -> agents -> seeded kitchen episodes -> metrics.
 
 ``EvaluationCallback(spec, demo, offline)`` runs after a fit (``on_fit_end``:
-``finetune`` attaches it, so its result lands in the fine-tuning run) or alone (``run()``:
-``lit-switch evaluate``). It loads the versions its ``specs.EvaluationSpec`` names (``assemble``), builds each
-agent of ``spec.agents`` and runs one episode per seed of ``spec.seeds``, the seeds of the protocol
+``finetune`` attaches it, so its result lands in the fine-tuning run; it resolves the versions
+the fit registered) or alone (``run(uris)``: ``lit-switch evaluate`` hands it the versions it
+resolved before reading any data). It loads them and calibrates the switches' alphas
+(``assemble``), builds each agent of ``spec.agents`` and runs one episode per seed of
+``spec.seeds``, the seeds of the protocol
 (``protocol_seeds``: ``evaluate.stream`` on the development protocol, the held-out test episodes on
 the test protocol), ``evaluate.workers`` env processes at a time. Under ``torch.distributed`` (Lightning
 DDP, or ``torchrun ... lit-switch evaluate``) the episodes are sharded across ranks (block i
@@ -12,7 +14,6 @@ of ``evaluate.block`` episodes on rank i mod world) and gathered on rank 0, whic
 
 from __future__ import annotations
 
-import functools
 import sys
 import time
 
@@ -21,12 +22,10 @@ import torch
 from lightning.pytorch.callbacks import Callback
 
 from lit_switch.agents.build import build_agent
-from lit_switch.agents.scan import windows
 from lit_switch.data.generation import episode_seed
 from lit_switch.data.protocol import heldout_episode_seeds
-from lit_switch.data.trajectory import Trajectory, state_view
-from lit_switch.errors import UserError
-from lit_switch.evaluation.assemble import load_models, offline_windows, resolve_uris, scan_alphas
+from lit_switch.data.trajectory import Trajectory
+from lit_switch.evaluation.assemble import assemble, resolve_uris
 from lit_switch.evaluation.envs import KitchenEnvs, block_sizes, spans
 from lit_switch.evaluation.metrics import summarize
 from lit_switch.evaluation.probe import demo_start, dev_seeds
@@ -102,35 +101,17 @@ class EvaluationCallback(Callback):
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if not trainer.interrupted:
             trainer.strategy.barrier()  # rank 0 registers in on_fit_end too: every rank then resolves the same versions
-            self.result = self.run()
+            self.result = self.run(resolve_uris(self.spec.models, self.spec.roles))
 
-    def models(self) -> tuple[dict, dict, dict, str]:
-        """(role -> uri, role -> module, agent -> alpha dict, state view) for the configured agents."""
-        spec = self.spec
-        uris = resolve_uris(spec.models, spec.roles)
-        models = load_models(spec.store, uris, spec.state_view)
-        view = next((str(m.hparams.state_view) for m in models.values()), spec.state_view)
-
-        @functools.cache  # both VAE scans may calibrate on the same offline windows
-        def offline(H: int):
-            return offline_windows(self.offline, H, spec.agent.auto_windows, spec.seed, view)
-
-        def demo(H: int):
-            s = torch.as_tensor(state_view(self.demo.observations, view, has_velocities=self.demo.has_velocities))
-            ws, wa, _ = windows(s, torch.as_tensor(self.demo.actions), H)
-            if len(ws) == 0:
-                raise UserError(f"the demo has {len(self.demo)} steps, fewer than the skill horizon {H}: give a longer demo")
-            return ws, wa
-
-        return uris, models, scan_alphas(spec.store, spec.agent, models, uris, spec.agents, offline, demo), view
-
-    def run(self) -> dict | None:
-        """Evaluate every agent; on rank 0 return (and log) the result dict, elsewhere None."""
+    def run(self, uris: dict[str, str]) -> dict | None:
+        """Evaluate every agent on the versions ``uris`` (role -> URI, ``assemble.resolve_uris``: the
+        caller's, or after a fit those it registered); on rank 0 return (and log) the result dict,
+        elsewhere None."""
         from lit_switch.evaluation.report import format_table, log_evaluation
 
         spec = self.spec
         rank, world = dist_info()
-        uris, models, alphas, view = self.models()
+        models, alphas, view = assemble(spec, uris, self.demo, self.offline)
         seeds = list(spec.seeds)
         mine = rank_share(seeds, spec.block, rank, world)
         starts, arm_std = episode_starts(spec, self.demo, len(mine))

@@ -44,7 +44,9 @@ def print_result(result: dict, as_json: bool = False) -> None:
 
 
 def run_evaluation(spec: EvaluateSpec) -> dict | None:
-    """Evaluate the spec's agents on its task; print the table and return the result on rank 0."""
+    """Evaluate the spec's agents on its task; print the table and return the result on rank 0.
+
+    The versions and the inputs are read once, here: the callback is handed them."""
     from lit_switch.evaluation.assemble import resolve_uris
     from lit_switch.evaluation.callback import EvaluationCallback
     from lit_switch.stages.inputs import read_inputs
@@ -52,11 +54,11 @@ def run_evaluation(spec: EvaluateSpec) -> dict | None:
     set_threads(spec.threads)
     started = _init_distributed()
     try:
-        resolve_uris(spec.evaluation.models, spec.evaluation.roles)  # missing models fail before any data is made
+        uris = resolve_uris(spec.evaluation.models, spec.evaluation.roles)  # missing models fail before any data is made
         inputs = read_inputs(spec.inputs)
         cb = EvaluationCallback(spec.evaluation, inputs.demos[0], inputs.offline,
                                 demo_fingerprint=inputs.demo_fingerprint)
-        result = cb.run()
+        result = cb.run(uris)
         if result is not None:
             print_result(result)
         return result

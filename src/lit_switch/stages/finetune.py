@@ -224,6 +224,7 @@ def ema_decay(sec, comp: str) -> float | None:
 
 def finetune(spec: FinetuneSpec) -> dict:
     """Fine-tune the spec's components on the first ``demos`` demos of its task; evaluate if asked."""
+    from lit_switch.evaluation.assemble import resolve_uris
     from lit_switch.evaluation.callback import EvaluationCallback
     from lit_switch.stages.inputs import dataset_tags, read_inputs
 
@@ -274,8 +275,8 @@ def finetune(spec: FinetuneSpec) -> dict:
             cbs = [evaluation] if (last and evaluation is not None) else []
             records.append(finetune_one(cfg, comp, offline=offline, demos=fit, alias=alias, source_uri=uri,
                                         tags={**tags, "finetune_key": key}, parent=parent, callbacks=cbs))
-        if evaluation is not None and not todo:
-            evaluation.run()  # nothing to fit (demos=0 or all reused): evaluate alone
+        if evaluation is not None and not todo:  # nothing to fit (demos=0 or all reused): evaluate alone
+            evaluation.run(resolve_uris(spec.evaluation.models, spec.evaluation.roles))
         c.log_dict(parent, {"components": records}, "finetune/components.json")
         c.set_terminated(parent, "FINISHED")
     except BaseException as e:

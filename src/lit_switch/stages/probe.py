@@ -56,21 +56,18 @@ def run_probe_stage(spec: ProbeSpec) -> dict:
     """Run the probe of the spec's task for its agents and diagnostic rows; print the table and log it."""
     from lit_switch.agents.build import build_agent
     from lit_switch.data.store import crop_windows
-    from lit_switch.evaluation.assemble import resolve_uris
-    from lit_switch.evaluation.callback import EvaluationCallback
+    from lit_switch.evaluation.assemble import assemble, resolve_uris
     from lit_switch.evaluation.probe import format_probe, probe_starts, run_probe
     from lit_switch.stages.inputs import read_inputs
 
     set_threads(spec.threads)
     ev = spec.evaluation
-    resolve_uris(ev.models, ev.roles)  # missing models fail first
+    uris = resolve_uris(ev.models, ev.roles)  # missing models fail first
     inputs = read_inputs(spec.inputs)
     demo, tasks = inputs.demos[0], ev.tasks
-    folder = Path(spec.inputs.dataset.folder)
-    windows = crop_windows(folder) if folder.exists() else None
+    windows = crop_windows(inputs.folder) if inputs.folder.exists() else None
     starts = probe_starts(demo, tasks, windows, spec.lead, spec.budget_factor, spec.min_budget)
-    cb = EvaluationCallback(ev, demo, inputs.offline)
-    uris, models, alphas, view = cb.models()
+    models, alphas, view = assemble(ev, uris, demo, inputs.offline)
     used = {k: v["used"] for k, v in alphas.items()}
     agents = {n: build_agent(n, models, ev.agent, used, view) for n in ev.agents}
     t0 = time.perf_counter()
