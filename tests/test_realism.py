@@ -5,7 +5,7 @@ import pytest
 
 from lit_switch.data.generation import Group, expert_bar
 from lit_switch.data.realism import checks, contact_span, table6_inside, targets_fit
-from lit_switch.data.routes import modes, route_spans, shape
+from lit_switch.data.routes import approach_shape, last_inside, modes, route_spans, shape
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.kitchen.expert.style import Style
@@ -53,9 +53,39 @@ def test_shape_removes_the_chord_and_modes_count_well_separated_routes():
 
 
 def test_route_spans_name_subtasks_and_transits_in_order():
-    phases = {"microwave": {"plan": 5, "contact": 20, "end": 40}, "kettle": {"plan": 48, "contact": 70, "end": 100}}
+    phases = {"microwave": {"plan": 5, "approach": 12, "contact": 20, "end": 40},
+              "kettle": {"plan": 48, "approach": 60, "contact": 70, "end": 100}}
     tr = _traj(120, {"microwave": 30, "kettle": 80}, phases, np.ones(120))
-    assert route_spans(tr) == {"microwave": (5, 21), "kettle": (48, 71), "microwave -> kettle": (40, 49)}
+    # a subtask's lead-in runs from the previous subtask's end (the start, for the first) to its contact
+    assert route_spans(tr) == {"microwave": (0, 21), "kettle": (40, 71), "microwave -> kettle": (40, 49)}
+    push = {"light switch": {"plan": 5, "approach": 14, "contact": 11, "end": 30}}  # fingers closed on the way in
+    assert route_spans(_traj(40, {"light switch": 20}, push, np.ones(40))) == {"light switch": (0, 15)}
+
+
+def _approach(direction, n=40, dither=0):
+    """A straight approach from 30 cm out along ``direction`` to the origin, then ``dither`` steps of
+    1 cm jitter around it (a grasp settling), ending at the origin."""
+    rng = np.random.default_rng(len(direction) + n + dither)
+    u = np.asarray(direction, float) / np.linalg.norm(direction)
+    path = np.linspace(0.3, 0.0, n)[:, None] * u
+    jitter = rng.normal(0, 0.01, (dither, 3))
+    return np.concatenate([path, jitter, np.zeros((1, 3))])
+
+
+def test_last_inside_starts_where_the_path_last_entered_the_ball():
+    path = np.array([[0.0, 0, 0], [0.3, 0, 0], [0.2, 0, 0], [0.1, 0, 0], [0.0, 0, 0]])  # out, then back in
+    assert np.array_equal(last_inside(path, 0.15), path[2:])  # from its last point outside
+    assert np.array_equal(last_inside(path[2:], 0.25), path[2:])  # never outside: all of it
+
+
+def test_approach_shape_reads_the_direction_and_ignores_dithering_at_the_contact():
+    plain, dithered = approach_shape(_approach([0, -1, 0])), approach_shape(_approach([0, -1, 0], dither=30))
+    assert np.allclose(plain.reshape(-1, 3)[0], [0, -0.15, 0], atol=1e-6)  # the first point: 15 cm out, where it came from
+    assert np.allclose(plain.reshape(-1, 3)[:9], dithered.reshape(-1, 3)[:9], atol=0.005)  # outside the jitter: the same
+    dirs = [[0, -1, 0], [0, -1, 1], [1, -1, 0]]  # front, above, side
+    rng = np.random.default_rng(1)
+    shapes = [approach_shape(_approach(np.array(dirs[i % 3]) + rng.normal(0, 0.05, 3), dither=i % 7)) for i in range(60)]
+    assert modes(np.stack(shapes)) == [pytest.approx(1 / 3, abs=0.01)] * 3
 
 
 def test_expert_bar_pools_the_attempts_a_dataset_used():
@@ -115,6 +145,30 @@ def test_human_world_v1_is_pinned():
 
     assert fingerprint(VERSIONS[1].to_dict()) == "8ec418080eb5ae71", (
         "the human world's version 1 changed: restore it and add the new parameters as VERSIONS[2]")
+
+
+def test_the_line_up_parameters_bend_the_path_before_a_straight_insertion():
+    """The parameters no version uses yet (left out of ``to_dict`` while unset): the pre-point moved to
+    ``insertion`` before the approach's end, the line-up via ``line_up_dist`` from it at ``line_up_angle``."""
+    from dataclasses import replace
+
+    from lit_switch.kitchen.expert.human import HUMAN_V1, Demonstrator
+    from lit_switch.kitchen.expert.segments import Move, Plan
+
+    assert "insertion" not in HUMAN_V1.to_dict() and replace(HUMAN_V1, insertion=0.06).to_dict()["insertion"] == 0.06
+    rot = np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])  # the tool's z axis, the approach direction, is +y
+    segs = [Move(np.array([0.0, -0.13, 0.0]), rot, 1.0, 0.02, 0.05, role="pre"),
+            Move(np.zeros(3), rot, 1.0, 0.01, 0.03, role="approach")]
+    plan = Plan("microwave", segs, 0, segs[0].target, rot, 1.0)
+    params = replace(HUMAN_V1, insertion=0.06, line_up_dist=0.15, line_up_angle=50.0, approach_modes=("above",),
+                     overshoot_p=0.0, regrasp_p=0.0)
+    varied = Demonstrator(np.random.default_rng(0), params).vary(plan)
+    via, pre = varied.segments[0], next(s for s in varied.segments if s.role == "pre")
+    np.testing.assert_allclose(pre.target, [0, -0.06, 0])  # 6 cm of straight insertion kept
+    a = np.radians(50.0)
+    np.testing.assert_allclose(via.target, [0, -0.06 - 0.15 * np.cos(a), 0.15 * np.sin(a)])  # above, 50 degrees off
+    v1 = Demonstrator(np.random.default_rng(0), replace(HUMAN_V1, overshoot_p=0.0, regrasp_p=0.0)).vary(plan)
+    np.testing.assert_allclose(next(s for s in v1.segments if s.role == "pre").target, [0, -0.13, 0])  # v1: unmoved
 
 
 def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path):

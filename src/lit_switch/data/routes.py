@@ -1,14 +1,19 @@
 """Route modes: the end-effector paths of a subtask or a transit, clustered.
 
-A demo's route for a subtask is the tool point's last ``APPROACH_M`` metres of travel before
-the contact onset (the direction from which the hand comes to the handle or knob); for a
-transit A -> B it is the path from the end of A's plan to the first step of B's
-(``meta["phases"]`` of generated demos).
+A demo's route for a subtask is the tool point's path inside the ball of radius ``APPROACH_M``
+around the point where it reaches the object (its contact onset; for a push, whose fingers close
+on the way, the start of its final approach), from the step it last entered that ball (searched back to the
+previous subtask's end, so a contact made on the way into the pre-point, as pushes are, keeps
+its lead-in) (the direction from which
+the hand comes to the handle or knob); for a transit A -> B it is the path from the end of A's plan
+to the first step of B's (``meta["phases"]`` of generated demos).
 
-Clustering (``modes``): each path is resampled to ``POINTS`` points evenly spaced along its
-arc length. A transit's straight line between its ends is subtracted (what is left is the
-route's shape, not where the objects stand); an approach is seen from its end, the contact
-point (what is left is the direction it came from). The flattened points are clustered with k-means
+Clustering (``modes``): a transit's path is resampled to ``POINTS`` points evenly spaced along
+its arc length, and its straight line between its ends is subtracted (what is left is the
+route's shape, not where the objects stand). An approach is read at ``POINTS`` radii from
+``APPROACH_M`` down to ``APPROACH_M / POINTS``: where the path first comes that close to the
+contact point, seen from that point (the direction it came from; the hand's dithering in the last
+centimetres, where a grasp settles, adds no length to it). The flattened points are clustered with k-means
 (k-means++ seeding, ``RESTARTS`` restarts, a fixed seed) for k = 2..``K_MAX``. The k with the
 highest mean silhouette is kept when that silhouette is at least ``MIN_SILHOUETTE`` (Kaufman and
 Rousseeuw's "reasonable structure"); otherwise the paths form one mode.
@@ -58,14 +63,19 @@ class ToolPoints:
 
 
 def route_spans(traj: Trajectory) -> dict[str, tuple[int, int]]:
-    """Per subtask (key ``"microwave"``) and transit (key ``"microwave -> kettle"``) its step span."""
+    """Per subtask (key ``"microwave"``: from the previous subtask's end, or the start, to its contact
+    onset, or to its final approach's start where the fingers closed before it) and transit (key ``"microwave -> kettle"``: from A's end to B's plan) its step span."""
     phases = traj.meta.get("phases") or {}
     out: dict[str, tuple[int, int]] = {}
     done = [s for s in traj.tasks if s in phases]
-    for s in done:
+    for prev, s in zip([None, *done], done, strict=False):
         ph = phases[s]
-        if "contact" in ph and ph["contact"] > ph["plan"]:
-            out[s] = (int(ph["plan"]), int(ph["contact"]) + 1)
+        start = 0 if prev is None else int(phases[prev]["end"])  # the whole lead-in: transit and plan
+        if "contact" in ph:
+            # a push's fingers close on the way into its pre-point: it reaches the object at its approach
+            reach = max(int(ph["contact"]), int(ph.get("approach", ph["contact"])))
+            if reach > start:
+                out[s] = (start, reach + 1)
     for a, b in zip(done, done[1:], strict=False):
         start, stop = int(phases[a]["end"]), int(phases[b]["plan"]) + 1
         if stop - start >= 2:
@@ -73,17 +83,34 @@ def route_spans(traj: Trajectory) -> dict[str, tuple[int, int]]:
     return out
 
 
-def last_metres(path: np.ndarray, metres: float = APPROACH_M) -> np.ndarray:
-    """The tail of a (T, 3) path that covers its last ``metres`` of arc length (all of it if shorter)."""
-    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    back = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])  # arc length from each point to the end
-    first = int(np.flatnonzero(back <= metres)[0]) if back[0] > metres else 0
-    return path[max(0, first - 1):]
+def last_inside(path: np.ndarray, radius: float = APPROACH_M) -> np.ndarray:
+    """The tail of a (T, 3) path from the step before it last entered the ball of ``radius``
+    around its end (all of it if it never left the ball)."""
+    out = np.flatnonzero(np.linalg.norm(path - path[-1], axis=1) > radius)
+    return path[int(out[-1]):] if len(out) else path
+
+
+def approach_shape(path: np.ndarray, radius: float = APPROACH_M, points: int = POINTS) -> np.ndarray:
+    """(T, 3) path ending at the contact -> (points * 3,): for radii ``radius`` .. ``radius /
+    points``, the point (interpolated) where the path first comes that close to its end, minus the end."""
+    tail = last_inside(path, radius)
+    end = tail[-1]
+    d = np.linalg.norm(tail - end, axis=1)
+    closest = np.minimum.accumulate(d)  # how close the path has come so far: non-increasing
+    out = np.empty((points, 3))
+    for j, r in enumerate(np.linspace(radius, radius / points, points)):
+        i = int(np.flatnonzero(closest <= r)[0])
+        if i == 0 or closest[i - 1] == closest[i]:
+            out[j] = tail[i] - end
+            continue
+        w = (closest[i - 1] - r) / (closest[i - 1] - closest[i])  # between the step before and this one
+        out[j] = (1 - w) * tail[i - 1] + w * tail[i] - end
+    return out.ravel()
 
 
 def shape(path: np.ndarray, points: int = POINTS, chord: bool = True) -> np.ndarray:
     """(T, 3) path -> (points * 3,), resampled by arc length: its deviation from its chord
-    (``chord``: a transit's shape), or its points seen from its end (an approach's direction)."""
+    (``chord``: a transit's shape), or its points seen from its end."""
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
     if s[-1] < 1e-9:
@@ -98,7 +125,7 @@ def shape(path: np.ndarray, points: int = POINTS, chord: bool = True) -> np.ndar
 
 def features(key: str, path: np.ndarray) -> np.ndarray:
     """What a route's mode is read from: a transit's shape, an approach's direction."""
-    return shape(path) if "->" in key else shape(path, chord=False)
+    return shape(path) if "->" in key else approach_shape(path)
 
 
 def _kmeans(x: np.ndarray, k: int, rng: np.random.Generator, iters: int = 50) -> tuple[np.ndarray, float]:
@@ -178,7 +205,7 @@ def route_paths(play: list[Trajectory]) -> dict[str, list[np.ndarray]]:
             pts = fk(tr.observations[lo:hi, ROBOT_QPOS])
             for key, (a, b) in spans.items():
                 path = pts[a - lo:b - lo]
-                out.setdefault(key, []).append(path if "->" in key else last_metres(path))
+                out.setdefault(key, []).append(path if "->" in key else last_inside(path))
         return out
     finally:
         fk.close()
