@@ -1,14 +1,19 @@
 """A sample of human-world episodes against the realism criteria (docs/notes/human-world.md).
 
-Records N expert episodes of the five paper tasks and every third canonical chain (seeds
-SEED, SEED+1, ...), from perturbed resets, executed labels, noise 0.05, with the human
-demonstrator's parameters of ``--version`` changed by ``--set key=value`` (values read as JSON):
+Records N expert episodes (seeds SEED, SEED+1, ...) from perturbed resets, executed labels, noise
+0.05, with the human demonstrator's parameters of ``--version`` changed by ``--set key=value``
+(values read as JSON):
 
     .venv/bin/python docs/notes/scripts/human_world_sample.py -n 60 --set carry=1.4 lift_ahead=0.06
 
+The chains are the five paper tasks and every third canonical chain, or with ``--routes`` five
+chains that share their transits, N episodes each, so that each transit has enough demos.
+
 Prints the success share, the mean play length (through the last reward's Table 6 window) and,
 per subtask, the share of episodes whose onset and release lie in the Table 6 window
-(``data.realism.table6_inside``). The last line is one JSON object.
+(``data.realism.table6_inside``). ``--routes`` adds, per subtask and transit, the route modes that
+``data.routes`` finds, the mean silhouette of the modes the demonstrator drew, and how the drawn
+modes fall into the found ones. The last line is one JSON object.
 """
 
 from __future__ import annotations
@@ -20,6 +25,12 @@ import multiprocessing as mp
 import warnings
 
 import numpy as np
+
+ROUTE_CHAINS = [("microwave", "kettle", "bottom burner", "light switch"),
+                ("microwave", "bottom burner", "top burner", "hinge cabinet"),
+                ("kettle", "bottom burner", "light switch", "slide cabinet"),
+                ("microwave", "kettle", "slide cabinet", "hinge cabinet"),
+                ("kettle", "top burner", "light switch", "hinge cabinet")]
 
 
 def _one(job):
@@ -34,7 +45,49 @@ def _one(job):
     style = (Style(noise=0.05, labels="executed", world="human", world_version=version) if world == "human"
              else Style(noise=0.05, labels="executed"))
     rec = record_episode(tasks, seed, max_steps=320, style=style)
-    return rec.success, record_to_trajectory(rec, "play")
+    return rec.success, record_to_trajectory(rec, "play"), rec.info.get("modes") or []
+
+
+def drawn_modes(modes: list) -> dict[str, str]:
+    """Per route key, the mode the demonstrator drew: a subtask's last approach draw (a retry
+    draws again), a transit's draw into its second subtask."""
+    out: dict[str, str] = {}
+    for task, kind, mode in modes:
+        if kind == "approach":
+            out[task] = mode
+        else:
+            out.setdefault(f"-> {task}", mode)
+    return out
+
+
+def route_table(ok: list) -> dict:
+    """Per route key with >= 15 demos: found modes, the drawn modes' silhouette, drawn -> found counts."""
+    from lit_switch.data import routes as R
+    from lit_switch.kitchen.env import ROBOT_QPOS
+
+    fk = R.ToolPoints()
+    rows: dict[str, list] = {}
+    try:
+        for tr, modes in ok:
+            drawn, pts = drawn_modes(modes), fk(tr.observations[:, ROBOT_QPOS])
+            for key, (a, b) in R.route_spans(tr).items():
+                label = drawn.get("-> " + key.split(" -> ")[1]) if "->" in key else drawn.get(key)
+                path = pts[a:b] if "->" in key else R.last_inside(pts[a:b])
+                rows.setdefault(key, []).append((R.features(key, path), label))
+    finally:
+        fk.close()
+    out = {}
+    for key, got in sorted(rows.items()):
+        if len(got) < 15:
+            continue
+        x, labels = np.stack([f for f, _ in got]), np.array([str(m) for _, m in got])
+        kinds = [str(k) for k in sorted(set(labels))]
+        found = R.cluster(x)
+        out[key] = {"demos": len(got), "modes": R.modes(x),
+                    "drawn_silhouette": round(R.silhouette(x, np.array([kinds.index(m) for m in labels])), 2),
+                    "drawn_to_found": {m: np.bincount(found[labels == m], minlength=found.max() + 1).tolist()
+                                       for m in kinds}}
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,11 +95,12 @@ def main(argv: list[str] | None = None) -> int:
     from lit_switch.kitchen.tasks import TARGET_TASKS, canonical_chains
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("-n", type=int, default=60)
+    ap.add_argument("-n", type=int, default=60, help="episodes (per chain with --routes)")
     ap.add_argument("--seed", type=int, default=9000)
     ap.add_argument("--version", type=int, default=1)
     ap.add_argument("--world", choices=("human", "default"), default="human", help="default: the plain expert")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--routes", action="store_true", help="the route-mode table, on ROUTE_CHAINS")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
     args = ap.parse_args(argv)
     changes = {}
@@ -54,17 +108,28 @@ def main(argv: list[str] | None = None) -> int:
         k, v = kv.split("=", 1)
         v = json.loads(v)
         changes[k] = tuple(v) if isinstance(v, list) else v
-    chains = list(TARGET_TASKS.values()) + canonical_chains(4)[::3]
-    jobs = [(chains[i % len(chains)], args.seed + i, args.world, args.version, changes) for i in range(args.n)]
+    if args.routes:
+        jobs = [(c, args.seed + 100 * j + i, args.world, args.version, changes)
+                for j, c in enumerate(ROUTE_CHAINS) for i in range(args.n)]
+    else:
+        chains = list(TARGET_TASKS.values()) + canonical_chains(4)[::3]
+        jobs = [(chains[i % len(chains)], args.seed + i, args.world, args.version, changes) for i in range(args.n)]
     with mp.get_context("forkserver").Pool(args.workers) as pool:
         got = pool.map(_one, jobs, chunksize=1)
-    ok = [tr for success, tr in got if success]
-    inside = table6_inside(ok)
-    out = {"name": "human_world_sample", "episodes": args.n, "success": round(float(np.mean([s for s, _ in got])), 4),
-           "mean_length": round(float(np.mean([len(tr) for tr in ok])), 1), "table6_inside": inside,
+    ok = [(tr, modes) for success, tr, modes in got if success]
+    inside = table6_inside([tr for tr, _ in ok])
+    out = {"name": "human_world_sample", "episodes": len(jobs), "success": round(float(np.mean([g[0] for g in got])), 4),
+           "mean_length": round(float(np.mean([len(tr) for tr, _ in ok])), 1), "table6_inside": inside,
            "changes": {k: list(v) if isinstance(v, tuple) else v for k, v in changes.items()}}
     print(f"success {out['success']}, mean play length {out['mean_length']}, worst Table 6 share "
           f"{min(inside.values()):.2f} ({min(inside, key=inside.get)})")
+    if args.routes:
+        out["routes"] = route_table(ok)
+        met = sum(sum(v >= 0.15 for v in r["modes"]) >= 3 for r in out["routes"].values())
+        for key, r in out["routes"].items():
+            print(f"{key:34s} {r['demos']:3d} demos, modes {r['modes']}, drawn modes' silhouette "
+                  f"{r['drawn_silhouette']:.2f}, drawn -> found {r['drawn_to_found']}")
+        print(f"{met} of {len(out['routes'])} with >= 3 modes of >= 15%")
     print(json.dumps(out))
     return 0
 

@@ -11,6 +11,11 @@ Every parameter here is part of the world (``VERSIONS``). Its values are chosen 
 realism criteria of ``data.realism`` alone, before any agent runs in the world; a change makes a
 new world version (``data.worlds``), reported beside the old one. Version 1 is a draft: it meets
 four of the six criteria (docs/worlds.md), and no agent has been trained or evaluated in it.
+
+The fields that default to None (``transit_end``, ``approach_modes``, ``line_up_angle``,
+``line_up_tol``, ``route_tol``, ``insertion``) are leads toward a next version: version 1 leaves
+them unset, so its episodes and fingerprint are as published. The notebook's sample script sets
+them (docs/notes/human-world.md).
 """
 
 from __future__ import annotations
@@ -42,6 +47,16 @@ class Human:
     over_height: tuple[float, float] = (0.08, 0.14)  # "over": via raised this much (m)
     wide_reach: tuple[float, float] = (0.12, 0.18)  # "wide": via pulled toward the room (m)
     line_up_dist: float = 0.06  # approach via: this far from the pre-point (m)
+    transit_end: str | None = None  # "line-up": a transit goes on to the approach's line-up via, so its
+    #                                 route reaches the next object; None: it ends where the expert's transit does
+    approach_modes: tuple[str, ...] | None = None  # line-up modes drawn (front, above, side, left, right);
+    #                                                None: APPROACH_MODES, "side" on a random side
+    line_up_angle: float | None = None  # degrees: the above / left / right vias lie on a line this far off
+    #                                     the approach axis, ``line_up_dist`` out; None: version 1's offsets
+    line_up_tol: float | None = None  # m: how near the line-up via is passed; None: 0.05, as every via
+    route_tol: float | None = None  # m: how near an "over" or "wide" via is passed; None: 0.05
+    insertion: float | None = None  # the pre-point moved to this far (m) before the approach's end, so the
+    #                                 line-up bends the path there; None: the expert's pre-point (12-15 cm)
     pause_p: float = 0.25  # share of transits that end in a pause
     pause_steps: tuple[int, int] = (2, 8)
     overshoot_p: float = 0.15  # share of pre-points overshot and then corrected
@@ -49,7 +64,9 @@ class Human:
     regrasp_p: float = 0.05  # share of grasps (REGRASP_TASKS) opened and made again
 
     def to_dict(self) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        """The parameters; a field a version leaves unset (None) is left out, so older versions
+        keep the fingerprint they were published with."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items() if v is not None}
 
 
 HUMAN_V1 = Human()
@@ -70,8 +87,8 @@ class Demonstrator:
         self.tempo = float(np.clip(np.exp(rng.normal(0.0, params.tempo_sigma)), 0.7, 1.4))
         self.modes: list[tuple[str, str, str]] = []  # (task, "transit" | "approach", mode)
 
-    def _via(self, target: np.ndarray, plan: Plan) -> Move:
-        return Move(target, plan.rot, plan.grip, 0.05, 0.05 * self.tempo * self.p.carry, 0.2,
+    def _via(self, target: np.ndarray, plan: Plan, tol: float | None = None) -> Move:
+        return Move(target, plan.rot, plan.grip, 0.05 if tol is None else tol, 0.05 * self.tempo * self.p.carry, 0.2,
                     stall_window=2, role="via", max_steps=30)
 
     def transit(self, runner: Runner, prev: str | None, plan: Plan) -> str:
@@ -82,11 +99,14 @@ class Demonstrator:
         here, _ = runner.ctrl.tool_pose()
         mid = 0.5 * (here + plan.pre_point)
         if mode == "over":
-            run_move(self._via(mid + np.array([0.0, -0.05, rng.uniform(*p.over_height)]), plan), runner)
+            run_move(self._via(mid + np.array([0.0, -0.05, rng.uniform(*p.over_height)]), plan, p.route_tol), runner)
         elif mode == "wide":
             side = rng.uniform(-0.05, 0.05)
-            run_move(self._via(mid + np.array([side, -rng.uniform(*p.wide_reach), 0.0]), plan), runner)
+            run_move(self._via(mid + np.array([side, -rng.uniform(*p.wide_reach), 0.0]), plan, p.route_tol), runner)
         kind = transit(runner, prev, plan)
+        lead = plan.segments[0]
+        if p.transit_end == "line-up" and isinstance(lead, Move) and lead.role == "via":
+            run_move(lead, runner)
         if rng.random() < p.pause_p:
             runner.hold(int(rng.integers(p.pause_steps[0], p.pause_steps[1] + 1)), plan.grip)
         return f"{kind}-{mode}"
@@ -109,17 +129,26 @@ class Demonstrator:
             segs.append(seg)
         pre = plan.pre_point
         toward = _unit(plan.rot[:, 2])  # the site's z axis: the approach direction
+        if p.insertion is not None:
+            pre, segs = _nearer_pre(segs, p.insertion)
         side = _unit(np.cross(np.array([0.0, 0.0, 1.0]), toward))
-        mode = APPROACH_MODES[int(rng.integers(len(APPROACH_MODES)))]
+        drawn = p.approach_modes or APPROACH_MODES
+        mode = drawn[int(rng.integers(len(drawn)))]
         self.modes.append((plan.task, "approach", mode))
         d = p.line_up_dist
         if mode == "front":
             via = pre - d * toward
+        elif p.line_up_angle is not None:
+            a = np.radians(p.line_up_angle)
+            off = {"above": np.array([0.0, 0.0, 1.0]), "left": side, "right": -side}[mode]
+            via = pre + d * (np.sin(a) * off - np.cos(a) * toward)
         elif mode == "above":
             via = pre + np.array([0.0, 0.0, d]) - 0.3 * d * toward
+        elif mode in ("left", "right"):
+            via = pre + (1.0 if mode == "left" else -1.0) * d * side - 0.3 * d * toward
         else:
             via = pre + (1.0 if rng.random() < 0.5 else -1.0) * d * side - 0.3 * d * toward
-        lead = [self._via(via, plan)]
+        lead = [self._via(via, plan, p.line_up_tol)]
         if rng.random() < p.overshoot_p:
             past = pre + rng.uniform(*p.overshoot) * _unit(pre - via)
             lead.append(replace(self._via(past, plan), tol=0.015, role="overshoot"))
@@ -127,6 +156,18 @@ class Demonstrator:
         if plan.task in REGRASP_TASKS and rng.random() < p.regrasp_p:
             segs = _with_regrasp(segs)
         return replace(plan, segments=segs, info={**plan.info, "tempo": self.tempo})
+
+
+def _nearer_pre(segs: list, insertion: float) -> tuple[np.ndarray, list]:
+    """The pre-point moved along the expert's approach line to ``insertion`` before its end: the
+    straight final approach a grasp or push needs stays, and the line-up shapes the path before it."""
+    i = next(k for k, s in enumerate(segs) if isinstance(s, Move) and s.role == "pre")
+    end = next(s.target for s in segs[i + 1:] if isinstance(s, Move) and s.role == "approach")
+    line = end - segs[i].target
+    if float(np.linalg.norm(line)) <= insertion:
+        return segs[i].target, segs
+    pre = end - insertion * _unit(line)
+    return pre, segs[:i] + [replace(segs[i], target=pre)] + segs[i + 1:]
 
 
 def _with_regrasp(segs: list) -> list:
