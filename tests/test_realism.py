@@ -171,6 +171,28 @@ def test_the_line_up_parameters_bend_the_path_before_a_straight_insertion():
     np.testing.assert_allclose(next(s for s in v1.segments if s.role == "pre").target, [0, -0.13, 0])  # v1: unmoved
 
 
+def test_home_after_keeps_the_joint_homing_only_after_the_named_subtasks(monkeypatch):
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    import lit_switch.kitchen.expert.human as H
+    from lit_switch.kitchen.expert.segments import Move, Plan
+
+    homed, moved = [], []
+    monkeypatch.setattr(H, "transit", lambda runner, prev, plan: homed.append(prev) or "home")
+    monkeypatch.setattr(H, "run_move", lambda seg, runner: moved.append(seg.role) or ("ok", 0.0))
+    runner = SimpleNamespace(ctrl=SimpleNamespace(tool_pose=lambda: (np.zeros(3), np.eye(3))), hold=lambda n, g: None)
+    lead = Move(np.ones(3), np.eye(3), 1.0, 0.05, 0.05, role="via")
+    plan = Plan("top burner", [lead], 0, np.ones(3), np.eye(3), 1.0)
+    params = replace(H.HUMAN_V1, home_after=("kettle",), transit_end="line-up", pause_p=0.0)
+    for prev in ("kettle", "bottom burner"):
+        H.Demonstrator(np.random.default_rng(0), params).transit(runner, prev, plan)
+    assert homed == ["kettle"]  # after the burner the hand goes on in Cartesian space
+    assert moved.count("via") >= 2  # each transit ran on to the line-up via
+    H.Demonstrator(np.random.default_rng(0), replace(params, home_after=None)).transit(runner, "bottom burner", plan)
+    assert homed == ["kettle", "bottom burner"]  # unset: the expert's transit always
+
+
 def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path):
     import json
 

@@ -12,7 +12,7 @@ realism criteria of ``data.realism`` alone, before any agent runs in the world; 
 new world version (``data.worlds``), reported beside the old one. Version 1 is a draft: it meets
 four of the six criteria (docs/worlds.md), and no agent has been trained or evaluated in it.
 
-The fields that default to None (``transit_end``, ``approach_modes``, ``line_up_angle``,
+The fields that default to None (``transit_end``, ``home_after``, ``approach_modes``, ``line_up_angle``,
 ``line_up_tol``, ``route_tol``, ``insertion``) are leads toward a next version: version 1 leaves
 them unset, so its episodes and fingerprint are as published. The notebook's sample script sets
 them (docs/notes/human-world.md).
@@ -26,7 +26,7 @@ import numpy as np
 
 from lit_switch.kitchen.expert.controller import CLOSED, OPEN
 from lit_switch.kitchen.expert.segments import Grip, Move, Plan, Runner, run_move
-from lit_switch.kitchen.expert.transit import transit
+from lit_switch.kitchen.expert.transit import transit, uses_via
 
 TRANSIT_MODES = ("direct", "over", "wide")  # straight on / over the top / a wide arc toward the room
 APPROACH_MODES = ("front", "above", "side")  # where the hand lines up before the pre-point
@@ -49,6 +49,9 @@ class Human:
     line_up_dist: float = 0.06  # approach via: this far from the pre-point (m)
     transit_end: str | None = None  # "line-up": a transit goes on to the approach's line-up via, so its
     #                                 route reaches the next object; None: it ends where the expert's transit does
+    home_after: tuple[str, ...] | None = None  # the expert's joint homing runs only after these subtasks (the
+    #                                            kettle carry leaves the arm in another redundancy branch), else the
+    #                                            hand goes on in Cartesian space; None: the expert's transit always
     approach_modes: tuple[str, ...] | None = None  # line-up modes drawn (front, above, side, left, right);
     #                                                None: APPROACH_MODES, "side" on a random side
     line_up_angle: float | None = None  # degrees: the above / left / right vias lie on a line this far off
@@ -103,7 +106,10 @@ class Demonstrator:
         elif mode == "wide":
             side = rng.uniform(-0.05, 0.05)
             run_move(self._via(mid + np.array([side, -rng.uniform(*p.wide_reach), 0.0]), plan, p.route_tol), runner)
-        kind = transit(runner, prev, plan)
+        if p.home_after is not None and prev not in p.home_after and not uses_via(prev, plan.task):
+            kind = "cartesian"
+        else:
+            kind = transit(runner, prev, plan)
         lead = plan.segments[0]
         if p.transit_end == "line-up" and isinstance(lead, Move) and lead.role == "via":
             run_move(lead, runner)
