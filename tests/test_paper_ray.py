@@ -185,7 +185,7 @@ def test_a_job_lost_with_its_node_runs_again_on_another(tmp_path):
         ray.init(address=cluster.address, log_to_driver=False)
         cluster.wait_for_nodes()
         counts = {n: tmp_path / n for n in ("a", "b")}
-        jobs = [_job("a", sleep=4, count=counts["a"]), _job("b", sleep=4, count=counts["b"])]
+        jobs = [_job("a", sleep=8, count=counts["a"]), _job("b", sleep=8, count=counts["b"])]  # long enough to be killed mid-job on a loaded machine
         lost = second.node_id
 
         def killer():  # once both jobs run, one of them on the second node

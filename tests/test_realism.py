@@ -192,6 +192,18 @@ def test_home_after_keeps_the_joint_homing_only_after_the_named_subtasks(monkeyp
     H.Demonstrator(np.random.default_rng(0), replace(params, home_after=None)).transit(runner, "bottom burner", plan)
     assert homed == ["kettle", "bottom burner"]  # unset: the expert's transit always
 
+    stops = []  # transit_end "near": on toward the pre-point, stopping transit_stop short of it
+    monkeypatch.setattr(H, "run_move", lambda seg, runner: stops.append((seg.target, seg.tol)) or ("ok", 0.0))
+    pre = Move(np.full(3, 2.0), np.eye(3), 1.0, 0.02, 0.05, role="pre")
+    near = replace(params, transit_end="near", transit_stop=0.15)
+    H.Demonstrator(np.random.default_rng(0), near).transit(runner, "bottom burner", Plan("top burner", [pre], 0, pre.target,
+                                                                                         np.eye(3), 1.0))
+    assert np.array_equal(stops[-1][0], pre.target) and stops[-1][1] == 0.15
+    none = H.Demonstrator(np.random.default_rng(0), replace(H.HUMAN_V1, approach_modes=("none",), overshoot_p=0.0))
+    varied = none.vary(Plan("top burner", [pre, Move(np.zeros(3), np.eye(3), 1.0, 0.01, 0.03, role="approach")], 0,
+                            pre.target, np.eye(3), 1.0))
+    assert [s.role for s in varied.segments] == ["pre", "approach"]  # "none": no line-up via
+
 
 def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path):
     import json

@@ -48,7 +48,9 @@ class Human:
     wide_reach: tuple[float, float] = (0.12, 0.18)  # "wide": via pulled toward the room (m)
     line_up_dist: float = 0.06  # approach via: this far from the pre-point (m)
     transit_end: str | None = None  # "line-up": a transit goes on to the approach's line-up via, so its
-    #                                 route reaches the next object; None: it ends where the expert's transit does
+    #                                 route reaches the next object; "near": on toward the pre-point until
+    #                                 ``transit_stop`` from it; None: it ends where the expert's transit does
+    transit_stop: float | None = None  # m, with transit_end "near"
     home_after: tuple[str, ...] | None = None  # the expert's joint homing runs only after these subtasks (the
     #                                            kettle carry leaves the arm in another redundancy branch), else the
     #                                            hand goes on in Cartesian space; None: the expert's transit always
@@ -113,6 +115,9 @@ class Demonstrator:
         lead = plan.segments[0]
         if p.transit_end == "line-up" and isinstance(lead, Move) and lead.role == "via":
             run_move(lead, runner)
+        elif p.transit_end == "near":  # on toward the pre-point, stopping short of it: the plan goes on from there
+            pre = next(s for s in plan.segments if isinstance(s, Move) and s.role == "pre")
+            run_move(self._via(pre.target, plan, p.transit_stop), runner)
         if rng.random() < p.pause_p:
             runner.hold(int(rng.integers(p.pause_steps[0], p.pause_steps[1] + 1)), plan.grip)
         return f"{kind}-{mode}"
@@ -142,7 +147,7 @@ class Demonstrator:
         mode = drawn[int(rng.integers(len(drawn)))]
         self.modes.append((plan.task, "approach", mode))
         d = p.line_up_dist
-        if mode == "front":
+        if mode in ("none", "front"):  # "none": no line-up, the hand comes in from where it is
             via = pre - d * toward
         elif p.line_up_angle is not None:
             a = np.radians(p.line_up_angle)
@@ -154,7 +159,7 @@ class Demonstrator:
             via = pre + (1.0 if mode == "left" else -1.0) * d * side - 0.3 * d * toward
         else:
             via = pre + (1.0 if rng.random() < 0.5 else -1.0) * d * side - 0.3 * d * toward
-        lead = [self._via(via, plan, p.line_up_tol)]
+        lead = [] if mode == "none" else [self._via(via, plan, p.line_up_tol)]
         if rng.random() < p.overshoot_p:
             past = pre + rng.uniform(*p.overshoot) * _unit(pre - via)
             lead.append(replace(self._via(past, plan), tol=0.015, role="overshoot"))
