@@ -37,6 +37,8 @@ fist:
   sample_z: true         # z ~ q_psi(z | s, g) (FIST samples); false = its mean
 switch:
   cls_threshold: 0.5     # switch_cls: skills when f(s, g) >= this
+  cls_hysteresis: 0.1    # switch_cls_hyst: skills from f >= threshold + this, GCBC again from f < threshold - this (not the paper's)
+  dwell: 10              # switch_cls_dwell: steps a policy holds after a change; the skill horizon H (not the paper's)
   alpha_vae: 1.5e-3      # switch_vae: the paper's fixed alpha (fine-tuned VAE), used when alpha_mode=fixed
   alpha_oldvae: 4.0e-3   # switch_oldvae: the paper's fixed alpha (pretrained VAE), used when alpha_mode=fixed
   alpha_mode: auto       # auto: alpha = auto_scale x the VAE's mean error on its own training windows | fixed: the paper's values

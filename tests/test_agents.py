@@ -117,7 +117,7 @@ def alphas_for(models, demo) -> dict:
     return out
 
 
-@pytest.mark.parametrize("name", AGENTS)
+@pytest.mark.parametrize("name", AGENTS + ("switch_cls_hyst", "switch_cls_dwell"))
 def test_batched_acting_equals_acting_env_by_env(name):
     cfg = load_config(["retrieval.metric=learned", "fist.replan_every=2"])  # learned: the distance net in the loop
     models, demo = small_models(), random_demo()

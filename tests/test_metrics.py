@@ -36,6 +36,17 @@ def test_summarize_counts_success_order_and_skill_share():
     assert m["mean_reward"] == 2.5 and m["mean_length"] == pytest.approx(202.5)
     assert m["skill_share"] == pytest.approx(40 / 810)
     assert m["success_ci95"] == list(wilson(2, 4))
+    assert m["switches"] == 0.0  # episodes written before the count: none recorded
+    assert summarize([{**e, "switches": k} for e, k in zip(eps, (4, 0, 7, 1), strict=True)])["switches"] == 3.0
+
+
+def test_an_episode_counts_its_changes_of_policy():
+    from lit_switch.agents.base import Trace
+    from lit_switch.evaluation.episode import Episode
+
+    tr = Trace(policy=["gcbc", "skill", "skill", "gcbc", "skill", "skill"], score=[0.0] * 6, index=[0] * 6, goal=[0] * 6)
+    assert Episode("switch_cls", 0, ("kettle",), [], 6, tr).switches == 3
+    assert Episode("switch_cls", 0, ("kettle",), [], 3, tr).to_dict()["switches"] == 1  # only within the episode
 
 
 def test_a_wilson_interval_holds_its_proportion_at_every_count():

@@ -29,6 +29,10 @@ AGENT_ROLES: dict[str, tuple[str, ...]] = {
     "switch_oldvae": ("skills", "distance", "gcbc", "scan_oldvae"),
 }
 AGENTS = tuple(AGENT_ROLES)  # the rows of the paper's tables
+# switching rules beyond the paper's (agents.switch): the classifier with hysteresis, or with a dwell
+VARIANTS: dict[str, tuple[str, ...]] = {"switch_cls_hyst": AGENT_ROLES["switch_cls"],
+                                        "switch_cls_dwell": AGENT_ROLES["switch_cls"]}
+AGENT_ROLES.update(VARIANTS)
 # diagnostics of the skill path (the closed-loop probe's oracle rows): FIST with q_psi's mean z,
 # and the decoder with z from q_phi of the demo's own window at the retrieved index
 DIAGNOSTICS: dict[str, tuple[str, ...]] = {"fist_mean": ("skills", "distance"), "fist_oracle": ("skills", "distance")}
@@ -83,8 +87,10 @@ def build_agent(name: str, models: dict, settings: AgentSettings, alphas: dict[s
     if name in ("fist_mean", "fist_oracle"):
         return FISTAgent(models["skills"], r, settings.replan_every, sample_z=False, name=name,
                          oracle=name == "fist_oracle")
-    if name == "switch_cls":
+    if name in ("switch_cls", "switch_cls_hyst", "switch_cls_dwell"):
         return SwitchAgent(name, "cls", models["skills"], models["gcbc"], r, classifier=models["classifier"],
-                           threshold=settings.cls_threshold, **skill)
+                           threshold=settings.cls_threshold, **skill,
+                           hysteresis=settings.cls_hysteresis if name == "switch_cls_hyst" else 0.0,
+                           dwell=settings.dwell if name == "switch_cls_dwell" else 0)
     scan = models["scan_vae" if name == "switch_vae" else "scan_oldvae"]
     return SwitchAgent(name, "vae", models["skills"], models["gcbc"], r, scan_vae=scan, alpha=alphas[name], **skill)

@@ -10,6 +10,12 @@ Each step: subgoal g by FIST's retrieval; ``is_skill_effective`` decides, per en
   judge the window one step later). Past the last window (i* > T - H) the last label holds;
 then acts with the skill policy (q_psi + decoder) or with pi_GCBC(a | s, g). The trace's score
 is the classifier output, or the scan's reconstruction error of the window ending at g.
+
+Two variants beyond the paper's (its first direction for future work, better switching):
+``hysteresis`` h (cls): the skills take over when f >= threshold + h and hand back when
+f < threshold - h, so a score hovering at the threshold no longer flips the policy each step;
+``dwell`` D: after a change of policy an env keeps it for at least D steps (a skill, once
+chosen, runs for about its horizon, as FIST's skills do). Both default to 0: the paper's rule.
 """
 
 from __future__ import annotations
@@ -25,6 +31,20 @@ from lit_switch.agents.skills import SkillPolicy
 MODES = ("cls", "vae")
 
 
+def sticky(use: np.ndarray, score: np.ndarray, current: np.ndarray, held: np.ndarray, threshold: float,
+           hysteresis: float, dwell: int) -> tuple[np.ndarray, np.ndarray]:
+    """One step of the policy choice, per env (arrays (N,)): ``use`` the rule's choice (True: skills),
+    ``score`` its classifier output, ``current`` the policy acting so far, ``held`` the steps since
+    its last change. Returns (the policy that acts now, the new ``held``). With hysteresis the
+    skills need score >= threshold + h to take over and score < threshold - h to hand back; a
+    change waits until the current policy has acted ``dwell`` steps."""
+    want = use
+    if hysteresis > 0:
+        want = np.where(current, score >= threshold - hysteresis, score >= threshold + hysteresis)
+    new = np.where((want != current) & (held + 1 >= dwell), want, current)
+    return new, np.where(new != current, 0, held + 1)
+
+
 class SwitchAgent(Agent):
     """Args:
         name: switch_cls | switch_vae | switch_oldvae. mode: 'cls' or 'vae'.
@@ -33,17 +53,21 @@ class SwitchAgent(Agent):
         classifier: f(s, g) (mode cls). threshold: its cut (0.5).
         scan_vae: the VAE that scans the demo (mode vae). alpha: the scan's threshold.
         replan_every, sample_z: as FIST.
+        hysteresis: the band around the threshold (mode cls) inside which the policy stays as it is.
+        dwell: the fewest steps a policy holds after a change.
     """
 
     def __init__(self, name: str, mode: str, skill_vae, gcbc, retriever_args: dict, *, classifier=None,
                  threshold: float = 0.5, scan_vae=None, alpha: float | None = None,
-                 replan_every: int = 2, sample_z: bool = True):
+                 replan_every: int = 2, sample_z: bool = True, hysteresis: float = 0.0, dwell: int = 0):
         if mode not in MODES:
             raise ValueError(f"switch mode {mode!r}: use one of {MODES}")
         if mode == "cls" and classifier is None:
             raise ValueError(f"{name}: mode cls needs a classifier")
         if mode == "vae" and (scan_vae is None or alpha is None):
             raise ValueError(f"{name}: mode vae needs scan_vae and alpha")
+        if hysteresis < 0 or dwell < 0 or (hysteresis > 0 and mode != "cls"):
+            raise ValueError(f"{name}: hysteresis >= 0 (mode cls only) and dwell >= 0, got {hysteresis}, {dwell}")
         super().__init__(name, gcbc.hparams.state_view)
         self.mode = mode
         self.gcbc = gcbc
@@ -53,8 +77,11 @@ class SwitchAgent(Agent):
         self.threshold = float(threshold)
         self.scan_vae = scan_vae
         self.alpha = None if alpha is None else float(alpha)
+        self.hysteresis, self.dwell = float(hysteresis), int(dwell)
 
     def _reset(self, seeds: list[int]) -> None:
+        self.current: np.ndarray | None = None  # per env: the policy acting (True: skills), None before the first step
+        self.held = np.zeros(len(seeds), dtype=int)  # per env: steps since its last change of policy
         self.retriever = GoalRetriever(self.demo_states, **self.retriever_args)
         self.skills.reset(seeds)
         if self.mode == "vae":
@@ -70,9 +97,19 @@ class SwitchAgent(Agent):
         end = np.minimum(idx.numpy() + H - 1, last)
         return self.labels[end], self.errors[end]
 
+    def stick(self, use: np.ndarray, score: np.ndarray) -> np.ndarray:
+        """The rule's choice ``use`` (N,) with hysteresis and dwell applied: the policy that acts."""
+        if self.current is None:
+            self.current = use.copy()
+            return use
+        self.current, self.held = sticky(use, score, self.current, self.held, self.threshold, self.hysteresis,
+                                         self.dwell)
+        return self.current
+
     def _act(self, states: torch.Tensor) -> Step:
         idx, goal = self.retriever.lookup(states)
         use, score = self.decide(states, idx, goal)
+        use = self.stick(use, score)
         goals = self.demo_states[goal]
         actions = torch.zeros(len(states), self.demo_actions.shape[1])
         sk, gc = np.flatnonzero(use), np.flatnonzero(~use)

@@ -46,11 +46,17 @@ class Episode:
     def skill_steps(self) -> int:
         return sum(p == "skill" for p in self.trace.policy[: self.length])
 
+    @property
+    def switches(self) -> int:
+        """Changes of the acting policy (skill <-> gcbc) over the episode."""
+        p = self.trace.policy[: self.length]
+        return sum(a != b for a, b in zip(p, p[1:], strict=False))
+
     def to_dict(self, trace: bool = True) -> dict:
         out = {"agent": self.agent, "seed": self.seed, "tasks": list(self.tasks),
                "completed": [[t, s] for t, s in self.completed], "reward": self.reward,
                "success": self.success, "ordered": self.ordered, "length": self.length,
-               "skill_steps": self.skill_steps}
+               "skill_steps": self.skill_steps, "switches": self.switches}
         if trace:
             out["trace"] = self.trace.cut(self.length).to_dict()
         return out

@@ -85,4 +85,5 @@ def summarize(episodes: list[dict]) -> dict:
         "mean_length": float(np.mean(lengths)) if n else math.nan,
         "skill_steps": float(np.mean(skill)) if n else math.nan,
         "skill_share": float(np.sum(skill) / max(1, np.sum(lengths))),
+        "switches": float(np.mean([int(e.get("switches", 0)) for e in episodes])) if n else math.nan,
     }

@@ -1,7 +1,7 @@
 """The evaluation table and its MLflow record.
 
 ``format_table``: one row per agent: success rate [95% CI], mean reward [95% CI] (0-4),
-ordered-success rate, mean episode length, skill share. ``log_evaluation`` logs params, one
+ordered-success rate, mean episode length, skill share, policy switches per episode. ``log_evaluation`` logs params, one
 metric per agent and quantity (``gcbc.success_rate``), tags naming every model version used
 (``model.<role>``), and the artifacts ``results.json``, ``table.md`` and ``episodes.json``
 (per-episode traces), into the given run or a new run of ``evaluate.experiment``.
@@ -14,7 +14,8 @@ import json
 from lit_switch.specs.evaluation import EvaluationSpec
 from lit_switch.specs.store import Store
 
-METRICS = ("success_rate", "mean_reward", "ordered_success_rate", "mean_length", "skill_steps", "skill_share")
+METRICS = ("success_rate", "mean_reward", "ordered_success_rate", "mean_length", "skill_steps", "skill_share",
+           "switches")
 
 
 def format_table(result: dict) -> str:
@@ -24,14 +25,14 @@ def format_table(result: dict) -> str:
             f"({result.get('protocol', 'development')} protocol, {result.get('stream', 'evaluation')} stream) {start}, "
             f"arm noise {result['arm_std']}, "
             f"retrieval {result['retrieval']}")
-    rows = ["| agent | success [95% CI] | reward 0-4 [95% CI] | ordered | length | skill share |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| agent | success [95% CI] | reward 0-4 [95% CI] | ordered | length | skill share | switches |",
+            "|---|---|---|---|---|---|---|"]
     for name, m in result["agents"].items():
         lo, hi = m["success_ci95"]
         rlo, rhi = m["reward_ci95"]
         rows.append(f"| {name} | {100 * m['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
                     f"{m['mean_reward']:.2f} [{rlo:.2f}, {rhi:.2f}] | {100 * m['ordered_success_rate']:.0f}% | "
-                    f"{m['mean_length']:.0f} | {m['skill_share']:.2f} |")
+                    f"{m['mean_length']:.0f} | {m['skill_share']:.2f} | {m.get('switches', float('nan')):.1f} |")
     alpha = "; ".join(f"{k}: alpha {v['mode']} = {v['used']:.4g} (fixed {v['fixed']:.4g}, auto {v['auto']:.4g} "
                       f"on {v['calibrated_on']} windows)"
                       for k, v in result.get("alpha", {}).items())

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 class AgentSettings:
     """``retrieval.metric`` / ``.horizon``, ``fist.replan_every`` / ``.sample_z``, and the
     switches' ``switch.*``: the alpha mode, scale and windows of the auto calibration, the fixed
-    alphas and the classifier's threshold."""
+    alphas and the classifier's threshold; the variants' ``cls_hysteresis`` and ``dwell``."""
 
     metric: str = "learned"
     horizon: int = 0
@@ -21,3 +21,5 @@ class AgentSettings:
     alpha_vae: float = 1.0
     alpha_oldvae: float = 1.0
     cls_threshold: float = 0.5
+    cls_hysteresis: float = 0.0
+    dwell: int = 0

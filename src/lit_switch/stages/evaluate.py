@@ -15,7 +15,7 @@ from lit_switch.specs.stages import EvaluateSpec
 from lit_switch.stages.trainer import set_threads
 
 JSON_KEYS = ("success_rate", "success_ci95", "mean_reward", "reward_ci95", "ordered_success_rate", "mean_length",
-             "skill_share")
+             "skill_share", "switches")
 
 
 def summary_json(result: dict) -> dict:

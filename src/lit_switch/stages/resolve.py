@@ -148,7 +148,8 @@ def agent_settings(cfg: DictConfig) -> AgentSettings:
                          replan_every=int(cfg.fist.replan_every), sample_z=bool(cfg.fist.sample_z),
                          alpha_mode=str(s.alpha_mode), auto_scale=float(s.auto_scale), auto_windows=int(s.auto_windows),
                          alpha_vae=float(s.alpha_vae), alpha_oldvae=float(s.alpha_oldvae),
-                         cls_threshold=float(s.cls_threshold))
+                         cls_threshold=float(s.cls_threshold), cls_hysteresis=float(s.cls_hysteresis),
+                         dwell=int(s.dwell))
 
 
 def models_of(cfg: DictConfig, task_name: str) -> ModelsSpec:
