@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from lit_switch.agents.build import AGENTS, build_agent
+from lit_switch.agents.build import AGENTS, VARIANTS, build_agent
 from lit_switch.agents.retrieval import GoalRetriever
 from lit_switch.agents.scan import calibrate_alpha, scan_demo
 from lit_switch.agents.switch import SwitchAgent
@@ -117,7 +117,7 @@ def alphas_for(models, demo) -> dict:
     return out
 
 
-@pytest.mark.parametrize("name", AGENTS + ("switch_cls_hyst", "switch_cls_dwell"))
+@pytest.mark.parametrize("name", AGENTS + tuple(VARIANTS))
 def test_batched_acting_equals_acting_env_by_env(name):
     cfg = load_config(["retrieval.metric=learned", "fist.replan_every=2"])  # learned: the distance net in the loop
     models, demo = small_models(), random_demo()

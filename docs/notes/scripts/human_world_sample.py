@@ -63,16 +63,14 @@ def drawn_modes(modes: list) -> dict[str, str]:
 def route_table(ok: list) -> dict:
     """Per route key with >= 15 demos: found modes, the drawn modes' silhouette, drawn -> found counts."""
     from lit_switch.data import routes as R
-    from lit_switch.kitchen.env import ROBOT_QPOS
 
     fk = R.ToolPoints()
     rows: dict[str, list] = {}
     try:
         for tr, modes in ok:
-            drawn, pts = drawn_modes(modes), fk(tr.observations[:, ROBOT_QPOS])
-            for key, (a, b) in R.route_spans(tr).items():
+            drawn = drawn_modes(modes)
+            for key, path in R.demo_routes(fk, tr).items():
                 label = drawn.get("-> " + key.split(" -> ")[1]) if "->" in key else drawn.get(key)
-                path = pts[a:b] if "->" in key else R.last_inside(pts[a:b])
                 rows.setdefault(key, []).append((R.features(key, path), label))
     finally:
         fk.close()
@@ -125,11 +123,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{min(inside.values()):.2f} ({min(inside, key=inside.get)})")
     if args.routes:
         out["routes"] = route_table(ok)
-        met = sum(sum(v >= 0.15 for v in r["modes"]) >= 3 for r in out["routes"].values())
         for key, r in out["routes"].items():
             print(f"{key:34s} {r['demos']:3d} demos, modes {r['modes']}, drawn modes' silhouette "
                   f"{r['drawn_silhouette']:.2f}, drawn -> found {r['drawn_to_found']}")
-        print(f"{met} of {len(out['routes'])} with >= 3 modes of >= 15%")
+        for kind, is_transit in (("approaches", False), ("transits", True)):
+            rs = [r for key, r in out["routes"].items() if ("->" in key) == is_transit]
+            met = sum(sum(v >= 0.15 for v in r["modes"]) >= 3 for r in rs)
+            print(f"{kind}: {met} of {len(rs)} with >= 3 modes of >= 15%")
     print(json.dumps(out))
     return 0
 

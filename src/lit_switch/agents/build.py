@@ -87,7 +87,7 @@ def build_agent(name: str, models: dict, settings: AgentSettings, alphas: dict[s
     if name in ("fist_mean", "fist_oracle"):
         return FISTAgent(models["skills"], r, settings.replan_every, sample_z=False, name=name,
                          oracle=name == "fist_oracle")
-    if name in ("switch_cls", "switch_cls_hyst", "switch_cls_dwell"):
+    if name == "switch_cls" or name in VARIANTS:
         return SwitchAgent(name, "cls", models["skills"], models["gcbc"], r, classifier=models["classifier"],
                            threshold=settings.cls_threshold, **skill,
                            hysteresis=settings.cls_hysteresis if name == "switch_cls_hyst" else 0.0,

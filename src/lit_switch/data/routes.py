@@ -1,11 +1,10 @@
 """Route modes: the end-effector paths of a subtask or a transit, clustered.
 
-A demo's route for a subtask is the tool point's path inside the ball of radius ``APPROACH_M``
-around the point where it reaches the object (its contact onset; for a push, whose fingers close
-on the way, the start of its final approach), from the step it last entered that ball (searched back to the
-previous subtask's end, so a contact made on the way into the pre-point, as pushes are, keeps
-its lead-in) (the direction from which
-the hand comes to the handle or knob); for a transit A -> B it is the path from the end of A's plan
+A demo's route for a subtask is how the hand comes to the object (the side and height it comes
+from): the tool point's path inside the ball of radius ``APPROACH_M`` around the point where it
+reaches the object, from the step it last entered that ball. That point is the contact onset, or,
+for a push whose fingers close on the way, the start of its final approach; the ball is searched
+back to the previous subtask's end. A transit A -> B's route is the path from the end of A's plan
 to the first step of B's (``meta["phases"]`` of generated demos).
 
 Clustering (``modes``): a transit's path is resampled to ``POINTS`` points evenly spaced along
@@ -63,8 +62,10 @@ class ToolPoints:
 
 
 def route_spans(traj: Trajectory) -> dict[str, tuple[int, int]]:
-    """Per subtask (key ``"microwave"``: from the previous subtask's end, or the start, to its contact
-    onset, or to its final approach's start where the fingers closed before it) and transit (key ``"microwave -> kettle"``: from A's end to B's plan) its step span."""
+    """Per subtask and transit, its step span. A subtask (key ``"microwave"``) runs from the previous
+    subtask's end (or the start) to where it reaches the object: its contact onset, or its final
+    approach's start where the fingers closed before it. A transit (key ``"microwave -> kettle"``)
+    runs from A's end to B's plan."""
     phases = traj.meta.get("phases") or {}
     out: dict[str, tuple[int, int]] = {}
     done = [s for s in traj.tasks if s in phases]
@@ -108,17 +109,14 @@ def approach_shape(path: np.ndarray, radius: float = APPROACH_M, points: int = P
     return out.ravel()
 
 
-def shape(path: np.ndarray, points: int = POINTS, chord: bool = True) -> np.ndarray:
-    """(T, 3) path -> (points * 3,), resampled by arc length: its deviation from its chord
-    (``chord``: a transit's shape), or its points seen from its end."""
+def shape(path: np.ndarray, points: int = POINTS) -> np.ndarray:
+    """A transit's (T, 3) path -> (points * 3,), resampled by arc length: its deviation from its chord."""
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
     if s[-1] < 1e-9:
         return np.zeros(points * 3)
     u = np.linspace(0.0, s[-1], points)
     pts = np.stack([np.interp(u, s, path[:, i]) for i in range(3)], axis=1)
-    if not chord:
-        return (pts - pts[-1]).ravel()
     line = pts[0] + (u / s[-1])[:, None] * (pts[-1] - pts[0])
     return (pts - line).ravel()
 
@@ -192,20 +190,26 @@ def modes(shapes: np.ndarray, seed: int = 0) -> list[float]:
     return [round(float(v), 4) for v in shares if v > 0]
 
 
+def demo_routes(fk: ToolPoints, tr: Trajectory) -> dict[str, np.ndarray]:
+    """One demo's route paths (T, 3) per subtask and transit (``route_spans``): a transit's whole
+    path, a subtask's from its last entry into the approach ball (``last_inside``)."""
+    spans = route_spans(tr)
+    if not spans:
+        return {}
+    lo, hi = min(a for a, _ in spans.values()), max(b for _, b in spans.values())
+    pts = fk(tr.observations[lo:hi, ROBOT_QPOS])
+    return {key: pts[a - lo:b - lo] if "->" in key else last_inside(pts[a - lo:b - lo])
+            for key, (a, b) in spans.items()}
+
+
 def route_paths(play: list[Trajectory]) -> dict[str, list[np.ndarray]]:
     """Per subtask and transit, the tool-point path (T, 3) of every demo that has one."""
     fk = ToolPoints()
     try:
         out: dict[str, list[np.ndarray]] = {}
         for tr in play:
-            spans = route_spans(tr)
-            if not spans:
-                continue
-            lo, hi = min(a for a, _ in spans.values()), max(b for _, b in spans.values())
-            pts = fk(tr.observations[lo:hi, ROBOT_QPOS])
-            for key, (a, b) in spans.items():
-                path = pts[a - lo:b - lo]
-                out.setdefault(key, []).append(path if "->" in key else last_inside(path))
+            for key, path in demo_routes(fk, tr).items():
+                out.setdefault(key, []).append(path)
         return out
     finally:
         fk.close()

@@ -12,8 +12,8 @@ realism criteria of ``data.realism`` alone, before any agent runs in the world; 
 new world version (``data.worlds``), reported beside the old one. Version 1 is a draft: it meets
 four of the six criteria (docs/worlds.md), and no agent has been trained or evaluated in it.
 
-The fields that default to None (``transit_end``, ``home_after``, ``approach_modes``, ``line_up_angle``,
-``line_up_tol``, ``route_tol``, ``insertion``) are leads toward a next version: version 1 leaves
+The fields that default to None (``transit_end``, ``transit_stop``, ``home_after``,
+``approach_modes``, ``line_up_angle``, ``line_up_tol``, ``route_tol``, ``insertion``) are leads toward a next version: version 1 leaves
 them unset, so its episodes and fingerprint are as published. The notebook's sample script sets
 them (docs/notes/human-world.md).
 """
