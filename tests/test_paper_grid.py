@@ -13,6 +13,7 @@ from lit_switch.config import load_config
 from lit_switch.data.generation import episode_seed, plan_sets
 from lit_switch.data.protocol import heldout_demo_seeds, heldout_episode_seeds, protocol_seed
 from lit_switch.errors import UserError
+from lit_switch.evaluation.metrics import wilson
 from lit_switch.kitchen.tasks import TARGET_TASKS, short_name
 from lit_switch.paper import aggregate as A
 from lit_switch.paper import headline
@@ -75,9 +76,31 @@ def test_a_cell_interval_is_over_runs_and_a_single_run_keeps_wilson():
     mean, (lo, hi) = A.cell_interval([0.2, 0.4, 0.6, 0.8], [10] * 4, 2000, 0)
     assert mean == pytest.approx(0.5) and 0.2 <= lo < 0.5 < hi <= 0.8
     assert A.cell_interval([0.2, 0.4, 0.6, 0.8], [10] * 4, 2000, 0) == (mean, (lo, hi))  # seeded
-    assert A.cell_interval([0.5] * 4, [10] * 4, 500, 0)[1] == (0.5, 0.5)   # runs that agree: no spread
+    assert A.cell_interval([0.5] * 4, [10] * 4, 500, 0)[1] == wilson(20, 40)  # runs that agree: their episodes' spread
     one, (wlo, whi) = A.cell_interval([0.5], [10], 2000, 0)
     assert one == 0.5 and wlo == pytest.approx(0.2366, abs=1e-3) and whi == pytest.approx(0.7634, abs=1e-3)
+
+
+def test_runs_that_all_score_0_or_1_keep_the_episodes_binomial_uncertainty():
+    lo, hi = wilson(0, 50)
+    assert hi > 0.05                                                      # 0 of 50: the rate could be ~7%
+    assert A.cell_interval([0.0] * 5, [10] * 5, 2000, 0) == (0.0, (0.0, hi))
+    assert A.cell_interval([1.0] * 5, [10] * 5, 2000, 0) == (1.0, wilson(50, 50)) and wilson(50, 50)[0] < 0.95
+
+
+def test_the_bootstrap_over_runs_stays_the_interval_and_wilson_over_pooled_episodes_is_its_floor():
+    def boot(xs):
+        return A._interval({"x": np.asarray(xs, dtype=float).reshape(-1, 1)}, A._mean, 2000, 0)["x"][1]
+
+    wide = [0.0, 1.0, 0.2, 0.9, 0.5]                                      # runs spread far more than 10 episodes do
+    mean, (lo, hi) = A.cell_interval(wide, [10] * 5, 2000, 0)
+    (blo, bhi), (wlo, whi) = boot(wide), wilson(26, 50)
+    assert mean == pytest.approx(0.52) and lo <= blo and hi >= bhi and hi - lo >= whi - wlo
+    close = [0.4, 0.5, 0.6, 0.5, 0.5]                                     # runs closer than their episodes' noise
+    mean, (lo, hi) = A.cell_interval(close, [10] * 5, 2000, 0)
+    (blo, bhi), (wlo, whi) = boot(close), wilson(25, 50)
+    assert mean == pytest.approx(0.5) and (lo, hi) == (min(blo, wlo), max(bhi, whi)) and (lo, hi) == (wlo, whi)
+    assert A.cell_interval([0.0, 0.5], [4, 10], 2000, 0)[1][1] >= wilson(5, 14)[1]  # k and n pooled per run
 
 
 def test_iqm_and_probability_of_improvement_match_their_definitions():
@@ -108,7 +131,7 @@ def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_b
             for t in ("task1", "task4") for r in range(3)]
     res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
     cell = res["tables"]["table2"]["task1"]["gcbc"]
-    assert cell["mean"] == 0.5 and len(cell["runs"]) == 3 and cell["ci95"] == [0.5, 0.5]
+    assert cell["mean"] == 0.5 and len(cell["runs"]) == 3 and cell["ci95"] == list(wilson(3, 6))  # 3 of 6 episodes
     assert cell["runs"][1] == {"run": 1, "pretrain_seed": None, "demo": 1, "finetune_seed": 1,
                                "run_id": "main-task1-1", "success": 0.5, "reward": 2.0, "episodes": 2}
     assert list(res["tables"]["table4"]) == ["task4"] and res["tables"]["table3"] == {}
@@ -123,7 +146,7 @@ def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_b
     headline.write(readme, res)
     text = readme.read_text()
     assert "old" not in text and text.endswith(f"{headline.END}\nafter\n")
-    assert "| declared: Switch (VAE) | 100% [100, 100] | 100% [100, 100] |" in text
+    assert "| declared: Switch (VAE) | 100% [61, 100] | 100% [61, 100] |" in text  # 6 of 6 episodes
     assert "| paper: GCBC | 70% | 0% |" in text and "main-task1" not in text  # no run ids in the README
     readme.write_text("no block\n")
     with pytest.raises(UserError, match="no '<!-- results:begin -->'"):
@@ -203,6 +226,21 @@ def test_rerun_stability_counts_cells_whose_means_lie_in_each_others_interval(tm
 
     got = agreement(json.loads(a.read_text()), json.loads(b.read_text()))
     assert got == {"cells": 2, "agree": 1, "share": 0.5, "disagree": ["table2/task1/gcbc"]}
+
+
+def test_a_rerun_with_one_success_in_50_episodes_agrees_with_one_at_0_of_50():
+    from lit_switch.paper.compare import agreement
+    from lit_switch.paper.results import cell
+
+    boot = SimpleNamespace(reps=2000, seed=0)
+
+    def rerun(episodes_of_runs):
+        recs = [_record("main", "task2", r, {"replay": eps}) for r, eps in enumerate(episodes_of_runs)]
+        return {"tables": {"table2": {"task2": {"replay": cell(recs, "replay", boot)}}, "table4": {}}}
+
+    zero = rerun([[0] * 10] * 5)
+    one = rerun([[0] * 10] * 4 + [[1] + [0] * 9])                      # base B's replay on task2
+    assert agreement(zero, one) == {"cells": 1, "agree": 1, "share": 1.0, "disagree": []}
 
 
 def test_held_out_jobs_fill_their_tables_by_protocol_and_kind():

@@ -1,11 +1,12 @@
 """Aggregates over runs, from rliable (Agarwal et al., NeurIPS 2021).
 
 A run's score is its success rate: the mean over its own episodes (averaged first, so the runs,
-not the episodes, are the bootstrap's axis). Per cell: the mean over runs with a 95% percentile
-interval from rliable's stratified bootstrap over runs; a cell of one run keeps the Wilson
-interval over its episodes (nothing to resample). Per agent: the IQM over every task and run.
-Between agents: rliable's probability of improvement P(X > Y), averaged over tasks, with its
-interval. Every bootstrap draws from generators seeded with ``seed``
+not the episodes, are the bootstrap's axis). Per cell: the mean over runs with a 95% interval, the
+hull of rliable's stratified-bootstrap percentile interval over runs and the Wilson interval over
+the runs' pooled episodes (a floor for the episodes' own uncertainty where the runs agree); a cell
+of one run keeps the Wilson interval over its episodes (nothing to resample). Per agent: the IQM
+over every task and run. Between agents: rliable's probability of improvement P(X > Y), averaged
+over tasks, with its interval. Every bootstrap draws from generators seeded with ``seed``
 (``evaluation.metrics.rliable_estimates``), so the same runs always give the same intervals.
 """
 
@@ -29,13 +30,18 @@ def _mean(x: np.ndarray) -> np.ndarray:
 
 
 def cell_interval(successes: list[float], episodes: list[int], reps: int, seed: int) -> tuple[float, tuple[float, float]]:
-    """(mean over runs, 95% interval): rliable's stratified bootstrap over runs; Wilson over a single
-    run's episodes. ``successes``: per-run success rates; ``episodes``: per-run episode counts."""
+    """(mean over runs, 95% interval): the hull of rliable's stratified bootstrap over runs and the
+    Wilson interval over the runs' pooled episodes; Wilson over a single run's episodes. The bootstrap
+    carries the spread between runs but is [0, 0] when every run scores 0 (at 0 of 50 episodes the
+    rate could still be 7%): the Wilson part keeps the episodes' own binomial uncertainty as a floor.
+    ``successes``: per-run success rates; ``episodes``: per-run episode counts."""
+    ks = [round(s * n) for s, n in zip(successes, episodes, strict=True)]
+    pooled = wilson(sum(ks), int(sum(episodes)))
     if len(successes) == 1:
-        k = round(successes[0] * episodes[0])
-        return float(successes[0]), tuple(float(v) for v in wilson(k, int(episodes[0])))
+        return float(successes[0]), tuple(float(v) for v in pooled)
     m = np.asarray(successes, dtype=float).reshape(-1, 1)
-    return _interval({"x": m}, _mean, reps, seed)["x"]
+    mean, (lo, hi) = _interval({"x": m}, _mean, reps, seed)["x"]
+    return mean, (min(lo, float(pooled[0])), max(hi, float(pooled[1])))
 
 
 def iqm(matrices: dict[str, np.ndarray], reps: int, seed: int) -> dict[str, dict]:
