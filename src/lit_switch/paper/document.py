@@ -88,9 +88,10 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         "shares, crop windows, thresholds, sigma's rule) and the declared Switch variant were chosen there, never on "
         f"the test protocol ([research notes]({NOTES})). The unseen orders, the held-out development sequences, the "
         "threshold sensitivity and the choice of sigma are development-protocol tables.",
-        "- Cell: **mean success over runs [95% interval] (mean reward, 0-4)**, the interval from rliable's "
-        "stratified bootstrap over runs (a one-run cell: Wilson over its episodes); `/ paper` = its printed success "
-        "(reward). Call two agents different only where their intervals, or the probability of improvement's, say so.",
+        "- Cell: **mean success over runs [95% interval] (mean reward, 0-4)**. The interval is the hull of rliable's "
+        "stratified bootstrap over runs and the Wilson interval over the runs' pooled episodes, which keeps the "
+        "episodes' own uncertainty where every run scores the same (a one-run cell: Wilson over its episodes). "
+        "`/ paper` = its printed success (reward). Call two agents different only where their intervals, or the probability of improvement's, say so.",
         f"- Declared Switch variant: **{ref.LABELS.get(pr['declared'], pr['declared'])}** (`paper.declared`), fixed on "
         "the development protocol before these tables ran. \"best Switch (max of 3)\" is the paper's reading: the "
         "largest of three estimates on the same runs, biased upward.",

@@ -45,8 +45,9 @@ def lines(res: dict) -> list[str]:
           f"{poi[k]['ci95'][1]:.2f}]" for b in ("gcbc", "fist") if (k := f"{declared}>{b}") in poi]
     out += ["", f"Success, mean over {pr['runs']} runs per cell ({pr['pretrainings']} "
             f"pretraining{'s' if pr['pretrainings'] != 1 else ''}, a test demo and a "
-            f"fine-tuning seed each, {pr['episodes']} test episodes per run) with its 95% stratified-bootstrap interval; "
-            "held-out test demos and episodes, every choice made on the development protocol."
+            f"fine-tuning seed each, {pr['episodes']} test episodes per run) with its 95% interval: the stratified "
+            "bootstrap over runs, at least the Wilson interval over the pooled episodes; held-out test demos and "
+            "episodes, every choice made on the development protocol."
             + (f" Over Tables 2 and 4: {'; '.join(vs)}." if vs else "")]
     return out
 
