@@ -3,7 +3,7 @@
 ``scripts/rerun_stability.py`` compares two complete results.json. This one reads the main
 (Tables 2 and 4) fine-tuning runs that a second ``make paper`` base has logged to the store so far,
 selected by their ``paper.commit`` tag. It builds those cells the way results.json does: the mean
-over runs, with rliable's stratified bootstrap interval. It compares them with the same cells of a
+over runs, with ``paper.aggregate.cell_interval``'s interval. It compares them with the same cells of a
 results.json:
 
     .venv/bin/python docs/notes/scripts/partial_rerun.py docs/results.json --commit <40-hex> [--min-runs 5]
