@@ -144,7 +144,9 @@ def test_human_world_v1_is_pinned():
     from lit_switch.kitchen.expert.human import VERSIONS
 
     assert fingerprint(VERSIONS[1].to_dict()) == "8ec418080eb5ae71", (
-        "the human world's version 1 changed: restore it and add the new parameters as VERSIONS[2]")
+        "the human world's version 1 changed: restore it and add the new parameters as a new version")
+    assert fingerprint(VERSIONS[2].to_dict()) == "d79cba5448a47fe9", (
+        "the human world's version 2 changed: restore it and add the new parameters as a new version")
 
 
 def test_the_line_up_parameters_bend_the_path_before_a_straight_insertion():
@@ -203,6 +205,71 @@ def test_home_after_keeps_the_joint_homing_only_after_the_named_subtasks(monkeyp
     varied = none.vary(Plan("top burner", [pre, Move(np.zeros(3), np.eye(3), 1.0, 0.01, 0.03, role="approach")], 0,
                             pre.target, np.eye(3), 1.0))
     assert [s.role for s in varied.segments] == ["pre", "approach"]  # "none": no line-up via
+
+
+def test_an_axis_transit_ends_in_front_of_the_reach_point_and_bulges_off_its_chord(monkeypatch):
+    """transit_end "axis": the transit ends ``transit_stop`` before where the hand reaches the object
+    (a push's pre-point, a grasp's approach target), on the approach axis; route_frame "chord": "over"
+    and "wide" vias lie off the chord's midpoint, perpendicular to the chord (up, toward the room)."""
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    import lit_switch.kitchen.expert.human as H
+    from lit_switch.kitchen.expert.segments import Move, Plan
+
+    up, room = H._chord_frame(np.zeros(3), np.array([0.3, 0.0, 0.4]))
+    c = np.array([0.6, 0.0, 0.8])
+    assert abs(up @ c) < 1e-9 and abs(room @ c) < 1e-9 and abs(up @ room) < 1e-9
+    assert up[2] > 0 and room[1] < 0 and np.isclose(np.linalg.norm(up), 1) and np.isclose(np.linalg.norm(room), 1)
+
+    rot = np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])  # approach along +y
+    grasp = [Move(np.array([0.5, 0.4, 0.0]), rot, 1.0, 0.02, 0.05, role="pre"),
+             Move(np.array([0.5, 0.5, 0.0]), rot, 1.0, 0.01, 0.03, role="approach")]
+    push = [replace(grasp[0], close_within=0.06), grasp[1]]
+    moves = []
+    monkeypatch.setattr(H, "run_move", lambda seg, runner: moves.append(seg.target) or ("ok", 0.0))
+    runner = SimpleNamespace(ctrl=SimpleNamespace(tool_pose=lambda: (np.zeros(3), np.eye(3))), hold=lambda n, g: None)
+    params = replace(H.HUMAN_V1, transit_end="axis", transit_stop=0.18, route_frame="chord", home_after=("kettle",),
+                     pause_p=0.0, over_height=(0.1, 0.1), wide_reach=(0.1, 0.1))
+    seen = {}
+    for seed in range(12):
+        for name, segs in (("grasp", grasp), ("push", push)):
+            moves.clear()
+            d = H.Demonstrator(np.random.default_rng(seed), params)
+            kind = d.transit(runner, "bottom burner", Plan("top burner", segs, 0, segs[0].target, rot, 1.0))
+            reach = segs[0].target if name == "push" else segs[1].target
+            np.testing.assert_allclose(moves[-1], reach - [0, 0.18, 0])  # the end: on the axis, 18 cm out
+            mode = kind.split("-")[1]
+            seen[mode] = True
+            if mode == "direct":
+                assert len(moves) == 1
+            else:
+                mid = 0.5 * moves[-1]
+                u, r = H._chord_frame(np.zeros(3), moves[-1])
+                np.testing.assert_allclose(moves[0] - mid, 0.1 * (u if mode == "over" else r))
+    assert set(seen) == {"direct", "over", "wide"}
+
+
+def test_approach_modes_per_subtask_and_a_tighter_pre_point():
+    from dataclasses import replace
+
+    from lit_switch.kitchen.expert.human import HUMAN_V1, Demonstrator
+    from lit_switch.kitchen.expert.segments import Move, Plan
+
+    rot = np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])
+    segs = [Move(np.array([0.0, -0.13, 0.0]), rot, 1.0, 0.02, 0.05, role="pre"),
+            Move(np.zeros(3), rot, 1.0, 0.01, 0.03, role="approach")]
+    params = replace(HUMAN_V1, insertion=0.06, pre_tol=0.01, line_up_dist=0.08, line_up_angle=90.0, overshoot_p=0.0,
+                     regrasp_p=0.0, approach_modes={"*": ("front",), "microwave": ("below",)})
+    got = {}
+    for task in ("microwave", "kettle"):
+        varied = Demonstrator(np.random.default_rng(0), params).vary(Plan(task, segs, 0, segs[0].target, rot, 1.0))
+        pre = next(s for s in varied.segments if s.role == "pre")
+        assert pre.tol == 0.01
+        got[task] = varied.segments[0].target - pre.target
+    np.testing.assert_allclose(got["microwave"], [0, 0, -0.08], atol=1e-12)  # below, 90 degrees off the axis
+    np.testing.assert_allclose(got["kettle"], [0, -0.08, 0], atol=1e-12)  # "*": front
+    assert params.to_dict()["approach_modes"] == {"*": ["front"], "microwave": ["below"]}
 
 
 def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path):

@@ -9,13 +9,13 @@ expert's closed-loop segments, so the windows' timing around each reward holds.
 
 Every parameter here is part of the world (``VERSIONS``). Its values are chosen against the
 realism criteria of ``data.realism`` alone, before any agent runs in the world; a change makes a
-new world version (``data.worlds``), reported beside the old one. Version 1 is a draft: it meets
-four of the six criteria (docs/worlds.md), and no agent has been trained or evaluated in it.
+new world version (``data.worlds``), reported beside the old one. docs/worlds.md gives each
+version's criteria.
 
-The fields that default to None (``transit_end``, ``transit_stop``, ``home_after``,
-``approach_modes``, ``line_up_angle``, ``line_up_tol``, ``route_tol``, ``insertion``) are leads toward a next version: version 1 leaves
-them unset, so its episodes and fingerprint are as published. The notebook's sample script sets
-them (docs/notes/human-world.md).
+The fields that default to None are left out of a version's parameters (``to_dict``) while unset, so
+version 1, which sets none of them, keeps its episodes and fingerprint. Version 2 sets most: its
+transits end on the next approach's axis and bulge off their chord, its approaches line up from a
+side or height inside the approach ball, then insert straight.
 """
 
 from __future__ import annotations
@@ -50,18 +50,26 @@ class Human:
     transit_end: str | None = None  # "line-up": a transit goes on to the approach's line-up via, so its
     #                                 route reaches the next object; "near": on toward the pre-point until
     #                                 ``transit_stop`` from it; None: it ends where the expert's transit does
-    transit_stop: float | None = None  # m, with transit_end "near"
+    transit_stop: float | None = None  # m, with transit_end "near" or "axis"; "axis": the transit ends on the
+    #                                    next approach's axis, this far before its pre-point (where a person
+    #                                    has come to the object and not yet lined up), passed within route_tol
+    route_frame: str | None = None  # "chord": "over" bulges the transit perpendicular to its chord in the
+    #                                 vertical plane, "wide" perpendicular to it horizontally toward the room, so
+    #                                 the three modes differ for any pair of objects; None: world-fixed offsets
     home_after: tuple[str, ...] | None = None  # the expert's joint homing runs only after these subtasks (the
     #                                            kettle carry leaves the arm in another redundancy branch), else the
     #                                            hand goes on in Cartesian space; None: the expert's transit always
-    approach_modes: tuple[str, ...] | None = None  # line-up modes drawn (front, above, side, left, right);
-    #                                                None: APPROACH_MODES, "side" on a random side
+    approach_modes: tuple[str, ...] | dict | None = None  # line-up modes drawn (front, above, below, side,
+    #                                                left, right), or per subtask {task: modes} (the sides its reach allows,
+    #                                                others: key "*"); None: APPROACH_MODES, "side" on a random side
     line_up_angle: float | None = None  # degrees: the above / left / right vias lie on a line this far off
     #                                     the approach axis, ``line_up_dist`` out; None: version 1's offsets
     line_up_tol: float | None = None  # m: how near the line-up via is passed; None: 0.05, as every via
     route_tol: float | None = None  # m: how near an "over" or "wide" via is passed; None: 0.05
     insertion: float | None = None  # the pre-point moved to this far (m) before the approach's end, so the
     #                                 line-up bends the path there; None: the expert's pre-point (12-15 cm)
+    pre_tol: float | None = None  # m: how near the pre-point is reached before the final approach (with a short
+    #                             ``insertion`` an approach begun 2 cm off its line stalls on the lever); None: the plan's
     pause_p: float = 0.25  # share of transits that end in a pause
     pause_steps: tuple[int, int] = (2, 8)
     overshoot_p: float = 0.15  # share of pre-points overshot and then corrected
@@ -71,11 +79,24 @@ class Human:
     def to_dict(self) -> dict:
         """The parameters; a field a version leaves unset (None) is left out, so older versions
         keep the fingerprint they were published with."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items() if v is not None}
+        def plain(v):
+            if isinstance(v, dict):
+                return {k: plain(x) for k, x in sorted(v.items())}
+            return list(v) if isinstance(v, tuple) else v
+
+        return {k: plain(v) for k, v in asdict(self).items() if v is not None}
 
 
 HUMAN_V1 = Human()
-VERSIONS = {1: HUMAN_V1}  # a new version is added beside the old ones, never edited in place
+HUMAN_V2 = Human(  # a draft (docs/worlds.md): version 1's timing, with routes that a clustering tells apart
+    insertion=0.06, pre_tol=0.01,
+    line_up_dist=0.08, line_up_angle=50, line_up_tol=0.02,
+    approach_modes={"*": ("front", "above", "left", "right"), "bottom burner": ("front", "above", "below"),
+                    "kettle": ("front", "above", "left"), "microwave": ("front", "above", "below")},
+    transit_end="axis", transit_stop=0.18, route_frame="chord", route_tol=0.02,
+    over_height=(0.06, 0.10), wide_reach=(0.10, 0.14),
+    home_after=("kettle",), overshoot_p=0.1, pause_p=0.2)
+VERSIONS = {1: HUMAN_V1, 2: HUMAN_V2}  # a new version is added beside the old ones, never edited in place
 CURRENT = 1
 
 
@@ -102,19 +123,30 @@ class Demonstrator:
         mode = TRANSIT_MODES[int(rng.integers(len(TRANSIT_MODES)))]
         self.modes.append((plan.task, "transit", mode))
         here, _ = runner.ctrl.tool_pose()
-        mid = 0.5 * (here + plan.pre_point)
-        if mode == "over":
+        stop = None
+        if p.transit_end == "axis":
+            reach, toward = _reach(plan)
+            stop = reach - p.transit_stop * toward
+        mid = 0.5 * (here + (plan.pre_point if stop is None else stop))
+        if p.route_frame == "chord" and mode != "direct":
+            up, room = _chord_frame(here, plan.pre_point if stop is None else stop)
+            off = rng.uniform(*p.over_height) * up if mode == "over" else rng.uniform(*p.wide_reach) * room
+            run_move(self._via(mid + off, plan, p.route_tol), runner)
+        elif mode == "over":
             run_move(self._via(mid + np.array([0.0, -0.05, rng.uniform(*p.over_height)]), plan, p.route_tol), runner)
         elif mode == "wide":
             side = rng.uniform(-0.05, 0.05)
             run_move(self._via(mid + np.array([side, -rng.uniform(*p.wide_reach), 0.0]), plan, p.route_tol), runner)
-        if p.home_after is not None and prev not in p.home_after and not uses_via(prev, plan.task):
+        homing = p.home_after is None or prev in p.home_after
+        if not homing and (stop is not None or not uses_via(prev, plan.task)):  # "axis": its own route past doors
             kind = "cartesian"
         else:
             kind = transit(runner, prev, plan)
         lead = plan.segments[0]
         if p.transit_end == "line-up" and isinstance(lead, Move) and lead.role == "via":
             run_move(lead, runner)
+        elif stop is not None:  # "axis": in front of the object, the line-up still to come
+            run_move(self._via(stop, plan, p.route_tol), runner)
         elif p.transit_end == "near":  # on toward the pre-point, stopping short of it: the plan goes on from there
             pre = next(s for s in plan.segments if isinstance(s, Move) and s.role == "pre")
             run_move(self._via(pre.target, plan, p.transit_stop), runner)
@@ -142,8 +174,12 @@ class Demonstrator:
         toward = _unit(plan.rot[:, 2])  # the site's z axis: the approach direction
         if p.insertion is not None:
             pre, segs = _nearer_pre(segs, p.insertion)
+        if p.pre_tol is not None:
+            segs = [replace(s, tol=p.pre_tol) if isinstance(s, Move) and s.role == "pre" else s for s in segs]
         side = _unit(np.cross(np.array([0.0, 0.0, 1.0]), toward))
         drawn = p.approach_modes or APPROACH_MODES
+        if isinstance(drawn, dict):
+            drawn = drawn.get(plan.task, drawn["*"])
         mode = drawn[int(rng.integers(len(drawn)))]
         self.modes.append((plan.task, "approach", mode))
         d = p.line_up_dist
@@ -151,7 +187,8 @@ class Demonstrator:
             via = pre - d * toward
         elif p.line_up_angle is not None:
             a = np.radians(p.line_up_angle)
-            off = {"above": np.array([0.0, 0.0, 1.0]), "left": side, "right": -side}[mode]
+            off = {"above": np.array([0.0, 0.0, 1.0]), "below": np.array([0.0, 0.0, -1.0]), "left": side,
+                   "right": -side}[mode]
             via = pre + d * (np.sin(a) * off - np.cos(a) * toward)
         elif mode == "above":
             via = pre + np.array([0.0, 0.0, d]) - 0.3 * d * toward
@@ -167,6 +204,26 @@ class Demonstrator:
         if plan.task in REGRASP_TASKS and rng.random() < p.regrasp_p:
             segs = _with_regrasp(segs)
         return replace(plan, segments=segs, info={**plan.info, "tempo": self.tempo})
+
+
+def _reach(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+    """(reach point, approach direction) of a varied plan: where the hand reaches the object, as
+    ``data.routes`` reads it (a push's pre-point, on whose way in the fingers close; else the final
+    approach's target), and the site's z axis."""
+    pre = next(s for s in plan.segments if isinstance(s, Move) and s.role == "pre")
+    end = next(s.target for s in plan.segments if isinstance(s, Move) and s.role == "approach")
+    return (pre.target if pre.close_within is not None else end), _unit(plan.rot[:, 2])
+
+
+def _chord_frame(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors perpendicular to the chord a -> b: the one nearest world up, and the horizontal
+    one toward the room (-y)."""
+    c = _unit(b - a)
+    z = np.array([0.0, 0.0, 1.0])
+    up = z - float(z @ c) * c
+    up = _unit(up) if float(np.linalg.norm(up)) > 0.1 else np.array([0.0, -1.0, 0.0])
+    room = _unit(np.cross(c, up))
+    return up, room if room[1] <= 0 else -room
 
 
 def _nearer_pre(segs: list, insertion: float) -> tuple[np.ndarray, list]:
