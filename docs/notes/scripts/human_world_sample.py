@@ -48,6 +48,16 @@ def _one(job):
     return rec.success, record_to_trajectory(rec, "play"), rec.info.get("modes") or []
 
 
+def parse_changes(pairs: list[str]) -> dict:
+    """``key=value`` arguments (values read as JSON; lists as tuples) -> demonstrator field changes."""
+    changes = {}
+    for kv in pairs:
+        k, v = kv.split("=", 1)
+        v = json.loads(v)
+        changes[k] = tuple(v) if isinstance(v, list) else v
+    return changes
+
+
 def drawn_modes(modes: list) -> dict[str, str]:
     """Per route key, the mode the demonstrator drew: a subtask's last approach draw (a retry
     draws again), a transit's draw into its second subtask."""
@@ -101,11 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--routes", action="store_true", help="the route-mode table, on ROUTE_CHAINS")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
     args = ap.parse_args(argv)
-    changes = {}
-    for kv in args.set:
-        k, v = kv.split("=", 1)
-        v = json.loads(v)
-        changes[k] = tuple(v) if isinstance(v, list) else v
+    changes = parse_changes(args.set)
     if args.routes:
         jobs = [(c, args.seed + 100 * j + i, args.world, args.version, changes)
                 for j, c in enumerate(ROUTE_CHAINS) for i in range(args.n)]
