@@ -27,26 +27,25 @@ def main() -> int:
 
     from lit_switch.agents.build import build_agent
     from lit_switch.config import load_config
-    from lit_switch.evaluation.callback import EvaluationCallback
+    from lit_switch.evaluation.assemble import assemble, resolve_uris
     from lit_switch.stages.inputs import read_inputs
-    from lit_switch.stages.resolve import inputs_of
+    from lit_switch.stages.resolve import evaluation_of, inputs_of
 
     cfg = load_config([f"agents=[{','.join(AGENTS)}]", *sys.argv[1:]])
-    spec = inputs_of(cfg)
-    got = read_inputs(spec)
-    name, tasks, offline, demos = spec.task_name, spec.tasks, got.offline, got.demos
-    demo = demos[0]
-    _, models, alphas, view = EvaluationCallback(cfg, name, tasks, demo, offline).models()
+    ev = evaluation_of(cfg)
+    got = read_inputs(inputs_of(cfg))
+    demo = got.demos[0]
+    models, alphas, view = assemble(ev, resolve_uris(ev.models, ev.roles), demo, got.offline)
     used = {k: v["used"] for k, v in alphas.items()}
     obs = demo.observations[:: max(1, len(demo) // 20)][:20].astype(np.float64)
     obs = obs + np.random.default_rng(0).normal(0, 0.01, obs.shape)
     out = {}
-    for agent_name in cfg.agents:
+    for agent_name in ev.agents:
         acts = {}
         for threads in (1, 2):
             torch.set_num_threads(threads)
             for split in SPLITS:
-                agent = build_agent(str(agent_name), models, cfg, used, view)
+                agent = build_agent(str(agent_name), models, ev.agent, used, view)
                 parts = []
                 for lo in range(0, len(obs), split):
                     agent.reset(demo, list(range(lo, lo + split)))
