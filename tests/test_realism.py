@@ -145,12 +145,12 @@ def test_human_world_v1_is_pinned():
 
     assert fingerprint(VERSIONS[1].to_dict()) == "8ec418080eb5ae71", (
         "the human world's version 1 changed: restore it and add the new parameters as a new version")
-    assert fingerprint(VERSIONS[2].to_dict()) == "d79cba5448a47fe9", (
+    assert fingerprint(VERSIONS[2].to_dict()) == "273ee91683e265ad", (
         "the human world's version 2 changed: restore it and add the new parameters as a new version")
 
 
 def test_the_line_up_parameters_bend_the_path_before_a_straight_insertion():
-    """The parameters no version uses yet (left out of ``to_dict`` while unset): the pre-point moved to
+    """Parameters version 1 leaves unset (left out of its ``to_dict``): the pre-point moved to
     ``insertion`` before the approach's end, the line-up via ``line_up_dist`` from it at ``line_up_angle``."""
     from dataclasses import replace
 
@@ -217,10 +217,12 @@ def test_an_axis_transit_ends_in_front_of_the_reach_point_and_bulges_off_its_cho
     import lit_switch.kitchen.expert.human as H
     from lit_switch.kitchen.expert.segments import Move, Plan
 
-    up, room = H._chord_frame(np.zeros(3), np.array([0.3, 0.0, 0.4]))
-    c = np.array([0.6, 0.0, 0.8])
-    assert abs(up @ c) < 1e-9 and abs(room @ c) < 1e-9 and abs(up @ room) < 1e-9
-    assert up[2] > 0 and room[1] < 0 and np.isclose(np.linalg.norm(up), 1) and np.isclose(np.linalg.norm(room), 1)
+    up, room = H._chord_frame(np.zeros(3), np.array([0.3, 0.0, 0.4]))  # a chord rising along x
+    np.testing.assert_allclose(up, [-0.8, 0, 0.6], atol=1e-12)
+    np.testing.assert_allclose(room, [0, -1, 0], atol=1e-12)
+    up, room = H._chord_frame(np.zeros(3), np.array([0.0, 0.0, 1.0]))  # vertical: up is the perpendicular nearest -y
+    np.testing.assert_allclose(up, [0, -1, 0], atol=1e-12)
+    np.testing.assert_allclose(room, [-1, 0, 0], atol=1e-12)
 
     rot = np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])  # approach along +y
     grasp = [Move(np.array([0.5, 0.4, 0.0]), rot, 1.0, 0.02, 0.05, role="pre"),
@@ -243,11 +245,20 @@ def test_an_axis_transit_ends_in_front_of_the_reach_point_and_bulges_off_its_cho
             seen[mode] = True
             if mode == "direct":
                 assert len(moves) == 1
-            else:
-                mid = 0.5 * moves[-1]
-                u, r = H._chord_frame(np.zeros(3), moves[-1])
-                np.testing.assert_allclose(moves[0] - mid, 0.1 * (u if mode == "over" else r))
+            else:  # the chord is horizontal: "over" goes straight up, "wide" toward the room, square to the chord
+                end = moves[-1]
+                room = np.array([end[1], -end[0], 0.0]) / np.hypot(end[0], end[1])
+                np.testing.assert_allclose(moves[0] - 0.5 * end, 0.1 * (np.array([0, 0, 1.0]) if mode == "over" else room))
     assert set(seen) == {"direct", "over", "wide"}
+
+    homed = []  # after the kettle the homing runs, then the stop; after the microwave neither the homing nor the
+    monkeypatch.setattr(H, "transit", lambda runner, prev, plan: homed.append(prev) or "home")  # expert's via
+    for prev in ("kettle", "microwave"):
+        moves.clear()
+        H.Demonstrator(np.random.default_rng(1), params).transit(runner, prev, Plan("top burner", grasp, 0,
+                                                                                    grasp[0].target, rot, 1.0))
+        np.testing.assert_allclose(moves[-1], grasp[1].target - [0, 0.18, 0])
+    assert homed == ["kettle"]
 
 
 def test_approach_modes_per_subtask_and_a_tighter_pre_point():
@@ -270,6 +281,14 @@ def test_approach_modes_per_subtask_and_a_tighter_pre_point():
     np.testing.assert_allclose(got["microwave"], [0, 0, -0.08], atol=1e-12)  # below, 90 degrees off the axis
     np.testing.assert_allclose(got["kettle"], [0, -0.08, 0], atol=1e-12)  # "*": front
     assert params.to_dict()["approach_modes"] == {"*": ["front"], "microwave": ["below"]}
+    assert hash(params) is not None  # the per-subtask modes are frozen with the rest of the version
+    for bad, match in (({"approach_modes": ("sideways",)}, "unknown mode"),
+                       ({"approach_modes": {"kettle": ("front",)}}, '"\\*" entry'),
+                       ({"transit_end": "axis"}, "needs transit_stop"),
+                       ({"transit_end": "halfway"}, "transit_end='halfway'"),
+                       ({"route_frame": "world"}, "route_frame='world'")):
+        with pytest.raises(ValueError, match=match):
+            replace(HUMAN_V1, **bad)
 
 
 def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path):

@@ -29,9 +29,15 @@ from lit_switch.kitchen.expert.segments import Grip, Move, Plan, Runner, run_mov
 from lit_switch.kitchen.expert.transit import transit, uses_via
 
 TRANSIT_MODES = ("direct", "over", "wide")  # straight on / over the top / a wide arc toward the room
-APPROACH_MODES = ("front", "above", "side")  # where the hand lines up before the pre-point
+APPROACH_MODES = ("front", "above", "side")  # where the hand lines up before the pre-point (version 1)
+LINE_UPS = ("front", "above", "below", "side", "left", "right", "none")  # every mode a version may draw
 REGRASP_TASKS = ("microwave", "hinge cabinet", "bottom burner", "top burner")  # windows with room for it
 HELD = ("lift", "carry", "lower")  # the kettle's moves while held: inside its window, no tempo
+
+
+def _per_task(modes) -> bool:
+    """True for per-subtask approach modes: (task, modes) pairs."""
+    return isinstance(modes, tuple) and bool(modes) and isinstance(modes[0], tuple)
 
 
 @dataclass(frozen=True)
@@ -50,18 +56,20 @@ class Human:
     transit_end: str | None = None  # "line-up": a transit goes on to the approach's line-up via, so its
     #                                 route reaches the next object; "near": on toward the pre-point until
     #                                 ``transit_stop`` from it; None: it ends where the expert's transit does
-    transit_stop: float | None = None  # m, with transit_end "near" or "axis"; "axis": the transit ends on the
-    #                                    next approach's axis, this far before its pre-point (where a person
-    #                                    has come to the object and not yet lined up), passed within route_tol
+    transit_stop: float | None = None  # m, with transit_end "near" (short of the pre-point) or "axis": the transit
+    #                                    ends on the next approach's axis, this far before the point where the hand
+    #                                    reaches the object (``_reach``: where a person has come to the object and
+    #                                    not yet lined up), passed within route_tol
     route_frame: str | None = None  # "chord": "over" bulges the transit perpendicular to its chord in the
     #                                 vertical plane, "wide" perpendicular to it horizontally toward the room, so
     #                                 the three modes differ for any pair of objects; None: world-fixed offsets
     home_after: tuple[str, ...] | None = None  # the expert's joint homing runs only after these subtasks (the
     #                                            kettle carry leaves the arm in another redundancy branch), else the
     #                                            hand goes on in Cartesian space; None: the expert's transit always
-    approach_modes: tuple[str, ...] | dict | None = None  # line-up modes drawn (front, above, below, side,
-    #                                                left, right), or per subtask {task: modes} (the sides its reach allows,
-    #                                                others: key "*"); None: APPROACH_MODES, "side" on a random side
+    approach_modes: tuple | dict | None = None  # line-up modes drawn (front, above, below, side, left, right,
+    #                                           none), or per subtask {task: modes} (the sides its reach allows; the
+    #                                           others: key "*"), kept as sorted (task, modes) pairs; None:
+    #                                           APPROACH_MODES, "side" on a random side
     line_up_angle: float | None = None  # degrees: the above / left / right vias lie on a line this far off
     #                                     the approach axis, ``line_up_dist`` out; None: version 1's offsets
     line_up_tol: float | None = None  # m: how near the line-up via is passed; None: 0.05, as every via
@@ -76,22 +84,51 @@ class Human:
     overshoot: tuple[float, float] = (0.03, 0.05)  # m past the pre-point along the travel
     regrasp_p: float = 0.05  # share of grasps (REGRASP_TASKS) opened and made again
 
+    def __post_init__(self) -> None:
+        modes = self.approach_modes
+        if isinstance(modes, dict):  # frozen like the rest: (task, modes) pairs, read back by modes_for
+            modes = tuple(sorted((str(k), tuple(v)) for k, v in modes.items()))
+            object.__setattr__(self, "approach_modes", modes)
+        drawn = [] if modes is None else [m for _, ms in modes for m in ms] if _per_task(modes) else list(modes)
+        bad = sorted(set(drawn) - set(LINE_UPS))
+        if bad:
+            raise ValueError(f"approach_modes: unknown mode(s) {bad}; known: {list(LINE_UPS)}")
+        if _per_task(modes) and "*" not in dict(modes):
+            raise ValueError('approach_modes per subtask needs a "*" entry for the other subtasks')
+        if self.transit_end not in (None, "line-up", "near", "axis"):
+            raise ValueError(f"transit_end={self.transit_end!r}: one of None, 'line-up', 'near', 'axis'")
+        if self.transit_end in ("near", "axis") and self.transit_stop is None:
+            raise ValueError(f"transit_end={self.transit_end!r} needs transit_stop (m)")
+        if self.route_frame not in (None, "chord"):
+            raise ValueError(f"route_frame={self.route_frame!r}: None or 'chord'")
+
+    def modes_for(self, task: str) -> tuple[str, ...]:
+        """The approach modes drawn for ``task``."""
+        modes = self.approach_modes
+        if modes is None:
+            return APPROACH_MODES
+        if _per_task(modes):
+            per = dict(modes)
+            return per.get(task, per["*"])
+        return modes
+
     def to_dict(self) -> dict:
         """The parameters; a field a version leaves unset (None) is left out, so older versions
         keep the fingerprint they were published with."""
         def plain(v):
-            if isinstance(v, dict):
-                return {k: plain(x) for k, x in sorted(v.items())}
+            if _per_task(v):
+                return {k: list(ms) for k, ms in v}
             return list(v) if isinstance(v, tuple) else v
 
         return {k: plain(v) for k, v in asdict(self).items() if v is not None}
 
 
 HUMAN_V1 = Human()
-HUMAN_V2 = Human(  # a draft (docs/worlds.md): version 1's timing, with routes that a clustering tells apart
+HUMAN_V2 = Human(  # a draft (docs/worlds.md): version 1's tempo and speeds, fewer pauses and overshoots, and
+    #               routes that a clustering tells apart
     insertion=0.06, pre_tol=0.01,
     line_up_dist=0.08, line_up_angle=50, line_up_tol=0.02,
-    approach_modes={"*": ("front", "above", "left", "right"), "bottom burner": ("front", "above", "below"),
+    approach_modes={"*": ("front", "above", "left", "right"), "bottom burner": ("front", "above", "left"),
                     "kettle": ("front", "above", "left"), "microwave": ("front", "above", "below")},
     transit_end="axis", transit_stop=0.18, route_frame="chord", route_tol=0.02,
     over_height=(0.06, 0.10), wide_reach=(0.10, 0.14),
@@ -177,9 +214,7 @@ class Demonstrator:
         if p.pre_tol is not None:
             segs = [replace(s, tol=p.pre_tol) if isinstance(s, Move) and s.role == "pre" else s for s in segs]
         side = _unit(np.cross(np.array([0.0, 0.0, 1.0]), toward))
-        drawn = p.approach_modes or APPROACH_MODES
-        if isinstance(drawn, dict):
-            drawn = drawn.get(plan.task, drawn["*"])
+        drawn = p.modes_for(plan.task)
         mode = drawn[int(rng.integers(len(drawn)))]
         self.modes.append((plan.task, "approach", mode))
         d = p.line_up_dist
@@ -187,11 +222,13 @@ class Demonstrator:
             via = pre - d * toward
         elif p.line_up_angle is not None:
             a = np.radians(p.line_up_angle)
+            if mode == "side":
+                mode = "left" if rng.random() < 0.5 else "right"
             off = {"above": np.array([0.0, 0.0, 1.0]), "below": np.array([0.0, 0.0, -1.0]), "left": side,
                    "right": -side}[mode]
             via = pre + d * (np.sin(a) * off - np.cos(a) * toward)
-        elif mode == "above":
-            via = pre + np.array([0.0, 0.0, d]) - 0.3 * d * toward
+        elif mode in ("above", "below"):
+            via = pre + np.array([0.0, 0.0, d if mode == "above" else -d]) - 0.3 * d * toward
         elif mode in ("left", "right"):
             via = pre + (1.0 if mode == "left" else -1.0) * d * side - 0.3 * d * toward
         else:
@@ -216,14 +253,18 @@ def _reach(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _chord_frame(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit vectors perpendicular to the chord a -> b: the one nearest world up, and the horizontal
-    one toward the room (-y)."""
+    """Unit vectors perpendicular to the chord a -> b: ``up``, the one nearest world up, and
+    ``room``, the horizontal one toward the room (-y; toward -x for a chord along y). A chord
+    within about 6 degrees of vertical has no "up" of its own: ``up`` is then the perpendicular
+    nearest -y."""
     c = _unit(b - a)
-    z = np.array([0.0, 0.0, 1.0])
-    up = z - float(z @ c) * c
-    up = _unit(up) if float(np.linalg.norm(up)) > 0.1 else np.array([0.0, -1.0, 0.0])
+    up = np.array([0.0, 0.0, 1.0]) - c[2] * c
+    if float(np.linalg.norm(up)) <= 0.1:
+        up = np.array([0.0, -1.0, 0.0]) - c[1] * c
+    up = _unit(up)
     room = _unit(np.cross(c, up))
-    return up, room if room[1] <= 0 else -room
+    key = room[1] if abs(room[1]) > 1e-9 else room[0]
+    return up, room if key <= 0 else -room
 
 
 def _nearer_pre(segs: list, insertion: float) -> tuple[np.ndarray, list]:
