@@ -8,8 +8,8 @@ labels, noise 0.05, with the human demonstrator's parameters of ``--version`` ch
 
 Prints the share of episodes whose four rewards all come before step 280, the mean step of the
 last reward, and the mean steps per episode spent in each segment role (``home`` is the joint
-homing). ``--line-ups`` adds, per subtask and approach mode, how often the line-up via move
-ended within its tolerance ("ok", not a stall) and its mean final error: a mode whose via the
+homing). ``--line-ups`` adds, per subtask and approach mode (front included: its via lies on the axis),
+how often the line-up via move ended within its tolerance ("ok", not a stall) and its mean final error: a mode whose via the
 arm cannot reach stalls short of it. The last line is one JSON object.
 """
 
@@ -28,49 +28,64 @@ from human_world_sample import parse_changes  # this folder is on the path when 
 TASK1 = ("microwave", "kettle", "bottom burner", "hinge cabinet")
 
 
-def _one(job):
-    tasks, seed, version, changes = job
-    warnings.filterwarnings("ignore")
+_PATCHED: dict = {}  # per worker process: the counters the wrapped moves write to, reset for each episode
+
+
+def _patch_once() -> dict:
+    """Wrap the segment runners once per process: steps per role, the line-up vias' outcomes."""
+    if _PATCHED:
+        return _PATCHED
     import lit_switch.kitchen.expert.episode as E
     import lit_switch.kitchen.expert.human as H
     import lit_switch.kitchen.expert.segments as SG
     import lit_switch.kitchen.expert.transit as T
-    from lit_switch.kitchen.expert import record_episode
-    from lit_switch.kitchen.expert.style import Style
 
-    H.VERSIONS[version] = dataclasses.replace(H.VERSIONS[version], **changes)
-    steps, vias, leads = Counter(), [], set()
+    state = _PATCHED
     move, home, vary = SG.run_move, T.home, H.Demonstrator.vary
 
     def marked_vary(self, plan):  # the line-up via is the varied plan's leading "via" segment
         out = vary(self, plan)
-        if out.segments and getattr(out.segments[0], "role", "") == "via":
-            leads.add(id(out.segments[0]))
+        lead = out.segments[0] if out.segments else None
+        if getattr(lead, "role", "") == "via":
+            state["leads"][id(lead)] = (lead, f"{plan.task}/{self.modes[-1][2]}")  # held: its id is not reused
         return out
 
     def timed_move(seg, runner, *a, **k):
         t0 = runner.t
         status, err = move(seg, runner, *a, **k)
-        steps[seg.role or "move"] += runner.t - t0
-        if id(seg) in leads:
-            vias.append((status, float(err)))
+        state["steps"][seg.role or "move"] += runner.t - t0
+        if id(seg) in state["leads"] and state["leads"][id(seg)][0] is seg:
+            state["vias"].append((state["leads"][id(seg)][1], status, float(err)))
         return status, err
 
     def timed_home(runner, nxt):
         t0 = runner.t
         out = home(runner, nxt)
-        steps["home"] += runner.t - t0
+        state["steps"]["home"] += runner.t - t0
         return out
 
-    for m in (H, SG, E):
+    for m in (H, SG, E, T):
         m.run_move = timed_move
     T.home = timed_home
     H.Demonstrator.vary = marked_vary
+    return state
+
+
+def _one(job):
+    tasks, seed, version, changes = job
+    warnings.filterwarnings("ignore")
+    import lit_switch.kitchen.expert.human as H
+    from lit_switch.kitchen.expert import record_episode
+    from lit_switch.kitchen.expert.style import Style
+
+    state = _patch_once()
+    state.update(steps=Counter(), vias=[], leads={})
+    base = state.setdefault("versions", {}).setdefault(version, H.VERSIONS[version])
+    H.VERSIONS[version] = dataclasses.replace(base, **changes)
     rec = record_episode(tasks, seed, max_steps=320, style=Style(noise=0.05, labels="executed", world="human",
                                                                   world_version=version))
-    modes = [(t, m) for t, kind, m in (rec.info.get("modes") or []) if kind == "approach" and m not in ("front", "none")]
     last = max(rec.reward_steps.values()) if len(rec.reward_steps) == len(tasks) else None
-    return rec.success, last, dict(steps), list(zip(modes, vias, strict=False))
+    return rec.success, last, dict(state["steps"]), list(state["vias"])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -101,8 +116,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.line_ups:
         reach = defaultdict(list)
         for g in got:
-            for (task, mode), (status, err) in g[3]:
-                reach[f"{task}/{mode}"].append((status == "ok", err))
+            for key, status, err in g[3]:
+                reach[key].append((status == "ok", err))
         out["line_ups"] = {k: {"moves": len(v), "ok": round(float(np.mean([o for o, _ in v])), 2),
                                "error_m": round(float(np.mean([e for _, e in v])), 3)} for k, v in sorted(reach.items())}
         for k, r in out["line_ups"].items():
