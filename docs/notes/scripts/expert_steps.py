@@ -16,14 +16,16 @@ arm cannot reach stalls short of it. The last line is one JSON object.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import multiprocessing as mp
 import warnings
 from collections import Counter, defaultdict
 
 import numpy as np
-from human_world_sample import parse_changes  # this folder is on the path when the script runs
+from human_world_sample import (  # this folder is on the path when the script runs
+    parse_changes,
+    sample_style,
+)
 
 TASK1 = ("microwave", "kettle", "bottom burner", "hinge cabinet")
 
@@ -47,14 +49,14 @@ def _patch_once() -> dict:
         out = vary(self, plan)
         lead = out.segments[0] if out.segments else None
         if getattr(lead, "role", "") == "via":
-            state["leads"][id(lead)] = (lead, f"{plan.task}/{self.modes[-1][2]}")  # held: its id is not reused
+            state["leads"][id(lead)] = (lead, f"{plan.task}/{self.modes[-1][2]}")  # held, so no id is reused
         return out
 
     def timed_move(seg, runner, *a, **k):
         t0 = runner.t
         status, err = move(seg, runner, *a, **k)
         state["steps"][seg.role or "move"] += runner.t - t0
-        if id(seg) in state["leads"] and state["leads"][id(seg)][0] is seg:
+        if id(seg) in state["leads"]:
             state["vias"].append((state["leads"][id(seg)][1], status, float(err)))
         return status, err
 
@@ -74,16 +76,11 @@ def _patch_once() -> dict:
 def _one(job):
     tasks, seed, version, changes = job
     warnings.filterwarnings("ignore")
-    import lit_switch.kitchen.expert.human as H
     from lit_switch.kitchen.expert import record_episode
-    from lit_switch.kitchen.expert.style import Style
 
     state = _patch_once()
     state.update(steps=Counter(), vias=[], leads={})
-    base = state.setdefault("versions", {}).setdefault(version, H.VERSIONS[version])
-    H.VERSIONS[version] = dataclasses.replace(base, **changes)
-    rec = record_episode(tasks, seed, max_steps=320, style=Style(noise=0.05, labels="executed", world="human",
-                                                                  world_version=version))
+    rec = record_episode(tasks, seed, max_steps=320, style=sample_style("human", version, changes))
     last = max(rec.reward_steps.values()) if len(rec.reward_steps) == len(tasks) else None
     return rec.success, last, dict(state["steps"]), list(state["vias"])
 

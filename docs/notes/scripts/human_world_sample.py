@@ -33,18 +33,28 @@ ROUTE_CHAINS = [("microwave", "kettle", "bottom burner", "light switch"),
                 ("kettle", "top burner", "light switch", "hinge cabinet")]
 
 
+_BASE: dict = {}  # per worker process: the versions as published, before any --set
+
+
+def sample_style(world: str, version: int, changes: dict):
+    """The recording style of a sample (noise 0.05, executed labels), the human world's ``version``
+    with ``changes`` applied to its published parameters."""
+    import lit_switch.kitchen.expert.human as H
+    from lit_switch.kitchen.expert.style import Style
+
+    if world != "human":
+        return Style(noise=0.05, labels="executed")
+    H.VERSIONS[version] = dataclasses.replace(_BASE.setdefault(version, H.VERSIONS[version]), **changes)
+    return Style(noise=0.05, labels="executed", world="human", world_version=version)
+
+
 def _one(job):
     tasks, seed, world, version, changes = job
     warnings.filterwarnings("ignore")
-    import lit_switch.kitchen.expert.human as H
     from lit_switch.data.generation import record_to_trajectory
     from lit_switch.kitchen.expert import record_episode
-    from lit_switch.kitchen.expert.style import Style
 
-    H.VERSIONS[version] = dataclasses.replace(H.VERSIONS[version], **changes)
-    style = (Style(noise=0.05, labels="executed", world="human", world_version=version) if world == "human"
-             else Style(noise=0.05, labels="executed"))
-    rec = record_episode(tasks, seed, max_steps=320, style=style)
+    rec = record_episode(tasks, seed, max_steps=320, style=sample_style(world, version, changes))
     return rec.success, record_to_trajectory(rec, "play"), rec.info.get("modes") or []
 
 
@@ -99,7 +109,7 @@ def route_table(ok: list) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from lit_switch.data.realism import table6_inside
+    from lit_switch.data.realism import route_met, table6_inside
     from lit_switch.kitchen.tasks import TARGET_TASKS, canonical_chains
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -134,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['drawn_silhouette']:.2f}, drawn -> found {r['drawn_to_found']}")
         for kind, is_transit in (("approaches", False), ("transits", True)):
             rs = [r for key, r in out["routes"].items() if ("->" in key) == is_transit]
-            met = sum(sum(v >= 0.15 for v in r["modes"]) >= 3 for r in rs)
+            met = sum(route_met(r["modes"]) for r in rs)
             print(f"{kind}: {met} of {len(rs)} with >= 3 modes of >= 15%")
     print(json.dumps(out))
     return 0

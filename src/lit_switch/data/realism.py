@@ -82,19 +82,24 @@ def targets_fit(targets: list[Trajectory]) -> float | None:
     return round(float(np.mean(ok)), 4)
 
 
+def route_met(shares: list[float]) -> bool:
+    """True where a route has the modes the criterion asks: at least k, each taken by the least share."""
+    k, least = TARGETS["route_modes"]
+    return sum(s >= least for s in shares) >= k
+
+
 def checks(block: dict) -> dict[str, bool | None]:
     """Each criterion met (True), missed (False) or not measurable on this data (None)."""
     t = TARGETS
     inside, modes, bar = block["table6_inside"], block["route_modes"], block["expert_bar"]
     lo, hi = t["removed_share"]
     llo, lhi = t["mean_play_length"]
-    k, least = t["route_modes"]
     return {
         "table6_inside": min(inside.values()) >= t["table6_inside"] if inside else None,
         "removed_share": lo <= block["removed_share"] <= hi,
         "mean_play_length": llo <= block["mean_play_length"] <= lhi,
         "targets_fit": None if block["targets_fit"] is None else block["targets_fit"] >= t["targets_fit"],
-        "route_modes": (all(len([s for s in v if s >= least]) >= k for v in modes.values()) if modes else None),
+        "route_modes": all(route_met(v) for v in modes.values()) if modes else None,
         "expert_bar": (None if not bar else min(bar["subtasks"].values()) >= t["expert_bar"][0]
                        and min(bar["chains"].values()) >= t["expert_bar"][1]),
     }

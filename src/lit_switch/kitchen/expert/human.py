@@ -89,8 +89,8 @@ class Human:
         if isinstance(modes, dict):  # frozen like the rest: (task, modes) pairs, read back by modes_for
             modes = tuple(sorted((str(k), tuple(v)) for k, v in modes.items()))
             object.__setattr__(self, "approach_modes", modes)
-        drawn = [] if modes is None else [m for _, ms in modes for m in ms] if _per_task(modes) else list(modes)
-        bad = sorted(set(drawn) - set(LINE_UPS))
+        lists = dict(modes).values() if _per_task(modes) else [modes or ()]
+        bad = sorted({m for ms in lists for m in ms} - set(LINE_UPS))
         if bad:
             raise ValueError(f"approach_modes: unknown mode(s) {bad}; known: {list(LINE_UPS)}")
         if _per_task(modes) and "*" not in dict(modes):
@@ -164,9 +164,10 @@ class Demonstrator:
         if p.transit_end == "axis":
             reach, toward = _reach(plan)
             stop = reach - p.transit_stop * toward
-        mid = 0.5 * (here + (plan.pre_point if stop is None else stop))
+        goal = plan.pre_point if stop is None else stop
+        mid = 0.5 * (here + goal)
         if p.route_frame == "chord" and mode != "direct":
-            up, room = _chord_frame(here, plan.pre_point if stop is None else stop)
+            up, room = _chord_frame(here, goal)
             off = rng.uniform(*p.over_height) * up if mode == "over" else rng.uniform(*p.wide_reach) * room
             run_move(self._via(mid + off, plan, p.route_tol), runner)
         elif mode == "over":
@@ -185,8 +186,7 @@ class Demonstrator:
         elif stop is not None:  # "axis": in front of the object, the line-up still to come
             run_move(self._via(stop, plan, p.route_tol), runner)
         elif p.transit_end == "near":  # on toward the pre-point, stopping short of it: the plan goes on from there
-            pre = next(s for s in plan.segments if isinstance(s, Move) and s.role == "pre")
-            run_move(self._via(pre.target, plan, p.transit_stop), runner)
+            run_move(self._via(_move(plan.segments, "pre").target, plan, p.transit_stop), runner)
         if rng.random() < p.pause_p:
             runner.hold(int(rng.integers(p.pause_steps[0], p.pause_steps[1] + 1)), plan.grip)
         return f"{kind}-{mode}"
@@ -243,12 +243,16 @@ class Demonstrator:
         return replace(plan, segments=segs, info={**plan.info, "tempo": self.tempo})
 
 
+def _move(segs: list, role: str) -> Move:
+    """The first Move of ``segs`` with ``role``."""
+    return next(s for s in segs if isinstance(s, Move) and s.role == role)
+
+
 def _reach(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
     """(reach point, approach direction) of a varied plan: where the hand reaches the object, as
     ``data.routes`` reads it (a push's pre-point, on whose way in the fingers close; else the final
     approach's target), and the site's z axis."""
-    pre = next(s for s in plan.segments if isinstance(s, Move) and s.role == "pre")
-    end = next(s.target for s in plan.segments if isinstance(s, Move) and s.role == "approach")
+    pre, end = _move(plan.segments, "pre"), _move(plan.segments, "approach").target
     return (pre.target if pre.close_within is not None else end), _unit(plan.rot[:, 2])
 
 
