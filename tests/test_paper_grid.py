@@ -187,6 +187,38 @@ def test_a_job_key_and_a_fine_tuning_key_hold_the_code_unless_reuse_is_any(mlflo
     assert runner.job_key([*base, "paper.reuse=any"], job, "w") == anyk
 
 
+def test_reuse_any_finds_the_run_older_code_made_and_reuse_code_runs_it_again(mlflow_store, monkeypatch):
+    """A job finished under ``reuse=code`` carries its code in its key; ``reuse=any`` must still find it
+    after a code change (it recomputes the key with the run's own ``paper.code``), ``reuse=code`` must not."""
+    from lit_switch.paper import runner
+    from lit_switch.registry.store import client
+
+    job = J.Job("main", "finetune", ("task=task1", "demos=1"), labels={"task": "task1", "run": 0})
+    other = J.Job("main", "finetune", ("task=task2", "demos=1"), labels={"task": "task2", "run": 0})
+    base, anyb = ["preset=smoke"], ["preset=smoke", "paper.reuse=any"]
+    monkeypatch.setattr(runner, "code_digest", lambda: "old code")
+    cfg, anycfg = runner.job_config(base, job), runner.job_config(anyb, job)
+    c = client(cfg)
+
+    def made(b, j):
+        run = c.create_run(runner.experiments(cfg)[0])
+        for k, v in {"paper.job": j.name, "paper.code": "old code", "paper.key": runner.job_key(b, j, "w")}.items():
+            c.set_tag(run.info.run_id, k, v)
+        c.set_terminated(run.info.run_id)
+        return run.info.run_id
+
+    strict, loose = made(base, job), made(anyb, other)
+    assert runner.find_run(cfg, job, "w").info.run_id == strict
+    assert runner.find_run(runner.job_config(base, other), other, "w").info.run_id == loose  # same code
+    monkeypatch.setattr(runner, "code_digest", lambda: "new code")
+    assert runner.find_run(cfg, job, "w") is None                       # other code: run again
+    assert runner.find_run(runner.job_config(base, other), other, "w") is None
+    assert runner.find_run(anycfg, job, "w").info.run_id == strict      # reuse=any: the old code's run
+    assert runner.find_run(runner.job_config(anyb, other), other, "w").info.run_id == loose
+    assert runner.find_run(anycfg, job, "other world") is None          # but never another world's
+    assert runner.find_run(runner.job_config([*anyb, "evaluate.max_steps=100"], job), job, "w") is None
+
+
 def test_a_run_registers_under_aliases_of_its_own():
     from lit_switch.registry.aliases import finetuned_alias, pretrained_alias
 
@@ -262,6 +294,8 @@ def test_held_out_jobs_fill_their_tables_by_protocol_and_kind():
     assert res["aggregates"]["heldout_probability_of_improvement"]["switch_vae>fist"]["value"] == 1.0
     assert "heldout_dev_iqm" in res["aggregates"]
     assert res["heldout"]["test"] == {"in_play": ["MW-K-LS-SC"], "not_in_play": ["K-MW-TB-HC"]}
+    dev = load_config(["paper.runs=2", "paper.pretrainings=1", "paper.heldout.protocols=[development]"])
+    assert {j.group for j in J.heldout_jobs(dev.paper, 0, draws)} == {"heldout_dev"}  # no test sequence is read
 
 
 def test_the_expert_check_of_a_held_out_sequence_runs_once_and_is_cached(tmp_path, monkeypatch):

@@ -6,9 +6,11 @@ resolved config but what only says how it runs (``NOT_SETTINGS``), with the code
 (``provenance.code_digest``; ``paper.reuse=any`` leaves it out): re-generating the data,
 re-pretraining, a changed default (a fine-tuning recipe, an episode budget) or changed code
 changes the key, so nothing stale is reused. Each run is tagged with the commit that made it
-(``paper.commit``). A finished job's run
-is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``); a rerun finds it with one
-search and reads its ``evaluation/results.json`` and ``evaluation/episodes.json`` back. An
+(``paper.commit``) and its code's digest (``paper.code``). A finished job's run
+is tagged ``paper.key`` (and ``paper.job``, ``paper.wall_s``); a rerun finds it among the runs of
+the same ``paper.job`` by recomputing the key with each run's own ``paper.code`` (``find_run``),
+so ``paper.reuse=any`` also finds the runs that ``reuse=code`` made under older code, and reads
+its ``evaluation/results.json`` and ``evaluation/episodes.json`` back. An
 interrupted job leaves no tag (its run is FAILED), so the rerun runs it again, reusing the
 versions it had already fine-tuned (``finetune_key``).
 
@@ -86,11 +88,13 @@ NOT_SETTINGS = ("paper", "report", "dry_run", "workers", "paths", "evaluate.work
 REUSE = ("code", "any")
 
 
-def settings_digest(cfg: DictConfig) -> str:
-    """16 hex digits over the resolved config less ``NOT_SETTINGS``, and the code's digest unless
-    ``paper.reuse=any``."""
+def settings_digest(cfg: DictConfig, code: str | None = None) -> str:
+    """16 hex digits over the resolved config less ``NOT_SETTINGS``, and ``code``: by default the
+    code's digest, "any" under ``paper.reuse=any``."""
     blob = to_container(cfg)
-    blob["_code"] = code_digest() if str(cfg.paper.reuse) == "code" else "any"
+    if code is None:
+        code = code_digest() if str(cfg.paper.reuse) == "code" else "any"
+    blob["_code"] = code
     for path in NOT_SETTINGS:
         *up, last = path.split(".")
         node = blob
@@ -136,13 +140,24 @@ def experiments(cfg: DictConfig) -> list[str]:
             experiment_id(cfg, str(cfg.probe.experiment))]
 
 
-def find_run(cfg: DictConfig, key: str):
-    """The newest FINISHED run tagged ``paper.key = key``, else None."""
+def find_run(cfg: DictConfig, job: Job, world: str):
+    """The newest FINISHED run of ``job`` (``paper.job``) whose ``paper.key`` is the job's key with
+    the run's own code (its ``paper.code``, or "any" where ``reuse=any`` made it), else None. Under
+    ``paper.reuse=code`` only runs of the code here count; under ``any``, runs of any code."""
     from lit_switch.registry.store import client
 
-    runs = client(cfg).search_runs(experiments(cfg), f"tags.`paper.key` = '{key}' and attributes.status = 'FINISHED'",
-                                   max_results=1, order_by=["attributes.start_time DESC"])
-    return runs[0] if runs else None
+    here, strict = code_digest(), str(cfg.paper.reuse) == "code"
+    name = job.name.replace("'", "\\'")
+    runs = client(cfg).search_runs(experiments(cfg), f"tags.`paper.job` = '{name}' and attributes.status = 'FINISHED'",
+                                   order_by=["attributes.start_time DESC"])
+    jw = job_world(cfg, world)
+    for run in runs:
+        code = run.data.tags.get("paper.code")
+        if strict and code != here:
+            continue
+        if run.data.tags.get("paper.key") in {job.key(jw, settings_digest(cfg, c)) for c in (code, "any") if c}:
+            return run
+    return None
 
 
 def read_evaluation(cfg: DictConfig, run_id: str, kind: str = "evaluate") -> tuple[dict, dict | None]:
@@ -169,8 +184,9 @@ def _pretrain_record(cfg: DictConfig, job: Job, fits: list[dict], reused: bool) 
     return Record(job, fits[0]["run_id"], None, None, round(fit, 1), reused)
 
 
-def _stored(cfg: DictConfig, key: str, job: Job) -> Record | None:
-    run = find_run(cfg, key)
+def _stored(base: list[str], job: Job, world: str) -> Record | None:
+    cfg = job_config(base, job)
+    run = find_run(cfg, job, world)
     if run is None:
         return None
     res, eps = read_evaluation(cfg, run.info.run_id, job.kind)
@@ -184,7 +200,7 @@ def find_record(base: list[str], job: Job, world: str, stages: Stages) -> Record
     if job.kind == "pretrain":
         fits = stages.registered(pretrain_spec(cfg))
         return None if fits is None else _pretrain_record(cfg, job, fits, True)
-    return _stored(cfg, job_key(base, job, world), job)
+    return _stored(base, job, world)
 
 
 def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[str, ...] = (),
@@ -202,7 +218,7 @@ def run_job(base: list[str], job: Job, world: str, stages: Stages, extra: tuple[
                     client(cfg).set_tag(r["run_id"], k, v)
         return _pretrain_record(cfg, job, out, all(r["skipped"] for r in out))
     key = job_key(base, job, world)
-    rec = _stored(cfg, key, job)
+    rec = _stored(base, job, world)
     if rec is not None:
         print(f"paper: {job.name}: reused run {rec.run_id}", file=sys.stderr)
         return rec

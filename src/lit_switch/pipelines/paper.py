@@ -174,6 +174,9 @@ def _check(cfg: DictConfig) -> None:
         raise UserError(f"paper.declared={p.declared}: give one of {', '.join(J.SWITCHES)} (declared on the development protocol)")
     if str(p.reuse) not in REUSE:
         raise UserError(f"paper.reuse={p.reuse}: give code (reuse only what the same code ran) or any")
+    bad = [str(x) for x in p.heldout.protocols if str(x) not in ("test", "development")]
+    if bad:
+        raise UserError(f"paper.heldout.protocols has {', '.join(bad)}: give a list of test and/or development")
     for key in ("episodes", "other_runs"):
         if int(p[key]) < 1:
             raise UserError(f"paper.{key}={p[key]}: give at least 1")
