@@ -293,6 +293,9 @@ def test_held_out_jobs_fill_their_tables_by_protocol_and_kind():
     assert T["heldout_in_play"]["MW-K-LS-SC"]["switch_vae"]["mean"] == 1.0
     assert res["aggregates"]["heldout_probability_of_improvement"]["switch_vae>fist"]["value"] == 1.0
     assert "heldout_dev_iqm" in res["aggregates"]
+    kind = res["aggregates"]["heldout_not_in_play_probability_of_improvement"]  # that kind's sequences alone
+    assert kind["switch_vae>fist"]["value"] == 1.0 and kind["switch_vae>gcbc"]["value"] == 1.0
+    assert "heldout_dev_not_in_play_iqm" in res["aggregates"] and "heldout_dev_in_play_iqm" not in res["aggregates"]
     assert res["heldout"]["test"] == {"in_play": ["MW-K-LS-SC"], "not_in_play": ["K-MW-TB-HC"]}
     dev = load_config(["paper.runs=2", "paper.pretrainings=1", "paper.heldout.protocols=[development]"])
     assert {j.group for j in J.heldout_jobs(dev.paper, 0, draws)} == {"heldout_dev"}  # no test sequence is read

@@ -102,11 +102,11 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
     ]
 
 
-def _aggregates(res: dict, prefix: str, title: str, image: str | None) -> list[str]:
+def _aggregates(res: dict, prefix: str, title: str, image: str | None, level: str = "##") -> list[str]:
     a = res["aggregates"]
     if f"{prefix}iqm" not in a:
         return []
-    out = [f"## {title}", "", *R.iqm_table(a[f"{prefix}iqm"]), ""]
+    out = [f"{level} {title}", "", *R.iqm_table(a[f"{prefix}iqm"]), ""]
     if f"{prefix}probability_of_improvement" in a:
         out += ["Probability of improvement P(X > Y) (rliable: the Mann-Whitney share of run pairs where X beats Y, "
                 "averaged over tasks) with its 95% interval; above 0.5 with the lower bound above 0.5 is an "
@@ -145,6 +145,7 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
         for w, label in (("in_play", "In play"), ("not_in_play", "Not in play")):
             if T[f"{prefix}_{w}"]:
                 L += [f"### {label}", "", *R.agent_table(T[f"{prefix}_{w}"], agents), ""]
+                L += _aggregates(res, f"{prefix}_{w}_", f"{label}: IQM and probability of improvement", None, "####")
         L += _aggregates(res, f"{prefix}_", f"Held-out sequences, {name}: IQM and probability of improvement",
                          "profile-heldout.png" if protocol == "test" else None)
     sigma = res["protocol"]["demo_sigma"]

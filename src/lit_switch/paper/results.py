@@ -215,6 +215,9 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
     aggs = {**aggregates([t for t in main if t], agents, boot),
             **aggregates([t for t in held if t], agents, boot, "heldout_"),
             **aggregates([t for t in dev if t], agents, boot, "heldout_dev_")}
+    for name in ("heldout_in_play", "heldout_not_in_play", "heldout_dev_in_play", "heldout_dev_not_in_play"):
+        if tables[name]:  # each kind on its own as well: the claim is about the sequences play lacks
+            aggs.update(aggregates([tables[name]], agents, boot, f"{name}_"))
     aggs["best_switch"] = {**best_switch(tables["table2"]), **best_switch(tables["table4"])}
     commits = sorted({r.commit for r in records if r.commit})
     return {
