@@ -125,7 +125,8 @@ def _record(group, task, run, agent_success, ps="null", **labels):
 
 
 def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_block_reads_it(tmp_path):
-    cfg = load_config(["paper.tasks=[task1,task4]", "paper.runs=3", "paper.pretrainings=1", "paper.bootstrap.reps=50"])
+    cfg = load_config(["paper.tasks=[task1,task4]", "paper.runs=3", "paper.pretrainings=1", "paper.bootstrap.reps=50",
+                       "paper.declared=switch_vae"])
     recs = [_record("main", t, r, {"gcbc": [1, 0], "fist": [0, 0], "switch_vae": [1, 1], "switch_cls": [0, 1],
                                    "switch_oldvae": [0, 0], "replay": [0, 0]})
             for t in ("task1", "task4") for r in range(3)]
@@ -151,6 +152,16 @@ def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_b
     readme.write_text("no block\n")
     with pytest.raises(UserError, match="no '<!-- results:begin -->'"):
         headline.write(readme, res)
+
+
+def test_a_report_outside_the_project_leaves_the_readme_alone(tmp_path):
+    from lit_switch.config import project_root
+    from lit_switch.pipelines.paper import readme_of
+
+    cfg = load_config(["preset=default"])
+    assert readme_of(cfg, project_root() / "docs") == project_root().resolve() / "README.md"
+    assert readme_of(cfg, tmp_path / "trial") is None          # paper.out=/tmp/...: a trial, not the repo's results
+    assert readme_of(load_config(["preset=default", "paper.readme=null"]), project_root() / "docs") is None
 
 
 def test_the_code_digest_follows_every_file_of_src_and_configs(tmp_path):

@@ -264,12 +264,26 @@ def paper(overrides: list[str]) -> Path | None:
     text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing)
     _write(out / "results.json", json.dumps(res, indent=1, sort_keys=False) + "\n")
     _write(out / "results.md", text)
-    if cfg.paper.readme:
-        headline.write(project_root() / str(cfg.paper.readme), res)
+    readme = readme_of(cfg, out)
+    if readme:
+        headline.write(readme, res)
     _log(cfg, [out / "results.md", out / "results.json"], figs, time.perf_counter() - t0)
     print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
           file=sys.stderr)
     return out / "results.md"
+
+
+def readme_of(cfg: DictConfig, out: Path) -> Path | None:
+    """The README whose headline block this report rewrites: ``paper.readme``, but only when
+    ``results.md`` goes inside the project (``paper.out`` elsewhere, such as a trial under /tmp,
+    leaves the README alone, since its table would then name results that the repo does not hold)."""
+    if not cfg.paper.readme:
+        return None
+    root = project_root().resolve()
+    if not out.resolve().is_relative_to(root):
+        print(f"paper: {cfg.paper.readme} left as it is: paper.out ({out}) is outside the project", file=sys.stderr)
+        return None
+    return root / str(cfg.paper.readme)
 
 
 def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str) -> list:
