@@ -41,6 +41,7 @@ paper:
     dev_seed: 2              # the development protocol's draw (where agent-side choices are made)
     check_episodes: 3        # the expert must complete this many of its own episodes of a sequence for it to be drawn
     protocols: [test, development]  # whose sequences run: [development] measures the agent-side choices before any test sequence is read
+    where: [in_play, not_in_play]   # which kinds of sequence run ([not_in_play]: the sequences play lacks alone)
   agents: [replay, nn, bc, gcbc, fist, switch_cls, switch_oldvae, switch_vae]  # Tables 2/4 (replay, nn: no-learning rows)
   frozen_agents: [fist, switch_cls, switch_oldvae, switch_vae]  # Tables 3/5: finetune_skills=false
   table1:

@@ -310,6 +310,8 @@ def test_held_out_jobs_fill_their_tables_by_protocol_and_kind():
     assert res["heldout"]["test"] == {"in_play": ["MW-K-LS-SC"], "not_in_play": ["K-MW-TB-HC"]}
     dev = load_config(["paper.runs=2", "paper.pretrainings=1", "paper.heldout.protocols=[development]"])
     assert {j.group for j in J.heldout_jobs(dev.paper, 0, draws)} == {"heldout_dev"}  # no test sequence is read
+    lacks = load_config(["paper.runs=2", "paper.pretrainings=1", "paper.heldout.where=[not_in_play]"])
+    assert {j.labels["where"] for j in J.heldout_jobs(lacks.paper, 0, draws)} == {"not_in_play"}
 
 
 def test_the_expert_check_of_a_held_out_sequence_runs_once_and_is_cached(tmp_path, monkeypatch):

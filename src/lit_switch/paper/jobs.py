@@ -139,13 +139,16 @@ def frozen_jobs(p: DictConfig, data_seed: int) -> list[Job]:
 
 
 def heldout_jobs(p: DictConfig, data_seed: int, draws: dict) -> list[Job]:
-    """The held-out sequences of the protocols in ``paper.heldout.protocols``, every agent, every run:
+    """The held-out sequences of the protocols in ``paper.heldout.protocols`` and of the kinds in
+    ``paper.heldout.where``, every agent, every run:
     ``draws = {"test" | "development": {"in_play" | "not_in_play": [sequence, ...]}}``."""
     out = []
     for protocol, group in (("test", "heldout"), ("development", "heldout_dev")):
         if protocol not in p.heldout.get("protocols", ("test", "development")):
             continue
         for where, seqs in draws.get(protocol, {}).items():
+            if where not in p.heldout.get("where", ("in_play", "not_in_play")):
+                continue
             for seq in seqs:
                 name = short_name(seq)
                 out += [Job(group, "finetune", (f"task={name}", "demos=1", f"agents={_list(p.agents)}",

@@ -177,6 +177,9 @@ def _check(cfg: DictConfig) -> None:
     bad = [str(x) for x in p.heldout.protocols if str(x) not in ("test", "development")]
     if bad:
         raise UserError(f"paper.heldout.protocols has {', '.join(bad)}: give a list of test and/or development")
+    bad = [str(x) for x in p.heldout.where if str(x) not in ("in_play", "not_in_play")]
+    if bad:
+        raise UserError(f"paper.heldout.where has {', '.join(bad)}: give a list of in_play and/or not_in_play")
     for key in ("episodes", "other_runs"):
         if int(p[key]) < 1:
             raise UserError(f"paper.{key}={p[key]}: give at least 1")
