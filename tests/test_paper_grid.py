@@ -220,6 +220,9 @@ def test_reuse_any_finds_the_run_older_code_made_and_reuse_code_runs_it_again(ml
 
     strict, loose = made(base, job), made(anyb, other)
     assert runner.find_run(cfg, job, "w").info.run_id == strict
+    twin = J.Job("demo_main", "finetune", job.overrides, labels={"task": "task1", "run": 0})  # same settings, other name
+    assert runner.find_run(cfg, twin, "w").info.run_id == strict        # one job's run serves the other
+    assert runner.find_run(anycfg, twin, "w").info.run_id == strict
     assert runner.find_run(runner.job_config(base, other), other, "w").info.run_id == loose  # same code
     monkeypatch.setattr(runner, "code_digest", lambda: "new code")
     assert runner.find_run(cfg, job, "w") is None                       # other code: run again

@@ -141,16 +141,24 @@ def experiments(cfg: DictConfig) -> list[str]:
 
 
 def find_run(cfg: DictConfig, job: Job, world: str):
-    """The newest FINISHED run of ``job`` (``paper.job``) whose ``paper.key`` is the job's key with
-    the run's own code (its ``paper.code``, or "any" where ``reuse=any`` made it), else None. Under
+    """The newest FINISHED run tagged with the job's own key (the same settings under another job's
+    name count: the demo-centred Table 2 at the chosen sigma is the start sweep's job), else the
+    newest FINISHED run of ``job`` (``paper.job``) whose ``paper.key`` is the job's key with the
+    run's own code (its ``paper.code``, or "any" where ``reuse=any`` made it), else None. Under
     ``paper.reuse=code`` only runs of the code here count; under ``any``, runs of any code."""
     from lit_switch.registry.store import client
 
     here, strict = code_digest(), str(cfg.paper.reuse) == "code"
-    name = job.name.replace("'", "\\'")
-    runs = client(cfg).search_runs(experiments(cfg), f"tags.`paper.job` = '{name}' and attributes.status = 'FINISHED'",
-                                   order_by=["attributes.start_time DESC"])
     jw = job_world(cfg, world)
+    store, done, newest = client(cfg), "attributes.status = 'FINISHED'", ["attributes.start_time DESC"]
+    own = [job.key(jw, settings_digest(cfg))] + ([] if strict else [job.key(jw, settings_digest(cfg, here))])
+    for key in dict.fromkeys(own):
+        runs = store.search_runs(experiments(cfg), f"tags.`paper.key` = '{key}' and {done}", max_results=1,
+                                 order_by=newest)
+        if runs:
+            return runs[0]
+    name = job.name.replace("'", "\\'")
+    runs = store.search_runs(experiments(cfg), f"tags.`paper.job` = '{name}' and {done}", order_by=newest)
     for run in runs:
         code = run.data.tags.get("paper.code")
         if strict and code != here:
