@@ -62,13 +62,13 @@ def main() -> None:
     scores: dict[str, dict[str, list[float]]] = {}  # label -> seq -> per-run success
     for a in AS_RUN:
         scores[f"{a} (as run)"] = {s: [r["success"] for r in table[s][a]["runs"]] for s in seqs}
-    settings = [s for s in SETTINGS if args.only is None or s[0] in args.only]
+    by_extra: dict[tuple, list] = {}  # settings that share overrides share one evaluation
+    for label, agent, extra in SETTINGS:
+        if args.only is None or label in args.only:
+            by_extra.setdefault(extra, []).append((label, agent))
     for seq in seqs:
         for run in grid:
             over = J._run("development", cfg.paper, run)
-            by_extra: dict[tuple, list] = {}
-            for label, agent, extra in settings:
-                by_extra.setdefault(extra, []).append((label, agent))
             for extra, items in by_extra.items():
                 got = _evaluate(seq, over, sorted({a for _, a in items}), extra)
                 for label, agent in items:

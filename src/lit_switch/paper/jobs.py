@@ -144,10 +144,10 @@ def heldout_jobs(p: DictConfig, data_seed: int, draws: dict) -> list[Job]:
     ``draws = {"test" | "development": {"in_play" | "not_in_play": [sequence, ...]}}``."""
     out = []
     for protocol, group in (("test", "heldout"), ("development", "heldout_dev")):
-        if protocol not in p.heldout.get("protocols", ("test", "development")):
+        if protocol not in p.heldout.protocols:
             continue
         for where, seqs in draws.get(protocol, {}).items():
-            if where not in p.heldout.get("where", ("in_play", "not_in_play")):
+            if where not in p.heldout.where:
                 continue
             for seq in seqs:
                 name = short_name(seq)

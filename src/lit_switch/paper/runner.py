@@ -150,20 +150,25 @@ def find_run(cfg: DictConfig, job: Job, world: str):
 
     here, strict = code_digest(), str(cfg.paper.reuse) == "code"
     jw = job_world(cfg, world)
+    keys: dict[str, str] = {}  # code -> the job's key with it
+
+    def key_with(code: str) -> str:
+        if code not in keys:
+            keys[code] = job.key(jw, settings_digest(cfg, code))
+        return keys[code]
+
     store, done, newest = client(cfg), "attributes.status = 'FINISHED'", ["attributes.start_time DESC"]
-    own = [job.key(jw, settings_digest(cfg))] + ([] if strict else [job.key(jw, settings_digest(cfg, here))])
-    for key in dict.fromkeys(own):
-        runs = store.search_runs(experiments(cfg), f"tags.`paper.key` = '{key}' and {done}", max_results=1,
-                                 order_by=newest)
+    for code in (here,) if strict else ("any", here):
+        runs = store.search_runs(experiments(cfg), f"tags.`paper.key` = '{key_with(code)}' and {done}",
+                                 max_results=1, order_by=newest)
         if runs:
             return runs[0]
     name = job.name.replace("'", "\\'")
-    runs = store.search_runs(experiments(cfg), f"tags.`paper.job` = '{name}' and {done}", order_by=newest)
-    for run in runs:
+    for run in store.search_runs(experiments(cfg), f"tags.`paper.job` = '{name}' and {done}", order_by=newest):
         code = run.data.tags.get("paper.code")
         if strict and code != here:
             continue
-        if run.data.tags.get("paper.key") in {job.key(jw, settings_digest(cfg, c)) for c in (code, "any") if c}:
+        if run.data.tags.get("paper.key") in {key_with(c) for c in (code, "any") if c}:
             return run
     return None
 

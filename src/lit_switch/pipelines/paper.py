@@ -174,12 +174,8 @@ def _check(cfg: DictConfig) -> None:
         raise UserError(f"paper.declared={p.declared}: give one of {', '.join(J.SWITCHES)} (declared on the development protocol)")
     if str(p.reuse) not in REUSE:
         raise UserError(f"paper.reuse={p.reuse}: give code (reuse only what the same code ran) or any")
-    bad = [str(x) for x in p.heldout.protocols if str(x) not in ("test", "development")]
-    if bad:
-        raise UserError(f"paper.heldout.protocols has {', '.join(bad)}: give a list of test and/or development")
-    bad = [str(x) for x in p.heldout.where if str(x) not in ("in_play", "not_in_play")]
-    if bad:
-        raise UserError(f"paper.heldout.where has {', '.join(bad)}: give a list of in_play and/or not_in_play")
+    _subset("paper.heldout.protocols", p.heldout.protocols, ("test", "development"))
+    _subset("paper.heldout.where", p.heldout.where, ("in_play", "not_in_play"))
     for key in ("episodes", "other_runs"):
         if int(p[key]) < 1:
             raise UserError(f"paper.{key}={p[key]}: give at least 1")
@@ -274,6 +270,13 @@ def paper(overrides: list[str]) -> Path | None:
     print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
           file=sys.stderr)
     return out / "results.md"
+
+
+def _subset(key: str, values, allowed: tuple[str, str]) -> None:
+    """A UserError naming the values of the list setting ``key`` that are not in ``allowed``."""
+    bad = [str(x) for x in values if str(x) not in allowed]
+    if bad:
+        raise UserError(f"{key} has {', '.join(bad)}: give a list of {allowed[0]} and/or {allowed[1]}")
 
 
 def readme_of(cfg: DictConfig, out: Path) -> Path | None:
