@@ -147,6 +147,8 @@ def test_human_world_v1_is_pinned():
         "the human world's version 1 changed: restore it and add the new parameters as a new version")
     assert fingerprint(VERSIONS[2].to_dict()) == "273ee91683e265ad", (
         "the human world's version 2 changed: restore it and add the new parameters as a new version")
+    assert fingerprint(VERSIONS[3].to_dict()) == "81c77a4c8b5546e9", (
+        "the human world's version 3 changed: restore it and add the new parameters as a new version")
 
 
 def test_the_line_up_parameters_bend_the_path_before_a_straight_insertion():
@@ -305,9 +307,9 @@ def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path)
         man = json.loads((out / "manifest.json").read_text())
         worlds[(name, extra)] = man
     human, reseeded, default = worlds.values()
-    assert human["world"]["name"] == "human" and human["world"]["version"] == 1
+    assert human["world"]["name"] == "human" and human["world"]["version"] == 3
     assert human["spec"]["world"]["params"]["tempo_sigma"] == 0.15
-    assert human["spec"]["style"]["play"]["world"] == "human" and human["spec"]["style"]["play"]["world_version"] == 1
+    assert human["spec"]["style"]["play"]["world"] == "human" and human["spec"]["style"]["play"]["world_version"] == 3
     assert default["world"]["params"] is None and "world" not in default["spec"]
     # the test protocol's seeds belong to the world: another test_seed, another world fingerprint
     assert reseeded["world"]["fingerprint"] != human["world"]["fingerprint"]
@@ -315,7 +317,7 @@ def test_the_manifest_records_the_world_and_its_fingerprint(smoke_cfg, tmp_path)
 
 
 def test_a_world_version_that_does_not_exist_is_refused():
-    assert Style(world="human").world_version == 1  # the current version, written into the dataset spec
+    assert Style(world="human").world_version == 3  # the current version, written into the dataset spec
     with pytest.raises(UserError, match="data.world_version=7: the human world has version"):
         Style(world="human", world_version=7)
 
@@ -336,7 +338,7 @@ def test_the_release_is_the_final_opening_and_a_hand_closed_at_the_cut_has_none(
 
 def test_style_dicts_carry_the_world_version_through_a_round_trip():
     d = Style(noise=0.05, labels="executed", world="human").to_dict()
-    assert Style(**d) == Style(noise=0.05, labels="executed", world="human", world_version=1)
+    assert Style(**d) == Style(noise=0.05, labels="executed", world="human", world_version=3)
     assert Style(**Style(noise=0.1).to_dict()).to_dict() == {"noise": 0.1, "labels": "executed", "grasp": "visible",
                                                               "push": "approach"}
 
@@ -346,10 +348,10 @@ def test_a_draft_human_world_is_refused_to_agents_unless_asked(tmp_path):
 
     from lit_switch.data.worlds import check_fixed
 
-    def folder(name, world, checks):
+    def folder(name, world, checks, version=1):
         f = tmp_path / name
         f.mkdir()
-        man = {"world": {"name": world, "version": 1}}
+        man = {"world": {"name": world, "version": version}}
         if checks is not None:
             man["realism"] = {"checks": checks}
         (f / "manifest.json").write_text(json.dumps(man))
@@ -367,3 +369,40 @@ def test_a_draft_human_world_is_refused_to_agents_unless_asked(tmp_path):
     with pytest.raises(UserError, match="has no realism block"):
         check_fixed(folder("old", "human", None))
     check_fixed(tmp_path / "a-d4rl-file.hdf5")  # not a generated folder: nothing to check
+
+
+def test_a_version_fixed_with_named_misses_runs_and_any_other_miss_is_refused(tmp_path):
+    """Version 3 is fixed without the expert bar and the route modes (FIXED_MISSING): those two
+    misses let agents run, one more is refused, and the results header names them."""
+    import json
+
+    from lit_switch.data.worlds import check_fixed, standing
+    from lit_switch.kitchen.expert.human import CURRENT, FIXED_MISSING
+    from lit_switch.paper.document import _standing_line
+
+    assert CURRENT == 3 and FIXED_MISSING[3] == ("expert_bar", "route_modes")
+
+    def folder(name, version, missed):
+        f = tmp_path / name
+        f.mkdir()
+        checks = {k: k not in missed for k in ("table6_inside", "removed_share", "mean_play_length", "targets_fit",
+                                               "route_modes", "expert_bar")}
+        man = {"world": {"name": "human", "version": version}, "realism": {"checks": checks}}
+        (f / "manifest.json").write_text(json.dumps(man))
+        return f
+
+    fixed = folder("v3", 3, {"route_modes", "expert_bar"})
+    check_fixed(fixed)
+    st = standing(fixed)
+    assert st == {"name": "human", "version": 3, "missed": ["expert_bar", "route_modes"],
+                  "accepted": ["expert_bar", "route_modes"]}
+    assert _standing_line(st) == ["- **World**: the human world v3 misses expert_bar, route_modes of the realism "
+                                  "criteria (its version is fixed with them missed; "
+                                  "[worlds.md](../worlds.md#where-the-worlds-stand))."]
+    with pytest.raises(UserError, match="human world v3, which misses mean_play_length of the realism criteria"):
+        check_fixed(folder("v3-long", 3, {"route_modes", "expert_bar", "mean_play_length"}))
+    with pytest.raises(UserError, match="human world v1, which misses expert_bar, route_modes"):
+        check_fixed(folder("v1", 1, {"route_modes", "expert_bar"}))  # the same misses make version 1 a draft
+    assert "a draft" in _standing_line(standing(tmp_path / "v1"))[0]
+    assert _standing_line(standing(folder("all-met", 3, set()))) == []
+    assert standing(tmp_path / "a-d4rl-file.hdf5") is None

@@ -4,7 +4,7 @@
 # as printed. Its data, models (@pretrained-human) and make paper live under their own names.
 data:
   world: human
-  world_version: 1     # docs/worlds.md: a draft, four of the six realism criteria met
+  world_version: 3     # docs/worlds.md: fixed; four of the six realism criteria met, the two it misses named
   play:
     demos: 566           # the paper's data: 566-567 human demos over 24 sets
     sets: 24

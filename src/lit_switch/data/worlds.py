@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from lit_switch.data.store import fingerprint, read_manifest
 from lit_switch.errors import UserError
-from lit_switch.kitchen.expert.human import CURRENT, VERSIONS
+from lit_switch.kitchen.expert.human import CURRENT, FIXED_MISSING, VERSIONS
 
 
 def world_params(name: str, version: int | None = None) -> tuple[int, dict | None]:
@@ -32,23 +32,36 @@ def world_block(name: str, spec: dict, protocol: dict, version: int | None = Non
             "fingerprint": fingerprint(body)}
 
 
-def check_fixed(folder, allow_draft: bool = False) -> None:
-    """Refuse to train or evaluate in a human world that misses a realism criterion.
-
-    The manifest's ``realism.checks`` (written at generation) say which criteria the world meets;
-    a draft is refused unless ``allow_draft`` (``data.draft_world=true``). The default world and
-    data from other tools are not checked: they make no claim to be human-like.
-    """
+def standing(folder) -> dict | None:
+    """A generated human world's standing against the realism criteria: {name, version, missed,
+    accepted} (``accepted``: the misses its version is fixed with, ``FIXED_MISSING``); None for the
+    default world and data from other tools, which make no claim to be human-like. ``missed`` is None
+    for a human world generated before the realism block existed."""
     man = read_manifest(folder) or {}
     world = man.get("world") or {}
-    if world.get("name") != "human" or allow_draft:
-        return
+    if world.get("name") != "human":
+        return None
     checks = (man.get("realism") or {}).get("checks")
-    missed = sorted(k for k, ok in (checks or {}).items() if ok is False)
-    where = f"{folder} holds the human world v{world.get('version')}"
-    if checks is None:
+    missed = None if checks is None else sorted(k for k, ok in checks.items() if ok is False)
+    version = world.get("version")
+    return {"name": "human", "version": version, "missed": missed,
+            "accepted": sorted(FIXED_MISSING.get(version, ()))}
+
+
+def check_fixed(folder, allow_draft: bool = False) -> None:
+    """Refuse to train or evaluate in a human world that misses a realism criterion its version is
+    not fixed without (a draft), unless ``allow_draft`` (``data.draft_world=true``).
+
+    The manifest's ``realism.checks`` (written at generation) say which criteria the world meets.
+    """
+    st = standing(folder)
+    if st is None or allow_draft:
+        return
+    where = f"{folder} holds the human world v{st['version']}"
+    if st["missed"] is None:
         raise UserError(f"{where} and has no realism block (it was generated before the block existed): delete "
                         "the folder and generate it again, or set data.draft_world=true to run in it anyway")
+    missed = [k for k in st["missed"] if k not in st["accepted"]]
     if missed:
         raise UserError(f"{where}, which misses {', '.join(missed)} of the realism criteria (docs/worlds.md): "
                         "no agent runs in a world before it is fixed; set data.draft_world=true to run in the "

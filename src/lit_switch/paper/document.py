@@ -74,6 +74,7 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         f"{wall_s / 60:.1f} min; the jobs' own wall times add up to {compute / 60:.1f} job-minutes (the host's speed "
         "varies from day to day: compare job-minutes).",
         f"- Code: the runs came from commit(s) {commits}; world `{res['world']}`; reuse `{pr['reuse']}`.",
+        *_standing_line(res.get("world_standing")),
         *([f"- **Partial**: {len(missing)} jobs are not done yet, and their cells read –: "
            f"{', '.join(missing[:12])}{' ...' if len(missing) > 12 else ''}. `lit-switch paper` runs them."]
           if missing else []),
@@ -236,3 +237,12 @@ def measured_json(res: dict) -> dict:
             return [strip(v) for v in x]
         return x
     return strip(res)
+
+
+def _standing_line(st: dict | None) -> list[str]:
+    """The header line naming the realism criteria a human world misses (none for the default world)."""
+    if not st or not st.get("missed"):
+        return []
+    fixed = "its version is fixed with them missed" if set(st["missed"]) <= set(st["accepted"]) else "a draft"
+    return [f"- **World**: the human world v{st['version']} misses {', '.join(st['missed'])} of the realism "
+            f"criteria ({fixed}; [worlds.md](../worlds.md#where-the-worlds-stand))."]

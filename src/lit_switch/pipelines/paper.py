@@ -34,6 +34,7 @@ from omegaconf import DictConfig
 
 from lit_switch.config import load_config, project_root
 from lit_switch.data.store import MANIFEST, read_manifest
+from lit_switch.data.worlds import standing
 from lit_switch.errors import UserError
 from lit_switch.paper import headline
 from lit_switch.paper import jobs as J
@@ -258,6 +259,7 @@ def paper(overrides: list[str]) -> Path | None:
     out = (project_root() / str(cfg.paper.out)).resolve()
     out.mkdir(parents=True, exist_ok=True)
     res = build(cfg, records, world=world, draws=draws, sigma=demo_sigma(records), task_names=R.task_names)
+    res["world_standing"] = standing(output_dir(cfg))  # a human world: the realism criteria it misses
     figs = figures(cfg, records, res, out)
     command = "lit-switch paper " + " ".join(base) if base else "make paper"
     text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing)

@@ -15,7 +15,8 @@ version's criteria.
 The fields that default to None are left out of a version's parameters (``to_dict``) while unset, so
 version 1, which sets none of them, keeps its episodes and fingerprint. Version 2 sets most: its
 transits end on the next approach's axis and bulge off their chord, its approaches line up from a
-side or height inside the approach ball, then insert straight.
+side or height inside the approach ball, then insert straight. Version 3, the current one, is
+version 2 with its vias passed less tightly.
 """
 
 from __future__ import annotations
@@ -133,8 +134,15 @@ HUMAN_V2 = Human(  # a draft (docs/worlds.md): version 1's tempo and speeds, few
     transit_end="axis", transit_stop=0.18, route_frame="chord", route_tol=0.02,
     over_height=(0.06, 0.10), wide_reach=(0.10, 0.14),
     home_after=("kettle",), overshoot_p=0.1, pause_p=0.2)
-VERSIONS = {1: HUMAN_V1, 2: HUMAN_V2}  # a new version is added beside the old ones, never edited in place
-CURRENT = 1
+HUMAN_V3 = replace(  # the current version (docs/worlds.md): version 2 with its vias passed within 4 cm, not
+    #                 2 cm, so its routes cost fewer steps
+    HUMAN_V2, line_up_tol=0.04, route_tol=0.04)
+VERSIONS = {1: HUMAN_V1, 2: HUMAN_V2, 3: HUMAN_V3}  # a new version is added beside the old ones, never edited in place
+CURRENT = 3
+# The realism criteria a version is fixed without (docs/worlds.md): on this arm the expert bar's 280 steps and
+# route variety conflict, so version 3 is the version nearest to all six, and its two misses are named wherever
+# its results are. A version not listed here is a draft while it misses any criterion (data.worlds.check_fixed).
+FIXED_MISSING = {3: ("expert_bar", "route_modes")}
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
