@@ -14,8 +14,9 @@ report: false                # true: write results.md from what the store holds,
 dry_run: false               # true: print the plan (every job, its kind and an estimate of its cost) and run nothing
 paper:
   out: docs                  # results.md, results.json and img/*.png (relative to the project root)
-  readme: null               # a README whose <!-- results:begin/end --> block gets the headline table (the default
-                             # preset: README.md); null = none
+  readme: null               # a README whose <!-- BLOCK:begin/end --> block gets the headline table (the default
+                             # and human presets: README.md); null = none
+  readme_block: results      # BLOCK: the block of this world's table (the human preset: results-human)
   tasks: [task1, task2, task3, task4, task5]  # Tables 2-5 (Tables 2/3: task1-3, Tables 4/5: task4-5)
   seed: 0                    # base of the runs' seeds (pretrainings, demos, fine-tuning seeds, test episodes; paper/runs.py),
                              # apart from `seed`, which fixes the dataset: another base reruns the tables in the same world

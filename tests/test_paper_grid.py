@@ -152,6 +152,26 @@ def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_b
     readme.write_text("no block\n")
     with pytest.raises(UserError, match="no '<!-- results:begin -->'"):
         headline.write(readme, res)
+    # one block per world: the human world's table goes to its own block, the default's stays
+    human_begin, human_end = headline.markers("results-human")
+    readme.write_text(f"{headline.BEGIN}\nkept\n{headline.END}\n{human_begin}\nold\n{human_end}\n")
+    headline.write(readme, res, "results-human")
+    text = readme.read_text()
+    assert text.startswith(f"{headline.BEGIN}\nkept\n{headline.END}\n{human_begin}\n| |") and "old" not in text
+
+
+def test_a_readme_without_the_worlds_block_fails_before_any_job(tmp_path, monkeypatch):
+    """paper.readme names a README without the block: the one-line error comes before any data or job."""
+    import lit_switch.pipelines.paper as P
+
+    monkeypatch.setattr(P, "load_dataset", lambda *a, **k: pytest.fail("the check must come before the data"))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"{headline.BEGIN}\n{headline.END}\n")  # the default world's block only
+    monkeypatch.setattr(P, "readme_of", lambda cfg, out: readme)
+    with pytest.raises(UserError, match="no '<!-- results-human:begin -->' ... '<!-- results-human:end -->' block"):
+        P.paper(["preset=human"])
+    assert load_config(["preset=human"]).paper.readme_block == "results-human"
+    assert load_config(["preset=default"]).paper.readme_block == "results"
 
 
 def test_a_report_outside_the_project_leaves_the_readme_alone(tmp_path):

@@ -21,3 +21,5 @@ trainer:
   checkpoint_every_n_steps: 500
 paper:
   out: docs/human        # results.md, results.json and img/ of this world
+  readme: README.md      # its headline table, in the README's own block beside the default world's
+  readme_block: results-human

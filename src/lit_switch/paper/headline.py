@@ -1,7 +1,7 @@
 """The README's headline table, written from ``results.json`` between two marker lines.
 
-``make paper`` (the default preset: ``paper.readme``) replaces what lies between ``BEGIN`` and
-``END`` in the README with the runs-and-intervals table of Tables 2 and 4 and the paper's numbers
+``make paper`` (``paper.readme``; ``paper.readme_block`` names the block, one per world) replaces what
+lies between the block's two markers in the README with the runs-and-intervals table of Tables 2 and 4 and the paper's numbers
 beside it, and a one-line protocol. No commit or run id goes there (``results.md`` names them).
 """
 
@@ -13,7 +13,13 @@ from lit_switch.errors import UserError
 from lit_switch.paper import reference as ref
 from lit_switch.paper.report import pct
 
-BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+
+def markers(block: str = "results") -> tuple[str, str]:
+    """The two marker lines of a README block (``paper.readme_block``: one per world)."""
+    return f"<!-- {block}:begin -->", f"<!-- {block}:end -->"
+
+
+BEGIN, END = markers()
 
 
 def _cell(c: dict | None) -> str:
@@ -52,14 +58,21 @@ def lines(res: dict) -> list[str]:
     return out
 
 
-def write(readme: Path, res: dict) -> None:
-    """Replace the README's block with ``lines(res)``; a UserError if the markers are missing."""
-    text = readme.read_text()
-    if BEGIN not in text or END not in text or text.index(BEGIN) > text.index(END):
-        raise UserError(f"{readme} has no '{BEGIN}' ... '{END}' block for the headline table: add the two lines, "
+def check(readme: Path, block: str = "results") -> None:
+    """A UserError unless ``readme`` holds the block's two markers in order (checked before any job runs)."""
+    begin, end = markers(block)
+    text = readme.read_text() if readme.is_file() else ""
+    if begin not in text or end not in text or text.index(begin) > text.index(end):
+        raise UserError(f"{readme} has no '{begin}' ... '{end}' block for the headline table: add the two lines, "
                         "or set paper.readme=null")
-    head, _, rest = text.partition(BEGIN)
-    _, _, tail = rest.partition(END)
+
+
+def write(readme: Path, res: dict, block: str = "results") -> None:
+    """Replace the README's block with ``lines(res)``; a UserError if the markers are missing."""
+    check(readme, block)
+    begin, end = markers(block)
+    head, _, rest = readme.read_text().partition(begin)
+    _, _, tail = rest.partition(end)
     tmp = readme.with_name(readme.name + ".tmp")
-    tmp.write_text(head + BEGIN + "\n" + "\n".join(lines(res)) + "\n" + END + tail)
+    tmp.write_text(head + begin + "\n" + "\n".join(lines(res)) + "\n" + end + tail)
     tmp.replace(readme)

@@ -238,6 +238,10 @@ def paper(overrides: list[str]) -> Path | None:
         jobs = plan(cfg, heldout_draws(cfg, performs=lambda seq: True))
         print(dry_run(cfg, jobs, later_jobs(cfg, jobs)))
         return None
+    out = (project_root() / str(cfg.paper.out)).resolve()
+    readme = readme_of(cfg, out)
+    if readme:  # a missing block fails now, not after hours of jobs
+        headline.check(readme, str(cfg.paper.readme_block))
     load_dataset(dataset_of(cfg))  # generates the default dataset if missing (as pretrain does)
     _require_pretrained(cfg)
     draws = heldout_draws(cfg)  # the expert's check of each candidate: a minute or two, once (cached)
@@ -256,7 +260,6 @@ def paper(overrides: list[str]) -> Path | None:
             print(f"paper: {_missing_line(missing, len(records) + len(missing))}: their cells read –", file=sys.stderr)
     else:
         records = _run(cfg, base, jobs, world)
-    out = (project_root() / str(cfg.paper.out)).resolve()
     out.mkdir(parents=True, exist_ok=True)
     res = build(cfg, records, world=world, draws=draws, sigma=demo_sigma(records), task_names=R.task_names)
     res["world_standing"] = standing(output_dir(cfg))  # a human world: the realism criteria it misses
@@ -265,9 +268,8 @@ def paper(overrides: list[str]) -> Path | None:
     text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing)
     _write(out / "results.json", json.dumps(res, indent=1, sort_keys=False) + "\n")
     _write(out / "results.md", text)
-    readme = readme_of(cfg, out)
     if readme:
-        headline.write(readme, res)
+        headline.write(readme, res, str(cfg.paper.readme_block))
     _log(cfg, [out / "results.md", out / "results.json"], figs, time.perf_counter() - t0)
     print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
           file=sys.stderr)
