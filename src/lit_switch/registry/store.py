@@ -1,6 +1,6 @@
 """Where the MLflow store lives: tracking and registry in SQLite under ``mlruns/``.
 
-Facts this rests on (measured on MLflow 3.18, ``shared/notes/mlflow-lightning.md``): the file
+Facts this rests on (measured on MLflow 3.18): the file
 store raises in 3.18, so the default is ``sqlite:///<root>/mlruns/mlflow.db`` with artifacts in
 ``<root>/mlruns`` beside it; ``MLFLOW_TRACKING_URI`` points everything at a server or another
 database instead. Two processes creating a fresh DB at once crash one of them, so the DB is

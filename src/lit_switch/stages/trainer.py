@@ -49,7 +49,7 @@ class RegisterOnFitEnd(Callback):
     callback); an exception or Ctrl-C skips it, so a failed fit registers nothing (a signal during
     the registration itself is held back until the version is whole). Logging the
     model with the logger's run id here (not inside ``mlflow.start_run``) keeps the run open
-    until Lightning finalises it (``shared/notes/mlflow-lightning.md``).
+    until Lightning finalises it (measured on MLflow 3.18 with Lightning's MLFlowLogger).
     """
 
     def __init__(self, register: Callable[[L.LightningModule], int]) -> None:
