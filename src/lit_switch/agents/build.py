@@ -18,7 +18,7 @@ from lit_switch.agents.switch import SwitchAgent
 from lit_switch.errors import UserError
 from lit_switch.specs.agents import AgentSettings
 
-AGENT_ROLES: dict[str, tuple[str, ...]] = {
+PAPER_ROLES: dict[str, tuple[str, ...]] = {  # the agents of the paper's tables, and the roles each needs
     "replay": (),
     "nn": (),
     "bc": ("bc",),
@@ -28,21 +28,21 @@ AGENT_ROLES: dict[str, tuple[str, ...]] = {
     "switch_vae": ("skills", "distance", "gcbc", "scan_vae"),
     "switch_oldvae": ("skills", "distance", "gcbc", "scan_oldvae"),
 }
-AGENTS = tuple(AGENT_ROLES)  # the rows of the paper's tables
+AGENTS = tuple(PAPER_ROLES)  # the rows of the paper's tables
 # switching rules beyond the paper's (agents.switch): the classifier with hysteresis, or with a dwell
-VARIANTS: dict[str, tuple[str, ...]] = {"switch_cls_hyst": AGENT_ROLES["switch_cls"],
-                                        "switch_cls_dwell": AGENT_ROLES["switch_cls"]}
-AGENT_ROLES.update(VARIANTS)
+VARIANTS: dict[str, tuple[str, ...]] = {"switch_cls_hyst": PAPER_ROLES["switch_cls"],
+                                        "switch_cls_dwell": PAPER_ROLES["switch_cls"]}
 # diagnostics of the skill path (the closed-loop probe's oracle rows): FIST with q_psi's mean z,
 # and the decoder with z from q_phi of the demo's own window at the retrieved index
 DIAGNOSTICS: dict[str, tuple[str, ...]] = {"fist_mean": ("skills", "distance"), "fist_oracle": ("skills", "distance")}
-AGENT_ROLES.update(DIAGNOSTICS)
+AGENT_ROLES: dict[str, tuple[str, ...]] = {**PAPER_ROLES, **VARIANTS, **DIAGNOSTICS}  # every agent name
 # the component class each role must hold (a version of another component is refused)
 ROLE_COMPONENT = {"skills": "skill_vae", "scan_vae": "skill_vae", "scan_oldvae": "skill_vae",
                   "distance": "distance", "gcbc": "gcbc", "bc": "bc", "classifier": "classifier"}
 
 
 def check_agents(names) -> list[str]:
+    """The agent names as str; a UserError for an unknown name or an empty list."""
     names = [str(n) for n in names]
     bad = [n for n in names if n not in AGENT_ROLES]
     if bad or not names:

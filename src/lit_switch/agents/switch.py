@@ -9,11 +9,11 @@ Each step: subgoal g by FIST's retrieval; ``is_skill_effective`` decides, per en
   state, s_{t+H-1}; ours is H steps ahead as in FIST, so reading the label at the subgoal would
   judge the window one step later). Past the last window (i* > T - H) the last label holds;
 then acts with the skill policy (q_psi + decoder) or with pi_GCBC(a | s, g). The trace's score
-is the classifier output, or the scan's reconstruction error of the window ending at g.
+is the classifier output, or the scan's reconstruction error of the window starting at i*.
 
 Two variants beyond the paper's (its first direction for future work, better switching):
 ``hysteresis`` h (cls): the skills take over when f >= threshold + h and hand back when
-f < threshold - h, so a score hovering at the threshold no longer flips the policy each step;
+f < threshold - h, so a score hovering at the threshold does not flip the policy each step;
 ``dwell`` D: after a change of policy an env keeps it for at least D steps (a skill, once
 chosen, runs for about its horizon, as FIST's skills do). Both default to 0: the paper's rule.
 """

@@ -8,8 +8,8 @@ Layout (the keys other tools read)::
      "tables": {"table2": {task: {agent: cell}}, ..., "heldout_in_play": {sequence: {agent: cell}}, ...},
      "aggregates": {"iqm": {agent: {"value", "ci95"}}, "probability_of_improvement": {"x>y": {...}}, ...}}
 
-A cell is ``{"runs": [{"pretrain_seed", "demo", "finetune_seed", "run_id", "success", "reward",
-"episodes"}], "mean", "ci95", "reward", "episodes"}``: ``success`` of a run is the mean over its
+A cell is ``{"runs": [{"run", "pretrain_seed", "demo", "finetune_seed", "run_id", "success",
+"reward", "episodes"}], "mean", "ci95", "reward", "episodes"}``: ``success`` of a run is the mean over its
 own episodes; ``mean`` and ``ci95`` are over runs (``paper.aggregate``). Nothing here runs a job or
 reads the store.
 """
@@ -194,11 +194,10 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
         if row:
             t1[t] = row
     tables["table1"] = t1
-    for grp, key in (("heldout", "heldout"), ("heldout_dev", "heldout_dev")):
-        protocol = "test" if grp == "heldout" else "development"
+    for grp, protocol in (("heldout", "test"), ("heldout_dev", "development")):
         for where in ("in_play", "not_in_play"):
             seqs = [short_name(s) for s in draws.get(protocol, {}).get(where, [])]
-            tables[f"{key}_{where}"] = _table(records, grp, seqs, agents, boot, where=where)
+            tables[f"{grp}_{where}"] = _table(records, grp, seqs, agents, boot, where=where)
     tables["unseen"] = _table(records, "unseen", task_names(p.unseen), agents, boot)
     tables["sensitivity"] = {t: s for t in task_names(p.sensitivity.tasks) if (s := _sensitivity(records, t, boot))}
     tables["lookup"] = _lookup(records, tasks, boot, str(cfg.retrieval.metric))

@@ -16,7 +16,8 @@ versions it had already fine-tuned (``finetune_key``).
 
 The stage functions a job calls come in as ``Stages`` (from ``pipelines.paper``), each handed
 the spec of the job's config (``stages.resolve``): on its node a job resolves its config as the
-command line does. This package sits below the pipelines and imports none of them. ``find_record`` reads a job's result
+command line does. This package sits above ``stages`` (whose spec resolvers it calls) and below
+the pipelines, none of which it imports. ``find_record`` reads a job's result
 from the store without running anything (``report=true``).
 """
 

@@ -79,8 +79,6 @@ def play_chains(cfg: DictConfig) -> list[tuple[str, ...]]:
 def expert_performs(cfg: DictConfig):
     """``performs(sequence)``: the scripted expert completes ``paper.heldout.check_episodes`` episodes of
     it from seeds of their own, within the episode limit; answers cached in ``<dataset>/heldout-check.json``."""
-    import json
-
     from lit_switch.data.generation import expert_version
     from lit_switch.data.protocol import protocol_seed
     from lit_switch.kitchen.expert import record_episode
@@ -208,9 +206,9 @@ def _missing_line(names: list[str], total: int) -> str:
     return f"{len(names)} of {total} jobs are not in the store yet ({', '.join(names[:6])}{more})"
 
 
-def from_store(cfg: DictConfig, jobs: list[J.Job], find, partial: bool = False) -> tuple[list, list[str]]:
+def from_store(cfg: DictConfig, jobs: list[J.Job], find, allow_missing: bool = False) -> tuple[list, list[str]]:
     """Every job's record read from the store (``report=true``) and the names of the missing ones:
-    a UserError naming them unless ``partial`` (``report=partial``: the records found, in plan order)."""
+    a UserError naming them unless ``allow_missing`` (``report=partial``: the records found, in plan order)."""
     found = {j.name: find(j) for j in jobs}
     for names, needs, make in later_jobs(cfg, jobs):
         if all(found.get(n) is not None for n in needs):
@@ -219,7 +217,7 @@ def from_store(cfg: DictConfig, jobs: list[J.Job], find, partial: bool = False) 
         else:
             found.update(dict.fromkeys(names))
     missing = [n for n, r in found.items() if r is None]
-    if partial:
+    if allow_missing:
         return [r for r in found.values() if r is not None], missing
     if missing:
         raise UserError(f"{_missing_line(missing, len(found))}: run them first (`lit-switch paper`, "
@@ -255,7 +253,7 @@ def paper(overrides: list[str]) -> Path | None:
     if cfg.report:
         n_later = sum(len(names) for names, _, _ in later_jobs(cfg, jobs))
         print(f"paper: reading {len(jobs) + n_later} jobs from the store, world {world}", file=sys.stderr)
-        records, missing = from_store(cfg, jobs, find, partial=cfg.report == "partial")
+        records, missing = from_store(cfg, jobs, find, allow_missing=cfg.report == "partial")
         if missing:
             print(f"paper: {_missing_line(missing, len(records) + len(missing))}: their cells read –", file=sys.stderr)
     else:
