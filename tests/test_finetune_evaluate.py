@@ -44,6 +44,8 @@ def test_finetune_registers_versions_with_alias_tags_and_evaluates_every_agent(p
         lo, hi = m["success_ci95"]
         assert 0 <= lo <= m["success_rate"] <= hi <= 1 and 0 <= m["mean_reward"] <= 4
     assert res["agents"]["fist"]["skill_share"] == 1.0 and res["agents"]["gcbc"]["skill_share"] == 0.0
+    last = out["components"][-1]  # the evaluation runs when the last fit ends; its time is not the fit's
+    assert last["component"] == "classifier" and last["fit_s"] < res["wall_s"]
     run = client(cfg).get_run(out["run_id"])             # the result lands in the fine-tuning run
     assert "gcbc.success_rate" in run.data.metrics and run.info.status == "FINISHED"
     assert run.data.tags["model.skills"] == "models:/lit-switch-skill_vae/2"

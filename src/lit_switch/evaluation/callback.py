@@ -97,11 +97,14 @@ class EvaluationCallback(Callback):
         self.run_id = run_id
         self.demo_fingerprint = demo_fingerprint
         self.result: dict | None = None
+        self.fit_end_s = 0.0  # seconds spent in on_fit_end: the fit's caller times its fit without them
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if not trainer.interrupted:
+            t0 = time.perf_counter()
             trainer.strategy.barrier()  # rank 0 registers in on_fit_end too: every rank then resolves the same versions
             self.result = self.run(resolve_uris(self.spec.models, self.spec.roles))
+            self.fit_end_s = time.perf_counter() - t0
 
     def run(self, uris: dict[str, str]) -> dict | None:
         """Evaluate every agent on the versions ``uris`` (role -> URI, ``assemble.resolve_uris``: the

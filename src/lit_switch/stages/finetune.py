@@ -193,7 +193,8 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     trainer = build_trainer(sub, comp, ckpt, logger, [*weight_average(sub, comp, sec), reg, *callbacks])
     t0 = time.perf_counter()
     trainer.fit(module, datamodule=dm)
-    fit_s = time.perf_counter() - t0
+    evaluated_s = sum(getattr(cb, "fit_end_s", 0.0) for cb in callbacks)  # the evaluation after the last fit
+    fit_s = time.perf_counter() - t0 - evaluated_s
     c.log_metric(run_id, "time/fit_s", fit_s)
     log_curves(c, run_id)
     print(f"{comp}: fine-tuned {trainer.global_step} steps in {fit_s:.1f} s from {source_uri}; registered "
