@@ -41,3 +41,42 @@ def test_envs_are_independent():
     score = np.array([0.9, 0.1, 0.9])
     new, held = sticky(use, score, np.array([False, False, True]), np.array([5, 0, 2]), 0.5, 0.0, 3)
     assert new.tolist() == [True, False, True] and held.tolist() == [0, 1, 3]
+
+
+class _FakeVAE:
+    """A skill VAE whose decoder outputs the goal's first coordinate: right where the demo's action is that."""
+
+    class hparams:  # noqa: N801 - mimics the module's hparams attribute
+        horizon = 3
+
+    def infer_z(self, state, goal, sample=False):
+        return goal[:, :1]
+
+    def decode(self, state, z):
+        return z.expand(-1, 2)
+
+
+class _FakeGCBC:
+    def act(self, state, goal):
+        return state[:, :1].expand(-1, 2)  # the state's first coordinate
+
+
+def test_the_relative_scan_labels_the_windows_where_the_skills_reproduce_the_demo_better():
+    """switch_rel: each window's mean squared action error of the skills against GCBC's, at its end."""
+    import torch
+
+    from lit_switch.agents.build import AGENT_ROLES, AGENTS
+    from lit_switch.agents.scan import relative_scan
+
+    T, H = 8, 3
+    states = torch.arange(T + 1, dtype=torch.float32)[:, None].repeat(1, 2)  # s_i = (i, i)
+    # actions: the skills' output (the subgoal s_{i+3}'s coordinate) for i < 4, then GCBC's (i)
+    actions = torch.tensor([[min(i + H, T)] * 2 if i < 4 else [i] * 2 for i in range(T)], dtype=torch.float32)
+    labels, scores = relative_scan(_FakeVAE(), _FakeGCBC(), states, actions)
+    assert np.isnan(scores[: H - 1]).all() and not labels[: H - 1].any()  # no window ends before s_2
+    # windows t = 0..5 end at t + 2; per state the gap (skills - GCBC) is -18 on 0..3, then 18, 18, 8, 2:
+    # window 2..4 still favours the skills (mean -6), window 3..5 no longer (6)
+    assert labels[H - 1:T].tolist() == [True, True, True, False, False, False]
+    assert scores[H + 1] == -6.0 and scores[H + 2] == 6.0
+    assert scores[H - 1] == -18.0  # window 0..2: skills exact, GCBC off by 3 in both dims at each step
+    assert "switch_rel" in AGENT_ROLES and "switch_rel" not in AGENTS  # beside the paper's rows, not in them

@@ -28,6 +28,7 @@ SETTINGS = [  # (label, agent, overrides); "as run" rows come from results.json 
     ("switch_cls threshold 0.3", "switch_cls", ("switch.cls_threshold=0.3",)),
     ("switch_cls_hyst", "switch_cls_hyst", ()),
     ("switch_cls_dwell", "switch_cls_dwell", ()),
+    ("switch_rel", "switch_rel", ()),
 ]
 AS_RUN = ("switch_cls", "switch_oldvae", "switch_vae", "fist", "gcbc")
 

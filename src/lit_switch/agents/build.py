@@ -30,8 +30,10 @@ PAPER_ROLES: dict[str, tuple[str, ...]] = {  # the agents of the paper's tables,
 }
 AGENTS = tuple(PAPER_ROLES)  # the rows of the paper's tables
 # switching rules beyond the paper's (agents.switch): the classifier with hysteresis, or with a dwell
+# and the relative scan (the acting skills against GCBC on the demo itself, no threshold)
 VARIANTS: dict[str, tuple[str, ...]] = {"switch_cls_hyst": PAPER_ROLES["switch_cls"],
-                                        "switch_cls_dwell": PAPER_ROLES["switch_cls"]}
+                                        "switch_cls_dwell": PAPER_ROLES["switch_cls"],
+                                        "switch_rel": ("skills", "distance", "gcbc")}
 # diagnostics of the skill path (the closed-loop probe's oracle rows): FIST with q_psi's mean z,
 # and the decoder with z from q_phi of the demo's own window at the retrieved index
 DIAGNOSTICS: dict[str, tuple[str, ...]] = {"fist_mean": ("skills", "distance"), "fist_oracle": ("skills", "distance")}
@@ -87,6 +89,8 @@ def build_agent(name: str, models: dict, settings: AgentSettings, alphas: dict[s
     if name in ("fist_mean", "fist_oracle"):
         return FISTAgent(models["skills"], r, settings.replan_every, sample_z=False, name=name,
                          oracle=name == "fist_oracle")
+    if name == "switch_rel":
+        return SwitchAgent(name, "rel", models["skills"], models["gcbc"], r, **skill)
     if name == "switch_cls" or name in VARIANTS:
         return SwitchAgent(name, "cls", models["skills"], models["gcbc"], r, classifier=models["classifier"],
                            threshold=settings.cls_threshold, **skill,

@@ -50,3 +50,32 @@ def calibrate_alpha(vae, states: Tensor, actions: Tensor, scale: float) -> float
     if len(states) == 0:
         raise ValueError("no windows to calibrate alpha on")
     return float(scale * vae.reconstruction_error(states, actions).double().mean())
+
+
+@torch.no_grad()
+def relative_scan(vae, gcbc, demo_states: Tensor, demo_actions: Tensor) -> tuple[np.ndarray, np.ndarray]:
+    """The relative scan (not the paper's; ``switch_rel``): (labels (T+1,) bool, scores (T+1,) float, NaN
+    where no window ends there).
+
+    At every demo state s_i each policy acts as the agent would there, towards the subgoal s_{i+H}:
+    the skill decoder with q_psi's mean z, and GCBC. Their squared action errors against the demo's
+    a_i are averaged over each window t..t+H-1; the window's end t + H - 1 is labelled "skill" where
+    the skills' mean error is below GCBC's. The score is the difference (skills minus GCBC). No
+    threshold: each run's own fine-tuned policies are compared on its own demo.
+    """
+    H = int(vae.hparams.horizon)
+    n, T = len(demo_states), len(demo_actions)
+    labels = np.zeros(n, dtype=bool)
+    scores = np.full(n, np.nan)
+    if T < H:
+        return labels, scores
+    states = demo_states[:T]
+    goals = demo_states[torch.clamp(torch.arange(T) + H, max=n - 1)]
+    skill = vae.decode(states, vae.infer_z(states, goals, sample=False))
+    actions = demo_actions.to(skill.dtype)
+    gap = (((skill - actions) ** 2).sum(-1) - ((gcbc.act(states, goals) - actions) ** 2).sum(-1)).double().numpy()
+    window = np.convolve(gap, np.full(H, 1.0 / H), mode="valid")  # (T - H + 1,): the mean over t..t+H-1
+    ends = np.arange(len(window)) + H - 1
+    scores[ends] = window
+    labels[ends] = window < 0
+    return labels, scores

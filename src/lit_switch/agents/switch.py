@@ -16,6 +16,8 @@ Two variants beyond the paper's (its first direction for future work, better swi
 f < threshold - h, so a score hovering at the threshold does not flip the policy each step;
 ``dwell`` D: after a change of policy an env keeps it for at least D steps (a skill, once
 chosen, runs for about its horizon, as FIST's skills do). Both default to 0: the paper's rule.
+``rel`` (``switch_rel``): the label of the relative scan (``agents.scan.relative_scan``), read as
+the VAE's: the skills where, on the demo's window, they reproduce its actions better than GCBC.
 """
 
 from __future__ import annotations
@@ -25,10 +27,10 @@ import torch
 
 from lit_switch.agents.base import Agent, Step
 from lit_switch.agents.retrieval import GoalRetriever
-from lit_switch.agents.scan import scan_demo
+from lit_switch.agents.scan import relative_scan, scan_demo
 from lit_switch.agents.skills import SkillPolicy
 
-MODES = ("cls", "vae")
+MODES = ("cls", "vae", "rel")
 
 
 def sticky(use: np.ndarray, score: np.ndarray, current: np.ndarray, held: np.ndarray, threshold: float,
@@ -47,7 +49,8 @@ def sticky(use: np.ndarray, score: np.ndarray, current: np.ndarray, held: np.nda
 
 class SwitchAgent(Agent):
     """Args:
-        name: switch_cls | switch_vae | switch_oldvae. mode: 'cls' or 'vae'.
+        name: switch_cls | switch_vae | switch_oldvae | a variant. mode: 'cls', 'vae' or 'rel' (the
+            relative scan, ``agents.scan.relative_scan``: the acting policies themselves on the demo).
         skill_vae: the VAE whose q_psi and decoder act. gcbc: the goal-conditioned policy.
         retriever_args: GoalRetriever keywords (horizon, metric, distance, normalizer).
         classifier: f(s, g) (mode cls). threshold: its cut (0.5).
@@ -86,13 +89,15 @@ class SwitchAgent(Agent):
         self.skills.reset(seeds)
         if self.mode == "vae":
             self.labels, self.errors = scan_demo(self.scan_vae, self.demo_states, self.demo_actions, self.alpha)
+        elif self.mode == "rel":
+            self.labels, self.errors = relative_scan(self.skills.vae, self.gcbc, self.demo_states, self.demo_actions)
 
     def decide(self, states: torch.Tensor, idx: torch.Tensor, goal_idx: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """is_skill_effective per env: (use_skill (N,) bool, score (N,) float)."""
         if self.mode == "cls":
             score = self.classifier.score(states, self.demo_states[goal_idx]).double().numpy()
             return score >= self.threshold, score
-        H = int(self.scan_vae.hparams.horizon)
+        H = int((self.scan_vae or self.skills.vae).hparams.horizon)
         last = max(H - 1, len(self.demo_actions) - 1)
         end = np.minimum(idx.numpy() + H - 1, last)
         return self.labels[end], self.errors[end]
