@@ -45,6 +45,10 @@ paper:
     where: [in_play, not_in_play]   # which kinds of sequence run ([not_in_play]: the sequences play lacks alone)
   agents: [replay, nn, bc, gcbc, fist, switch_cls, switch_oldvae, switch_vae]  # Tables 2/4 (replay, nn: no-learning rows)
   frozen_agents: [fist, switch_cls, switch_oldvae, switch_vae]  # Tables 3/5: finetune_skills=false
+  variants: [switch_cls_hyst, switch_cls_dwell, switch_rel]  # switching rules beyond the paper's, rows beside its three in
+                           # Tables 2/4 and the held-out sequences: an evaluation of each run's fine-tuned models
+                           # (jobs.variant_jobs); declared on the development protocol before the held-out test
+                           # sequences were read; [] = none
   table1:
     tasks: [task1, task2, task3]
     demos: [0, 1, 10]        # 0 = the pretrained skills as they are (the paper's 0-shot)

@@ -363,3 +363,36 @@ def test_the_measured_part_of_results_json_leaves_out_what_one_store_alone_fixes
                                                         "run_id": "r1", "wall_s": 3.0, "success": 0.5}}}}
     # a version number is the order of registration, which side-by-side jobs do not fix
     assert measured_json(res) == {"tables": {"probe": {"task1": {"success": 0.5}}}}
+
+
+def test_the_variants_evaluate_each_runs_fine_tuned_models_and_join_the_paper_rows():
+    """paper.variants: one evaluate job per run of Tables 2/4 and the held-out sequences, on the
+    fine-tuning job's own overrides with its agents replaced; its cells join the same rows."""
+    from lit_switch.pipelines.paper import plan
+
+    cfg = load_config(["preset=smoke"])
+    assert list(cfg.paper.variants) == ["switch_cls_hyst", "switch_cls_dwell", "switch_rel"]
+    draws = {"test": {"in_play": [("microwave", "kettle", "bottom burner", "light switch")], "not_in_play": []},
+             "development": {}}
+    jobs = {j.name: j for j in plan(cfg, draws)}
+    fits = [j for j in jobs.values() if j.kind == "finetune" and j.group in ("main", "heldout")]
+    assert fits
+    for f in fits:
+        v = jobs[f.name.replace(f.group, J.VARIANT_GROUPS[f.group], 1)]
+        assert v.kind == "evaluate" and f.name in v.needs                      # reads the run's fine-tuned alias
+        assert [o for o in v.overrides if not o.startswith("agents=")] == [o for o in f.overrides if not o.startswith("agents=")]
+        assert "agents=[switch_cls_hyst,switch_cls_dwell,switch_rel]" in v.overrides
+    assert not J.variant_jobs(load_config(["preset=smoke", "paper.variants=[]"]).paper, fits)
+    with pytest.raises(UserError, match="unknown agent"):
+        from lit_switch.pipelines.paper import _check
+        _check(load_config(["preset=smoke", "paper.variants=[switch_nope]"]))
+
+    cfg = load_config(["paper.tasks=[task1]", "paper.runs=2", "paper.pretrainings=1", "paper.bootstrap.reps=50"])
+    recs = [_record("main", "task1", r, {"gcbc": [0, 0], "fist": [0, 1], "switch_vae": [1, 0]}) for r in range(2)]
+    recs += [_record("main_variants", "task1", r, {"switch_rel": [1, 1]}) for r in range(2)]
+    res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
+    row = res["tables"]["table2"]["task1"]
+    assert set(row) == {"gcbc", "fist", "switch_vae", "switch_rel"} and row["switch_rel"]["mean"] == 1.0
+    poi = res["aggregates"]["probability_of_improvement"]
+    assert poi["switch_rel>gcbc"]["value"] == 1.0 and "switch_vae>gcbc" in poi
+    assert res["aggregates"]["best_switch"] == {"task1": "switch_vae"}       # the paper's max stays over its three

@@ -96,6 +96,10 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         f"- Declared Switch variant: **{ref.LABELS.get(pr['declared'], pr['declared'])}** (`paper.declared`), fixed on "
         "the development protocol before these tables ran. \"best Switch (max of 3)\" is the paper's reading: the "
         "largest of three estimates on the same runs, biased upward.",
+        *([f"- Rules beyond the paper's (`paper.variants`): {', '.join(ref.LABELS.get(v, v) for v in cfg.paper.variants)}; "
+           "rows beside its three in Tables 2/4 and the held-out sequences, on the same runs' fine-tuned models, "
+           "declared on the development protocol before any held-out test result was read ([imitation.md](imitation.md))."]
+          if cfg.paper.variants else []),
         f"- Reset: arm joints perturbed by N(0, {cfg.kitchen.reset.arm_std}²) rad at every reset; retrieval "
         f"`{cfg.retrieval.metric}`; alpha `{cfg.switch.alpha_mode}`; episode limit {cfg.evaluate.max_steps} steps. "
         "`replay` (the demo's actions, open loop) and `nn` (the demo's action at the nearest demo state) learn nothing.",
@@ -123,7 +127,7 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
              missing: list[str] | tuple = ()) -> str:
     """``missing``: the names of the plan's jobs not in the store (``report=partial``), named in the header."""
     p, T = cfg.paper, res["tables"]
-    agents, frozen = list(p.agents), list(p.frozen_agents)
+    agents, frozen = [*p.agents, *(p.variants or [])], list(p.frozen_agents)  # the variants: rows beside the paper's
     best = res["aggregates"].get("best_switch", {})
     L = _header(cfg, res, records, command, wall_s, list(missing))
     for key, title, ags, table, b in (("table2", "Table 2: fine-tuned on one demo, Tasks 1-3", agents, ref.FINETUNED, best),

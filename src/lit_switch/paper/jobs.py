@@ -138,6 +138,21 @@ def frozen_jobs(p: DictConfig, data_seed: int) -> list[Job]:
             for t in p.tasks for r in grid(p, data_seed)]
 
 
+VARIANT_GROUPS = {"main": "main_variants", "heldout": "heldout_variants", "heldout_dev": "heldout_dev_variants"}
+
+
+def variant_jobs(p: DictConfig, jobs: list[Job]) -> list[Job]:
+    """The switching rules beyond the paper's (``paper.variants``) on every run of Tables 2/4 and
+    the held-out sequences: an evaluation of that run's fine-tuned models (the fine-tuning job's
+    own overrides, its agents replaced), so the paper's jobs stay as they are."""
+    if not p.variants:
+        return []
+    agents = f"agents={_list(p.variants)}"
+    return [Job(VARIANT_GROUPS[j.group], "evaluate",
+                tuple(agents if o.startswith("agents=") else o for o in j.overrides), dict(j.labels))
+            for j in jobs if j.kind == "finetune" and j.group in VARIANT_GROUPS]
+
+
 def heldout_jobs(p: DictConfig, data_seed: int, draws: dict) -> list[Job]:
     """The held-out sequences of the protocols in ``paper.heldout.protocols`` and of the kinds in
     ``paper.heldout.where``, every agent, every run:

@@ -67,6 +67,13 @@ def _table(records, grp: str, tasks, agents, boot, **match) -> dict:
     return out
 
 
+def _merge(table: dict, rows: dict) -> dict:
+    """``table`` with the cells of ``rows`` (task -> {agent: cell}) added to its rows."""
+    for t, row in rows.items():
+        table.setdefault(t, {}).update(row)
+    return table
+
+
 def best_switch(table: dict) -> dict:
     """Per task, the paper's "best Switch": the variant with the highest mean (its max over three)."""
     out = {}
@@ -91,13 +98,13 @@ def matrix(tables: list[dict], agent: str) -> np.ndarray | None:
     return np.asarray(cols, dtype=float).T
 
 
-def aggregates(tables: list[dict], agents, boot, prefix: str = "") -> dict:
-    """IQM per agent and the probability of improvement of each Switch variant over GCBC and FIST,
-    over every task of ``tables`` together and per task."""
+def aggregates(tables: list[dict], agents, boot, prefix: str = "", switches=SWITCHES) -> dict:
+    """IQM per agent and the probability of improvement of each Switch in ``switches`` (the paper's
+    three, and any variant beside them) over GCBC and FIST, over every task of ``tables`` together and per task."""
     mats = {a: m for a in agents if (m := matrix(tables, a)) is not None}
     if not mats:
         return {}
-    pairs = {f"{v}>{b}": (mats[v], mats[b]) for v in SWITCHES for b in ("gcbc", "fist") if v in mats and b in mats}
+    pairs = {f"{v}>{b}": (mats[v], mats[b]) for v in switches for b in ("gcbc", "fist") if v in mats and b in mats}
     out = {f"{prefix}iqm": A.iqm(mats, boot.reps, boot.seed)}
     if pairs:
         out[f"{prefix}probability_of_improvement"] = A.probability_of_improvement(pairs, boot.reps, boot.seed)
@@ -175,10 +182,12 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
     """The whole ``results.json`` (see the module docstring); ``task_names`` resolves task keys."""
     p, boot = cfg.paper, cfg.paper.bootstrap
     tasks = task_names(p.tasks)
-    agents, frozen = list(p.agents), list(p.frozen_agents)
+    agents, frozen, variants = list(p.agents), list(p.frozen_agents), list(p.variants or [])
     t23, t45 = [t for t in tasks if t in MAIN], [t for t in tasks if t in EXTRA]
-    tables: dict = {"table2": _table(records, "main", t23, agents, boot),
-                    "table4": _table(records, "main", t45, agents, boot),
+    tables: dict = {"table2": _merge(_table(records, "main", t23, agents, boot),
+                                     _table(records, "main_variants", t23, variants, boot)),
+                    "table4": _merge(_table(records, "main", t45, agents, boot),
+                                     _table(records, "main_variants", t45, variants, boot)),
                     "table3": _table(records, "frozen", t23, frozen, boot),
                     "table5": _table(records, "frozen", t45, frozen, boot)}
     t1 = {}
@@ -197,7 +206,8 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
     for grp, protocol in (("heldout", "test"), ("heldout_dev", "development")):
         for where in ("in_play", "not_in_play"):
             seqs = [short_name(s) for s in draws.get(protocol, {}).get(where, [])]
-            tables[f"{grp}_{where}"] = _table(records, grp, seqs, agents, boot, where=where)
+            tables[f"{grp}_{where}"] = _merge(_table(records, grp, seqs, agents, boot, where=where),
+                                              _table(records, f"{grp}_variants", seqs, variants, boot, where=where))
     tables["unseen"] = _table(records, "unseen", task_names(p.unseen), agents, boot)
     tables["sensitivity"] = {t: s for t in task_names(p.sensitivity.tasks) if (s := _sensitivity(records, t, boot))}
     tables["lookup"] = _lookup(records, tasks, boot, str(cfg.retrieval.metric))
@@ -211,12 +221,13 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
     main = [tables["table2"], tables["table4"]]
     held = [tables["heldout_in_play"], tables["heldout_not_in_play"]]
     dev = [tables["heldout_dev_in_play"], tables["heldout_dev_not_in_play"]]
-    aggs = {**aggregates([t for t in main if t], agents, boot),
-            **aggregates([t for t in held if t], agents, boot, "heldout_"),
-            **aggregates([t for t in dev if t], agents, boot, "heldout_dev_")}
+    every, switches = [*agents, *variants], (*SWITCHES, *variants)
+    aggs = {**aggregates([t for t in main if t], every, boot, switches=switches),
+            **aggregates([t for t in held if t], every, boot, "heldout_", switches),
+            **aggregates([t for t in dev if t], every, boot, "heldout_dev_", switches)}
     for name in ("heldout_in_play", "heldout_not_in_play", "heldout_dev_in_play", "heldout_dev_not_in_play"):
         if tables[name]:  # each kind on its own as well: the claim is about the sequences play lacks
-            aggs.update(aggregates([tables[name]], agents, boot, f"{name}_"))
+            aggs.update(aggregates([tables[name]], every, boot, f"{name}_", switches))
     aggs["best_switch"] = {**best_switch(tables["table2"]), **best_switch(tables["table4"])}
     commits = sorted({r.commit for r in records if r.commit})
     return {

@@ -130,7 +130,8 @@ def plan(cfg: DictConfig, draws: dict | None = None, seed: int | None = None) ->
     sequences (``heldout_draws``); ``seed``: the dataset's."""
     p = cfg.paper
     s = data_seed(cfg) if seed is None else int(seed)
-    return J.link([*J.pretrain_jobs(p, s), *J.main_jobs(p, s), *J.frozen_jobs(p, s), *J.heldout_jobs(p, s, draws or {}),
+    main, held = J.main_jobs(p, s), J.heldout_jobs(p, s, draws or {})
+    return J.link([*J.pretrain_jobs(p, s), *main, *J.frozen_jobs(p, s), *held, *J.variant_jobs(p, [*main, *held]),
                    *J.start_dev_jobs(p, s), *J.start_jobs(p, s), *J.table1_jobs(p, cfg, s), *J.unseen_jobs(p, s),
                    *J.lookup_jobs(p, cfg, s), *J.probe_jobs(p, s), *J.sensitivity_jobs(p, s)])
 
@@ -166,6 +167,8 @@ def _check(cfg: DictConfig) -> None:
     p = cfg.paper
     check_agents(p.agents)
     check_agents(p.frozen_agents)
+    if p.variants:
+        check_agents(p.variants)
     for t in [*p.tasks, *p.unseen, *p.sensitivity.tasks]:
         R.task_names([t])  # an unknown task fails here, before anything runs
     check_grid(int(p.runs), int(p.pretrainings))
