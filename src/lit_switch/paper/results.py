@@ -178,6 +178,38 @@ def _shares(records, tasks, agents) -> dict:
     return out
 
 
+def _table1(records, cfg: DictConfig, task_names, boot) -> dict:
+    """Table 1: FIST per task over datasets x demos (the subtask-local 1-demo cell is Table 2's FIST)."""
+    p, out = cfg.paper, {}
+    for t in task_names(p.table1.tasks):
+        row = {}
+        for ds in ["subtask_local"] + (["ideal"] if p.table1.ideal else []):
+            for d in p.table1.demos:
+                d = int(d)
+                rs = group(records, "main", task=t) if (ds, d) == ("subtask_local", 1) else \
+                    group(records, "table1", task=t, dataset=ds, demos=d)
+                if (c := cell(rs, "fist", boot)) is not None:
+                    row[f"{ds}/{d}"] = c
+        if row:
+            out[t] = row
+    return out
+
+
+def _all_aggregates(tables: dict, agents: list[str], variants: list[str], boot) -> dict:
+    """IQM and probability of improvement over Tables 2 and 4, over each protocol's held-out
+    sequences and over each kind of them; the paper's best Switch per task."""
+    every, switches = [*agents, *variants], (*SWITCHES, *variants)
+    aggs: dict = {}
+    for prefix, names in (("", ("table2", "table4")), ("heldout_", ("heldout_in_play", "heldout_not_in_play")),
+                          ("heldout_dev_", ("heldout_dev_in_play", "heldout_dev_not_in_play"))):
+        aggs.update(aggregates([tables[n] for n in names if tables[n]], every, boot, prefix, switches))
+    for name in ("heldout_in_play", "heldout_not_in_play", "heldout_dev_in_play", "heldout_dev_not_in_play"):
+        if tables[name]:  # each kind on its own as well: the claim is about the sequences play lacks
+            aggs.update(aggregates([tables[name]], every, boot, f"{name}_", switches))
+    aggs["best_switch"] = {**best_switch(tables["table2"]), **best_switch(tables["table4"])}
+    return aggs
+
+
 def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | None, task_names) -> dict:
     """The whole ``results.json`` (see the module docstring); ``task_names`` resolves task keys."""
     p, boot = cfg.paper, cfg.paper.bootstrap
@@ -189,20 +221,8 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
                     "table4": _merge(_table(records, "main", t45, agents, boot),
                                      _table(records, "main_variants", t45, variants, boot)),
                     "table3": _table(records, "frozen", t23, frozen, boot),
-                    "table5": _table(records, "frozen", t45, frozen, boot)}
-    t1 = {}
-    for t in task_names(p.table1.tasks):
-        row = {}
-        for ds in ["subtask_local"] + (["ideal"] if p.table1.ideal else []):
-            for d in p.table1.demos:
-                d = int(d)
-                rs = group(records, "main", task=t) if (ds, d) == ("subtask_local", 1) else \
-                    group(records, "table1", task=t, dataset=ds, demos=d)
-                if (c := cell(rs, "fist", boot)) is not None:
-                    row[f"{ds}/{d}"] = c
-        if row:
-            t1[t] = row
-    tables["table1"] = t1
+                    "table5": _table(records, "frozen", t45, frozen, boot),
+                    "table1": _table1(records, cfg, task_names, boot)}
     for grp, protocol in (("heldout", "test"), ("heldout_dev", "development")):
         for where in ("in_play", "not_in_play"):
             seqs = [short_name(s) for s in draws.get(protocol, {}).get(where, [])]
@@ -218,17 +238,7 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
             tables[f"demo_{name}"] = _table(records, grp, ts, ags, boot)
     tables["probe"] = {t: rs[0].result for t in tasks if (rs := group(records, "probe", task=t))}
     tables["skill_shares"] = _shares(records, task_names([*p.tasks, *p.unseen]), ["fist", *SWITCHES])
-    main = [tables["table2"], tables["table4"]]
-    held = [tables["heldout_in_play"], tables["heldout_not_in_play"]]
-    dev = [tables["heldout_dev_in_play"], tables["heldout_dev_not_in_play"]]
-    every, switches = [*agents, *variants], (*SWITCHES, *variants)
-    aggs = {**aggregates([t for t in main if t], every, boot, switches=switches),
-            **aggregates([t for t in held if t], every, boot, "heldout_", switches),
-            **aggregates([t for t in dev if t], every, boot, "heldout_dev_", switches)}
-    for name in ("heldout_in_play", "heldout_not_in_play", "heldout_dev_in_play", "heldout_dev_not_in_play"):
-        if tables[name]:  # each kind on its own as well: the claim is about the sequences play lacks
-            aggs.update(aggregates([tables[name]], every, boot, f"{name}_", switches))
-    aggs["best_switch"] = {**best_switch(tables["table2"]), **best_switch(tables["table4"])}
+    aggs = _all_aggregates(tables, agents, variants, boot)
     commits = sorted({r.commit for r in records if r.commit})
     return {
         "commit": commits[-1] if len(commits) == 1 else ("mixed" if commits else "unknown"), "commits": commits,
