@@ -3,8 +3,9 @@
 For every window t = 0..T-H of the demo, l_t = (1/H) sum_k ||a_{t+k} - pi(s_{t+k}, z)||^2 with
 z from q_phi(z | tau) (the mean by default: ``skill_vae.recon_z``); the window's terminal state
 t + H - 1 is labelled "skill" when l_t < alpha. At acting time the label at i* + H - 1, the end
-of the window that starts at the nearest demo state i*, decides the policy (``agents.switch``). ``calibrate_alpha`` is the automatic threshold: a multiple of the
-VAE's mean per-window error on its own training windows (Sec. 2.4.2: alpha "can be set
+of the window that starts at the nearest demo state i*, decides the policy (``agents.switch``).
+``calibrate_alpha`` is the automatic threshold: a multiple of the VAE's mean per-window error on
+its own training windows (Sec. 2.4.2: alpha "can be set
 according to the average reconstruction loss during the training of the skill VAE"; our errors
 are not on the paper's scale, so the paper's fixed values label nothing).
 """
