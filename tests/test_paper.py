@@ -37,7 +37,8 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
     R = 5  # paper.runs
     assert by == {"pretrain": 1, "main": 5 * R, "frozen": 5 * R, "heldout": 6 * R, "heldout_dev": 6 * R,
                   "table1": 3 + 2 * (2 * 3 + 3 * 3), "unseen": 3, "sensitivity": 2 * 12, "lookup": 5,
-                  "probe": 5, "start": 5 * 4, "start_dev": 5 * 4}
+                  "probe": 5, "start": 5 * 4, "start_dev": 5 * 4,
+                  "main_variants": 5 * R, "heldout_variants": 6 * R, "heldout_dev_variants": 6 * R}
     assert len({j.key("w") for j in jobs}) == len(jobs)
     t1 = [j for j in jobs if j.group == "table1"]
     assert not any(j.labels.get("dataset") == "subtask_local" and j.labels.get("demos") == 1 for j in t1)  # = main's fist

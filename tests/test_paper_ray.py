@@ -216,10 +216,10 @@ def test_a_job_lost_with_its_node_runs_again_on_another(tmp_path):
 
 # a small subset of the plan at tiny budgets: the smoke grid's second pretraining, Tables 2/3 (2 runs),
 # Table 1's 0-demo column, the probe, two start distances with their development-protocol twins,
-# then the look-up and demo-centred tables (14 jobs); each job's env pool is sized by Ray
+# then the look-up and demo-centred tables (14 jobs; no variant rows); each job's env pool is sized by Ray
 # (evaluate.workers left out)
 SUBSET = (*(o for o in TINY if not o.startswith("evaluate.workers=")), "paper.table1.ideal=false",
-          "paper.sensitivity.tasks=[]")
+          "paper.sensitivity.tasks=[]", "paper.variants=[]")
 JOBS = 14
 KEYED = JOBS - 2  # the pretraining keys its fits, not a run; the demo-centred Table 2 is the start job of its sigma
 
