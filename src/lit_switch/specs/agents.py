@@ -9,17 +9,19 @@ from dataclasses import dataclass
 class AgentSettings:
     """``retrieval.metric`` / ``.horizon``, ``fist.replan_every`` / ``.sample_z``, and the
     switches' ``switch.*``: the alpha mode, scale and windows of the auto calibration, the fixed
-    alphas and the classifier's threshold; the variants' ``cls_hysteresis`` and ``dwell``."""
+    alphas and the classifier's threshold; the variants' ``cls_hysteresis`` and ``dwell``. No
+    defaults: every field comes from the config (``stages.resolve.agent_settings``), the one place
+    their values are set."""
 
-    metric: str = "learned"
-    horizon: int = 0
-    replan_every: int = 1
-    sample_z: bool = False
-    alpha_mode: str = "auto"
-    auto_scale: float = 1.0
-    auto_windows: int = 1
-    alpha_vae: float = 1.0
-    alpha_oldvae: float = 1.0
-    cls_threshold: float = 0.5
-    cls_hysteresis: float = 0.0
-    dwell: int = 0
+    metric: str
+    horizon: int
+    replan_every: int
+    sample_z: bool
+    alpha_mode: str
+    auto_scale: float
+    auto_windows: int
+    alpha_vae: float
+    alpha_oldvae: float
+    cls_threshold: float
+    cls_hysteresis: float
+    dwell: int
