@@ -396,3 +396,19 @@ def test_the_variants_evaluate_each_runs_fine_tuned_models_and_join_the_paper_ro
     poi = res["aggregates"]["probability_of_improvement"]
     assert poi["switch_rel>gcbc"]["value"] == 1.0 and "switch_vae>gcbc" in poi
     assert res["aggregates"]["best_switch"] == {"task1": "switch_vae"}       # the paper's max stays over its three
+
+
+def test_the_variant_columns_stand_only_in_the_tables_their_jobs_measure():
+    """results.md: the variants beside the paper's rows in Table 2/4, not in the unseen orders' table."""
+    from lit_switch.paper.document import document
+
+    cfg = load_config(["paper.tasks=[task1]", "paper.unseen=[task2]", "paper.runs=1", "paper.pretrainings=1",
+                       "paper.bootstrap.reps=50"])
+    recs = [_record("main", "task1", 0, {"gcbc": [1], "switch_vae": [1]}),
+            _record("main_variants", "task1", 0, {"switch_rel": [0]}),
+            _record("unseen", "task2", 0, {"gcbc": [0]})]
+    res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
+    text = document(cfg, res, recs, "make paper", 1.0, [])
+    table2 = text.split("## Table 2")[1].split("\n## ")[0]
+    unseen = text.split("## Unseen orders")[1].split("\n## ")[0]
+    assert "Switch (relative scan)" in table2 and "| GCBC" in unseen and "Switch (relative scan)" not in unseen

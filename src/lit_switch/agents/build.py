@@ -91,7 +91,7 @@ def build_agent(name: str, models: dict, settings: AgentSettings, alphas: dict[s
                          oracle=name == "fist_oracle")
     if name == "switch_rel":
         return SwitchAgent(name, "rel", models["skills"], models["gcbc"], r, **skill)
-    if name == "switch_cls" or name in VARIANTS:
+    if name in ("switch_cls", "switch_cls_hyst", "switch_cls_dwell"):
         return SwitchAgent(name, "cls", models["skills"], models["gcbc"], r, classifier=models["classifier"],
                            threshold=settings.cls_threshold, **skill,
                            hysteresis=settings.cls_hysteresis if name == "switch_cls_hyst" else 0.0,

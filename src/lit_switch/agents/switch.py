@@ -81,6 +81,7 @@ class SwitchAgent(Agent):
         self.scan_vae = scan_vae
         self.alpha = None if alpha is None else float(alpha)
         self.hysteresis, self.dwell = float(hysteresis), int(dwell)
+        self.horizon = int((scan_vae or skill_vae).hparams.horizon)  # the scans' window length
 
     def _reset(self, seeds: list[int]) -> None:
         self.current: np.ndarray | None = None  # per env: the policy acting (True: skills), None before the first step
@@ -97,7 +98,7 @@ class SwitchAgent(Agent):
         if self.mode == "cls":
             score = self.classifier.score(states, self.demo_states[goal_idx]).double().numpy()
             return score >= self.threshold, score
-        H = int((self.scan_vae or self.skills.vae).hparams.horizon)
+        H = self.horizon
         last = max(H - 1, len(self.demo_actions) - 1)
         end = np.minimum(idx.numpy() + H - 1, last)
         return self.labels[end], self.errors[end]

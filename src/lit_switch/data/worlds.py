@@ -48,6 +48,11 @@ def standing(folder) -> dict | None:
             "accepted": sorted(FIXED_MISSING.get(version, ()))}
 
 
+def unaccepted(st: dict) -> list[str]:
+    """The criteria a world of ``standing`` misses that its version is not fixed without (a draft's)."""
+    return [k for k in st["missed"] or () if k not in st["accepted"]]
+
+
 def check_fixed(folder, allow_draft: bool = False) -> None:
     """Refuse to train or evaluate in a human world that misses a realism criterion its version is
     not fixed without (a draft), unless ``allow_draft`` (``data.draft_world=true``).
@@ -61,7 +66,7 @@ def check_fixed(folder, allow_draft: bool = False) -> None:
     if st["missed"] is None:
         raise UserError(f"{where} and has no realism block (it was generated before the block existed): delete "
                         "the folder and generate it again, or set data.draft_world=true to run in it anyway")
-    missed = [k for k in st["missed"] if k not in st["accepted"]]
+    missed = unaccepted(st)
     if missed:
         raise UserError(f"{where}, which misses {', '.join(missed)} of the realism criteria (docs/worlds.md): "
                         "no agent runs in a world before it is fixed; set data.draft_world=true to run in the "

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from lit_switch.data.worlds import unaccepted
 from lit_switch.paper import jobs as J
 from lit_switch.paper import reference as ref
 from lit_switch.paper import report as R
@@ -127,11 +128,12 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
              missing: list[str] | tuple = ()) -> str:
     """``missing``: the names of the plan's jobs not in the store (``report=partial``), named in the header."""
     p, T = cfg.paper, res["tables"]
-    agents, frozen = [*p.agents, *(p.variants or [])], list(p.frozen_agents)  # the variants: rows beside the paper's
+    agents, frozen = list(p.agents), list(p.frozen_agents)
+    with_variants = [*agents, *(p.variants or [])]  # Tables 2/4 and the held-out sequences: the variants beside them
     best = res["aggregates"].get("best_switch", {})
     L = _header(cfg, res, records, command, wall_s, list(missing))
-    for key, title, ags, table, b in (("table2", "Table 2: fine-tuned on one demo, Tasks 1-3", agents, ref.FINETUNED, best),
-                                      ("table4", "Table 4: fine-tuned on one demo, Tasks 4-5", agents, ref.FINETUNED, best),
+    for key, title, ags, table, b in (("table2", "Table 2: fine-tuned on one demo, Tasks 1-3", with_variants, ref.FINETUNED, best),
+                                      ("table4", "Table 4: fine-tuned on one demo, Tasks 4-5", with_variants, ref.FINETUNED, best),
                                       ("table3", "Table 3: without skill fine-tuning, Tasks 1-3", frozen, ref.FROZEN, None),
                                       ("table5", "Table 5: without skill fine-tuning, Tasks 4-5", frozen, ref.FROZEN, None)):
         if T[key]:
@@ -149,7 +151,7 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
               + (" Read once, after the declaration." if protocol == "test" else " Agent-side choices are made here."), ""]
         for w, label in (("in_play", "In play"), ("not_in_play", "Not in play")):
             if T[f"{prefix}_{w}"]:
-                L += [f"### {label}", "", *R.agent_table(T[f"{prefix}_{w}"], agents), ""]
+                L += [f"### {label}", "", *R.agent_table(T[f"{prefix}_{w}"], with_variants), ""]
                 L += _aggregates(res, f"{prefix}_{w}_", f"{label}: IQM and probability of improvement", None, "####")
         L += _aggregates(res, f"{prefix}_", f"Held-out sequences, {name}: IQM and probability of improvement",
                          "profile-heldout.png" if protocol == "test" else None)
@@ -247,6 +249,6 @@ def _standing_line(st: dict | None) -> list[str]:
     """The header line naming the realism criteria a human world misses (none for the default world)."""
     if not st or not st.get("missed"):
         return []
-    fixed = "its version is fixed with them missed" if set(st["missed"]) <= set(st["accepted"]) else "a draft"
+    fixed = "a draft" if unaccepted(st) else "its version is fixed with them missed"
     return [f"- **World**: the human world v{st['version']} misses {', '.join(st['missed'])} of the realism "
             f"criteria ({fixed}; [worlds.md](../worlds.md#where-the-worlds-stand))."]

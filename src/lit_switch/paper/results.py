@@ -23,7 +23,7 @@ from omegaconf import DictConfig
 
 from lit_switch.kitchen.tasks import short_name
 from lit_switch.paper import aggregate as A
-from lit_switch.paper.jobs import SWITCHES, option
+from lit_switch.paper.jobs import SWITCHES, VARIANT_GROUPS, option
 from lit_switch.paper.zones import skill_shares
 
 MAIN = ("task1", "task2", "task3")
@@ -216,10 +216,9 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
     tasks = task_names(p.tasks)
     agents, frozen, variants = list(p.agents), list(p.frozen_agents), list(p.variants or [])
     t23, t45 = [t for t in tasks if t in MAIN], [t for t in tasks if t in EXTRA]
-    tables: dict = {"table2": _merge(_table(records, "main", t23, agents, boot),
-                                     _table(records, "main_variants", t23, variants, boot)),
-                    "table4": _merge(_table(records, "main", t45, agents, boot),
-                                     _table(records, "main_variants", t45, variants, boot)),
+    extra = VARIANT_GROUPS["main"]
+    tables: dict = {"table2": _merge(_table(records, "main", t23, agents, boot), _table(records, extra, t23, variants, boot)),
+                    "table4": _merge(_table(records, "main", t45, agents, boot), _table(records, extra, t45, variants, boot)),
                     "table3": _table(records, "frozen", t23, frozen, boot),
                     "table5": _table(records, "frozen", t45, frozen, boot),
                     "table1": _table1(records, cfg, task_names, boot)}
@@ -227,7 +226,7 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
         for where in ("in_play", "not_in_play"):
             seqs = [short_name(s) for s in draws.get(protocol, {}).get(where, [])]
             tables[f"{grp}_{where}"] = _merge(_table(records, grp, seqs, agents, boot, where=where),
-                                              _table(records, f"{grp}_variants", seqs, variants, boot, where=where))
+                                              _table(records, VARIANT_GROUPS[grp], seqs, variants, boot, where=where))
     tables["unseen"] = _table(records, "unseen", task_names(p.unseen), agents, boot)
     tables["sensitivity"] = {t: s for t in task_names(p.sensitivity.tasks) if (s := _sensitivity(records, t, boot))}
     tables["lookup"] = _lookup(records, tasks, boot, str(cfg.retrieval.metric))
