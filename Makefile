@@ -31,7 +31,7 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP) ## create the virtual environment (done by every target)
 
-all: $(STAMP) ## the main job on the embedded default: data, pretrain, fine-tune on one task1 demo, evaluate 7 agents
+all: $(STAMP) ## the main job on the embedded default: data, pretrain, fine-tune on one task1 demo, evaluate 8 agents
 	$(BIN)/lit-switch data generate preset=default $(ARGS)
 	$(BIN)/lit-switch data stats data/default
 	$(BIN)/lit-switch pretrain preset=default $(ARGS)

@@ -27,6 +27,6 @@ data:
   crop:
     windows: fitted      # fitted: subtask-local windows from the expert's phase log (data/crop.py) | table6: the paper's
     coverage: 0.99       # fitted windows hold the contact-to-release of this share of the play demos ...
-    lead: 8              # ... and this many steps of the approach before the contact (27% of play removed; paper 30%)
+    lead: 8              # ... and this many steps of the approach before the contact (21.6% of the default play removed; paper 30%)
   state_view: positions  # positions: 30 = robot qpos (9) + object qpos (21), the original state without its goal block
                          # full: the 59-d FrankaKitchen-v1 observation (velocities included)
