@@ -174,7 +174,7 @@ def test_a_readme_without_the_worlds_block_fails_before_any_job(tmp_path, monkey
     assert load_config(["preset=default"]).paper.readme_block == "results"
 
 
-def test_a_report_outside_the_project_leaves_the_readme_alone(tmp_path):
+def test_a_report_outside_the_project_or_of_another_base_leaves_the_readme_alone(tmp_path):
     from lit_switch.config import project_root
     from lit_switch.pipelines.paper import readme_of
 
@@ -182,6 +182,8 @@ def test_a_report_outside_the_project_leaves_the_readme_alone(tmp_path):
     assert readme_of(cfg, project_root() / "docs") == project_root().resolve() / "README.md"
     assert readme_of(cfg, tmp_path / "trial") is None          # paper.out=/tmp/...: a trial, not the repo's results
     assert readme_of(load_config(["preset=default", "paper.readme=null"]), project_root() / "docs") is None
+    rerun = load_config(["preset=default", "paper.seed=1", "paper.out=docs/rerun-seed1"])
+    assert readme_of(rerun, project_root() / "docs" / "rerun-seed1") is None  # another base: a rerun, not the headline
 
 
 def test_the_code_digest_follows_every_file_of_src_and_configs(tmp_path):

@@ -285,10 +285,15 @@ def _subset(key: str, values, allowed: tuple[str, str]) -> None:
 
 
 def readme_of(cfg: DictConfig, out: Path) -> Path | None:
-    """The README whose headline block this report rewrites: ``paper.readme``, but only when
-    ``results.md`` goes inside the project (``paper.out`` elsewhere, such as a trial under /tmp,
+    """The README whose headline block this report rewrites: ``paper.readme``, but only for base 0
+    (``paper.seed``: another base is a rerun, compared with base 0's results, not a headline) and only
+    when ``results.md`` goes inside the project (``paper.out`` elsewhere, such as a trial under /tmp,
     leaves the README alone, since its table would then name results that the repo does not hold)."""
     if not cfg.paper.readme:
+        return None
+    if int(cfg.paper.seed) != 0:
+        print(f"paper: {cfg.paper.readme} left as it is: paper.seed={cfg.paper.seed} is a rerun base; the "
+              "headline is base 0's", file=sys.stderr)
         return None
     root = project_root().resolve()
     if not out.resolve().is_relative_to(root):
