@@ -115,6 +115,18 @@ def test_iqm_and_probability_of_improvement_match_their_definitions():
     assert prof["profile"] == pytest.approx([7 / 8, 5 / 8, 0.0])
 
 
+def test_the_probability_of_improvement_is_rliables_estimator():
+    from rliable import metrics
+
+    rng = np.random.default_rng(0)
+    for n, m, tasks in [(5, 5, 1), (5, 5, 5), (3, 7, 2), (20, 20, 6)]:
+        for _ in range(20):
+            x = rng.integers(0, 11, (n, tasks)) / 10          # success rates over 10 episodes: many ties
+            y = rng.integers(0, 11, (m, tasks)) / 10
+            assert A.improvement(x, y) == pytest.approx(metrics.probability_of_improvement(x, y), abs=1e-12)
+            assert A.improvement(x, x) == pytest.approx(0.5)
+
+
 def _record(group, task, run, agent_success, ps="null", **labels):
     ov = (f"demo_index={run}", f"seed={run}", f"pretrain_seed={ps}")
     eps = {a: [{"success": s, "reward": 4.0 * s, "skill_steps": 0, "length": 10, "completed": [],

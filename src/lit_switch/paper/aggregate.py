@@ -52,12 +52,18 @@ def iqm(matrices: dict[str, np.ndarray], reps: int, seed: int) -> dict[str, dict
     return {a: {"value": v, "ci95": list(ci)} for a, (v, ci) in got.items()}
 
 
-def probability_of_improvement(pairs: dict[str, tuple[np.ndarray, np.ndarray]], reps: int, seed: int) -> dict[str, dict]:
-    """Per ``"x>y"``: P(X > Y) over tasks (rliable, Mann-Whitney within each task) with its 95% interval."""
-    from rliable import metrics
+def improvement(x: np.ndarray, y: np.ndarray) -> float:
+    """rliable's ``metrics.probability_of_improvement`` (P(X_m > Y_m) averaged over tasks m, ties half)
+    as one array expression: its Mann-Whitney U over n x m runs is the share of run pairs with
+    x > y, plus half the ties. Equal to rliable's (``tests/test_aggregate.py``); rliable calls scipy's
+    ``mannwhitneyu`` per task, whose overhead made the bootstrap over a full plan's pairs take 20 min."""
+    d = x[:, None, :] - y[None, :, :]
+    return float(np.mean((d > 0).mean(axis=(0, 1)) + 0.5 * (d == 0).mean(axis=(0, 1))))
 
-    got = _interval({k: list(v) for k, v in pairs.items()},
-                    lambda x, y: np.array([metrics.probability_of_improvement(x, y)]), reps, seed)
+
+def probability_of_improvement(pairs: dict[str, tuple[np.ndarray, np.ndarray]], reps: int, seed: int) -> dict[str, dict]:
+    """Per ``"x>y"``: P(X > Y) over tasks (rliable's estimator and stratified bootstrap) with its 95% interval."""
+    got = _interval({k: list(v) for k, v in pairs.items()}, lambda x, y: np.array([improvement(x, y)]), reps, seed)
     return {k: {"value": v, "ci95": list(ci)} for k, (v, ci) in got.items()}
 
 
