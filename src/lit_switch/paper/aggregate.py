@@ -55,10 +55,10 @@ def iqm(matrices: dict[str, np.ndarray], reps: int, seed: int) -> dict[str, dict
 def improvement(x: np.ndarray, y: np.ndarray) -> float:
     """rliable's ``metrics.probability_of_improvement`` (P(X_m > Y_m) averaged over tasks m, ties half)
     as one array expression: its Mann-Whitney U over n x m runs is the share of run pairs with
-    x > y, plus half the ties. Equal to rliable's (``tests/test_aggregate.py``); rliable calls scipy's
-    ``mannwhitneyu`` per task, whose overhead made the bootstrap over a full plan's pairs take 20 min."""
-    d = x[:, None, :] - y[None, :, :]
-    return float(np.mean((d > 0).mean(axis=(0, 1)) + 0.5 * (d == 0).mean(axis=(0, 1))))
+    x > y, plus half the ties (every task has the same pairs, so one mean over all of them is the
+    mean over tasks). Equal to rliable's (``tests/test_paper_grid.py``); rliable calls scipy's
+    ``mannwhitneyu`` per task, whose overhead kept a full plan's report in the bootstrap for over 15 min."""
+    return float(((np.sign(x[:, None, :] - y[None, :, :]) + 1) / 2).mean())
 
 
 def probability_of_improvement(pairs: dict[str, tuple[np.ndarray, np.ndarray]], reps: int, seed: int) -> dict[str, dict]:
