@@ -43,6 +43,16 @@ def test_each_job_needs_the_pretraining_and_the_fine_tuning_whose_models_it_read
     assert "agents=[gcbc,fist,switch_vae]" in lookups[0].overrides  # the declared variant
 
 
+def test_only_base_0_reads_the_default_pretraining():
+    # base 0's first pretraining is make pretrain's @pretrained; a rerun base pretrains all of its
+    # own, so `paper` does not ask for @pretrained there
+    assert J.reads_default_pretraining(plan(load_config(), seed=0))
+    rerun = plan(load_config(["paper.seed=1", "paper.heldout.count=0", "paper.table1.tasks=[]", "paper.unseen=[]",
+                              "paper.sensitivity.tasks=[]", "paper.probe.trials=0", "paper.start.sigmas=[]"]), seed=0)
+    assert rerun and not J.reads_default_pretraining(rerun)
+    assert J.reads_default_pretraining([*rerun, J.Job("x", "evaluate", ("task=task1",), {})])
+
+
 def test_the_demo_centred_main_table_reuses_the_start_job_of_its_sigma_and_waits_for_it():
     cfg = load_config()
     jobs = plan(cfg, seed=0)

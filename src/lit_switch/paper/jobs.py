@@ -73,6 +73,12 @@ def _pretrain_seed(job: Job) -> str:
     return option(job, "pretrain_seed", "null")
 
 
+def reads_default_pretraining(jobs: list[Job]) -> bool:
+    """Whether a job of ``jobs`` starts from the default ``@pretrained`` versions (``make pretrain``'s):
+    a job on the subtask-local data with no pretraining seed of its own. A rerun base's plan has none."""
+    return any(j.kind != "pretrain" and _dataset(j) != "ideal" and _pretrain_seed(j) == "null" for j in jobs)
+
+
 def _alias_of(job: Job) -> tuple:
     """What names a fine-tuned alias: task, demos, dataset and the run (``registry.aliases.finetuned_alias``)."""
     return (job.labels.get("task"), option(job, "demos"), _dataset(job), *(option(job, k) for k in RUN_KEYS))

@@ -244,7 +244,8 @@ def paper(overrides: list[str]) -> Path | None:
     if readme:  # a missing block fails now, not after hours of jobs
         headline.check(readme, str(cfg.paper.readme_block))
     load_dataset(dataset_of(cfg))  # generates the default dataset if missing (as pretrain does)
-    _require_pretrained(cfg)
+    if J.reads_default_pretraining(plan(cfg, heldout_draws(cfg, performs=lambda seq: True))):
+        _require_pretrained(cfg)  # before the draws' expert checks; which jobs read it does not depend on them
     draws = heldout_draws(cfg)  # the expert's check of each candidate: a minute or two, once (cached)
     jobs = plan(cfg, draws)
     if not cfg.demo:
