@@ -161,6 +161,9 @@ def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_b
     assert "old" not in text and text.endswith(f"{headline.END}\nafter\n")
     assert "| declared: Switch (VAE) | 100% [61, 100] | 100% [61, 100] |" in text  # 6 of 6 episodes
     assert "| paper: GCBC | 70% | 0% |" in text and "main-task1" not in text  # no run ids in the README
+    assert "Partial" not in text
+    headline.write(readme, {**res, "missing": ["main/task=task1/run=3", "frozen/task=task1/run=3"]})
+    assert "**Partial**: 2 jobs of the plan are not done yet" in readme.read_text()
     readme.write_text("no block\n")
     with pytest.raises(UserError, match="no '<!-- results:begin -->'"):
         headline.write(readme, res)

@@ -55,6 +55,9 @@ def lines(res: dict) -> list[str]:
             "bootstrap over runs, at least the Wilson interval over the pooled episodes; held-out test demos and "
             "episodes, every choice made on the development protocol."
             + (f" Over Tables 2 and 4: {'; '.join(vs)}." if vs else "")]
+    if res.get("missing"):
+        out += ["", f"**Partial**: {len(res['missing'])} jobs of the plan are not done yet (results.md names them); "
+                "their cells read –, and `make paper` runs them."]
     return out
 
 

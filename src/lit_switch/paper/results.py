@@ -6,7 +6,8 @@ Layout (the keys other tools read)::
      "protocol": {"runs": R, "pretrainings": P, "episodes": E, "declared": agent, "streams": {...}},
      "heldout": {"test": {...}, "development": {...}},
      "tables": {"table2": {task: {agent: cell}}, ..., "heldout_in_play": {sequence: {agent: cell}}, ...},
-     "aggregates": {"iqm": {agent: {"value", "ci95"}}, "probability_of_improvement": {"x>y": {...}}, ...}}
+     "aggregates": {"iqm": {agent: {"value", "ci95"}}, "probability_of_improvement": {"x>y": {...}}, ...},
+     "missing": [job name, ...]}  # written by pipelines.paper: the plan's jobs not done (report=partial), else []
 
 A cell is ``{"runs": [{"run", "pretrain_seed", "demo", "finetune_seed", "run_id", "success",
 "reward", "episodes"}], "mean", "ci95", "reward", "episodes"}``: ``success`` of a run is the mean over its

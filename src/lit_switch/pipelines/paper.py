@@ -265,6 +265,7 @@ def paper(overrides: list[str]) -> Path | None:
     out.mkdir(parents=True, exist_ok=True)
     res = build(cfg, records, world=world, draws=draws, sigma=demo_sigma(records), task_names=R.task_names)
     res["world_standing"] = standing(output_dir(cfg))  # a human world: the realism criteria it misses
+    res["missing"] = list(missing)  # report=partial: the plan's jobs not done yet (their cells read –)
     figs = figures(cfg, records, res, out)
     command = "lit-switch paper " + " ".join(base) if base else "make paper"
     text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing)
