@@ -6,8 +6,11 @@ demos, fine-tuning seeds and test episodes), then this script on their results.j
     lit-switch paper preset=default paper.seed=1 paper.out=docs/rerun-seed1
     .venv/bin/python scripts/rerun_stability.py docs/results.json docs/rerun-seed1/results.json
 
-A cell agrees when each run's mean lies inside the other's 95% interval (paper/compare.py). Prints
-the cells that disagree, then as its last line one JSON object: cells, agree, share, target 0.9.
+Two criteria (paper/compare.py): a cell agrees when each base's mean lies inside the other's 95%
+interval (the results protocol's target: 90% of the cells of Tables 2 and 4), and, the question a
+rerun asks, when the 95% bootstrap interval of the difference of the two means holds 0. Prints the
+cells that disagree under each, then as its last line one JSON object: cells, agree, share, target
+0.9, met, and the same under "difference".
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import json
 import sys
 from pathlib import Path
 
-from lit_switch.paper.compare import DEFAULT_TABLES, agreement
+from lit_switch.paper.compare import DEFAULT_TABLES, agreement, difference_agreement
 
 TARGET = 0.9
 
@@ -33,11 +36,16 @@ def main(argv: list[str] | None = None) -> int:
             print(f"rerun_stability: error: {p} is not a file: give two results.json written by `make paper`",
                   file=sys.stderr)
             return 2
-    got = agreement(json.loads(args.a.read_text()), json.loads(args.b.read_text()), tuple(args.tables.split(",")))
+    a, b, tables = json.loads(args.a.read_text()), json.loads(args.b.read_text()), tuple(args.tables.split(","))
+    got, diff = agreement(a, b, tables), difference_agreement(a, b, tables)
     for name in got["disagree"]:
-        print(f"disagree: {name}")
+        print(f"disagree (mean outside the other's interval): {name}")
+    for name in diff["disagree"]:
+        print(f"disagree (difference interval without 0): {name}")
     print(json.dumps({"name": "rerun_stability", "cells": got["cells"], "agree": got["agree"], "share": got["share"],
-                      "target": TARGET, "met": bool(got["share"] >= TARGET)}))
+                      "target": TARGET, "met": bool(got["share"] >= TARGET),
+                      "difference": {"cells": diff["cells"], "agree": diff["agree"], "share": diff["share"],
+                                     "met": bool(diff["share"] >= TARGET)}}))
     return 0
 
 

@@ -311,6 +311,22 @@ def test_rerun_stability_counts_cells_whose_means_lie_in_each_others_interval(tm
     assert got == {"cells": 2, "agree": 1, "share": 0.5, "disagree": ["table2/task1/gcbc"]}
 
 
+def test_the_difference_criterion_holds_zero_only_where_two_reruns_differ_beyond_their_runs():
+    from lit_switch.paper.compare import difference_agreement, difference_holds_zero
+
+    assert difference_holds_zero([1.0, 0.9, 1.0, 1.0, 0.8], [0.9, 1.0, 1.0, 0.7, 1.0])
+    assert not difference_holds_zero([1.0, 0.9, 1.0, 1.0, 0.9], [0.1, 0.0, 0.2, 0.0, 0.1])
+    assert difference_holds_zero([0.0] * 5, [0.0] * 5)  # every run at 0 in both: the same
+    assert difference_holds_zero([0.2, 0.9], [0.5, 0.6], seed=1) == difference_holds_zero([0.2, 0.9], [0.5, 0.6], seed=1)
+
+    def res(runs):
+        return {"tables": {"table2": {"task1": {"gcbc": {"mean": 0, "ci95": [0, 1], "runs": [{"success": x} for x in runs]},
+                                                "fist": {"mean": 0, "ci95": [0, 1]}}}, "table4": {}}}
+
+    got = difference_agreement(res([1.0] * 5), res([0.0, 0.1, 0.0, 0.2, 0.0]))
+    assert got == {"cells": 1, "agree": 0, "share": 0.0, "disagree": ["table2/task1/gcbc"]}  # fist has no runs: left out
+
+
 def test_a_rerun_with_one_success_in_50_episodes_agrees_with_one_at_0_of_50():
     from lit_switch.paper.compare import agreement
     from lit_switch.paper.results import cell

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from lit_switch.paper.aggregate import cell_interval
-from lit_switch.paper.compare import DEFAULT_TABLES, cells
+from lit_switch.paper.compare import DEFAULT_TABLES, cells, difference_holds_zero
 
 
 def _agree(a: list[dict], b: list[dict], reps: int) -> bool:
@@ -36,13 +36,7 @@ def _agree(a: list[dict], b: list[dict], reps: int) -> bool:
 
 
 def _diff_agree(a: list[dict], b: list[dict], reps: int) -> bool:
-    """The other criterion: the 95% percentile-bootstrap interval of mean(b) - mean(a), runs
-    resampled within each base, holds 0."""
-    rng = np.random.default_rng(0)
-    xa, xb = (np.array([r["success"] for r in x]) for x in (a, b))
-    d = (rng.choice(xb, (reps, len(xb))).mean(1) - rng.choice(xa, (reps, len(xa))).mean(1))
-    lo, hi = np.quantile(d, [0.025, 0.975])
-    return bool(lo - 1e-12 <= 0.0 <= hi + 1e-12)
+    return difference_holds_zero([r["success"] for r in a], [r["success"] for r in b], reps)
 
 
 def _pretraining(base: int, run: dict) -> tuple:

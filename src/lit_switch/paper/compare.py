@@ -1,11 +1,18 @@
 """Rerun stability: do two ``results.json`` of the same world (two bases ``paper.seed``) agree?
 
-For every cell both hold (table, task, agent), the cell agrees when each rerun's mean lies inside
-the other's 95% interval. The share of agreeing cells is the figure the results protocol is held
-to (at least 90% on Tables 2 and 4).
+Two criteria over every cell both hold (table, task, agent):
+
+- ``agreement``: each rerun's mean lies inside the other's 95% interval. Two exchangeable draws
+  miss it now and then, since one base's interval does not hold the other base's own noise: at 5
+  runs per cell, the pooled runs of two default bases dealt into random halves agree on about 77%
+  of the cells (docs/protocol.md, "Rerun stability");
+- ``difference_agreement``: the 95% bootstrap interval of the difference between the two means
+  (runs resampled within each rerun) holds 0, the question a rerun asks.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 DEFAULT_TABLES = ("table2", "table4")
 
@@ -25,6 +32,27 @@ def agreement(a: dict, b: dict, tables=DEFAULT_TABLES) -> dict:
         return c["ci95"][0] - 1e-12 <= x <= c["ci95"][1] + 1e-12
 
     bad = [k for k in common if not (inside(ca[k]["mean"], cb[k]) and inside(cb[k]["mean"], ca[k]))]
+    n = len(common)
+    return {"cells": n, "agree": n - len(bad), "share": (n - len(bad)) / n if n else float("nan"),
+            "disagree": ["/".join(k) for k in bad]}
+
+
+def difference_holds_zero(a: list[float], b: list[float], reps: int = 2000, seed: int = 0) -> bool:
+    """Whether the 95% percentile-bootstrap interval of mean(b) - mean(a), each resampled over its
+    own runs, holds 0."""
+    rng = np.random.default_rng(seed)
+    xa, xb = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    d = rng.choice(xb, (int(reps), len(xb))).mean(1) - rng.choice(xa, (int(reps), len(xa))).mean(1)
+    lo, hi = np.quantile(d, [0.025, 0.975])
+    return bool(lo - 1e-12 <= 0.0 <= hi + 1e-12)
+
+
+def difference_agreement(a: dict, b: dict, tables=DEFAULT_TABLES, reps: int = 2000, seed: int = 0) -> dict:
+    """``agreement``'s dict under the difference criterion, over the cells both hold with their runs."""
+    ca, cb = cells(a, tables), cells(b, tables)
+    common = sorted(k for k in set(ca) & set(cb) if ca[k].get("runs") and cb[k].get("runs"))
+    bad = [k for k in common if not difference_holds_zero([r["success"] for r in ca[k]["runs"]],
+                                                           [r["success"] for r in cb[k]["runs"]], reps, seed)]
     n = len(common)
     return {"cells": n, "agree": n - len(bad), "share": (n - len(bad)) / n if n else float("nan"),
             "disagree": ["/".join(k) for k in bad]}
