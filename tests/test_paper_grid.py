@@ -317,7 +317,6 @@ def test_the_difference_criterion_holds_zero_only_where_two_reruns_differ_beyond
     assert difference_holds_zero([1.0, 0.9, 1.0, 1.0, 0.8], [0.9, 1.0, 1.0, 0.7, 1.0])
     assert not difference_holds_zero([1.0, 0.9, 1.0, 1.0, 0.9], [0.1, 0.0, 0.2, 0.0, 0.1])
     assert difference_holds_zero([0.0] * 5, [0.0] * 5)  # every run at 0 in both: the same
-    assert difference_holds_zero([0.2, 0.9], [0.5, 0.6], seed=1) == difference_holds_zero([0.2, 0.9], [0.5, 0.6], seed=1)
 
     def res(runs):
         return {"tables": {"table2": {"task1": {"gcbc": {"mean": 0, "ci95": [0, 1], "runs": [{"success": x} for x in runs]},

@@ -26,13 +26,16 @@ from pathlib import Path
 import numpy as np
 
 from lit_switch.paper.aggregate import cell_interval
-from lit_switch.paper.compare import DEFAULT_TABLES, cells, difference_holds_zero
+from lit_switch.paper.compare import DEFAULT_TABLES, cells, difference_holds_zero, means_inside
 
 
 def _agree(a: list[dict], b: list[dict], reps: int) -> bool:
-    ma, ia = cell_interval([r["success"] for r in a], [r["episodes"] for r in a], reps, 0)
-    mb, ib = cell_interval([r["success"] for r in b], [r["episodes"] for r in b], reps, 0)
-    return bool(ia[0] - 1e-12 <= mb <= ia[1] + 1e-12 and ib[0] - 1e-12 <= ma <= ib[1] + 1e-12)
+    """``means_inside`` on the two cells that ``a`` and ``b``'s runs make (``cell_interval``)."""
+    def cell(runs):
+        mean, ci = cell_interval([r["success"] for r in runs], [r["episodes"] for r in runs], reps, 0)
+        return {"mean": mean, "ci95": ci}
+
+    return means_inside(cell(a), cell(b))
 
 
 def _diff_agree(a: list[dict], b: list[dict], reps: int) -> bool:

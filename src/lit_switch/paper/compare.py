@@ -23,18 +23,12 @@ def cells(res: dict, tables=DEFAULT_TABLES):
             for a, c in row.items() if isinstance(c, dict) and "ci95" in c}
 
 
-def agreement(a: dict, b: dict, tables=DEFAULT_TABLES) -> dict:
-    """``{"cells", "agree", "share", "disagree": [...]}`` over the cells both results hold."""
-    ca, cb = cells(a, tables), cells(b, tables)
-    common = sorted(set(ca) & set(cb))
+def means_inside(x: dict, y: dict) -> bool:
+    """``agreement``'s criterion for one cell: each cell's mean lies inside the other's 95% interval."""
+    def inside(m, c):
+        return c["ci95"][0] - 1e-12 <= m <= c["ci95"][1] + 1e-12
 
-    def inside(x, c):
-        return c["ci95"][0] - 1e-12 <= x <= c["ci95"][1] + 1e-12
-
-    bad = [k for k in common if not (inside(ca[k]["mean"], cb[k]) and inside(cb[k]["mean"], ca[k]))]
-    n = len(common)
-    return {"cells": n, "agree": n - len(bad), "share": (n - len(bad)) / n if n else float("nan"),
-            "disagree": ["/".join(k) for k in bad]}
+    return inside(x["mean"], y) and inside(y["mean"], x)
 
 
 def difference_holds_zero(a: list[float], b: list[float], reps: int = 2000, seed: int = 0) -> bool:
@@ -47,12 +41,25 @@ def difference_holds_zero(a: list[float], b: list[float], reps: int = 2000, seed
     return bool(lo - 1e-12 <= 0.0 <= hi + 1e-12)
 
 
-def difference_agreement(a: dict, b: dict, tables=DEFAULT_TABLES, reps: int = 2000, seed: int = 0) -> dict:
-    """``agreement``'s dict under the difference criterion, over the cells both hold with their runs."""
+def _tally(a: dict, b: dict, tables, agrees, needs_runs: bool = False) -> dict:
+    """``{"cells", "agree", "share", "disagree": [...]}`` of ``agrees(cell_a, cell_b)`` over the cells
+    both results hold (with their runs where ``needs_runs``)."""
     ca, cb = cells(a, tables), cells(b, tables)
-    common = sorted(k for k in set(ca) & set(cb) if ca[k].get("runs") and cb[k].get("runs"))
-    bad = [k for k in common if not difference_holds_zero([r["success"] for r in ca[k]["runs"]],
-                                                           [r["success"] for r in cb[k]["runs"]], reps, seed)]
+    common = sorted(k for k in set(ca) & set(cb) if not needs_runs or (ca[k].get("runs") and cb[k].get("runs")))
+    bad = [k for k in common if not agrees(ca[k], cb[k])]
     n = len(common)
     return {"cells": n, "agree": n - len(bad), "share": (n - len(bad)) / n if n else float("nan"),
             "disagree": ["/".join(k) for k in bad]}
+
+
+def agreement(a: dict, b: dict, tables=DEFAULT_TABLES) -> dict:
+    """The share of the cells both results hold on which ``means_inside``."""
+    return _tally(a, b, tables, means_inside)
+
+
+def difference_agreement(a: dict, b: dict, tables=DEFAULT_TABLES, reps: int = 2000, seed: int = 0) -> dict:
+    """``agreement``'s dict under the difference criterion, over the cells both hold with their runs."""
+    def agrees(x, y):
+        return difference_holds_zero([r["success"] for r in x["runs"]], [r["success"] for r in y["runs"]], reps, seed)
+
+    return _tally(a, b, tables, agrees, needs_runs=True)
