@@ -444,3 +444,23 @@ def test_the_variant_columns_stand_only_in_the_tables_their_jobs_measure():
     table2 = text.split("## Table 2")[1].split("\n## ")[0]
     unseen = text.split("## Unseen orders")[1].split("\n## ")[0]
     assert "Switch (relative scan)" in table2 and "| GCBC" in unseen and "Switch (relative scan)" not in unseen
+
+
+def test_every_link_of_results_md_resolves_from_the_folder_it_is_written_to():
+    """docs/results.md and docs/human/results.md link the same guide pages, each from its own folder."""
+    import re
+
+    from lit_switch.config import project_root
+    from lit_switch.paper.document import document
+    from lit_switch.pipelines.paper import docs_from
+
+    cfg = load_config(["paper.tasks=[task1]", "paper.runs=1", "paper.pretrainings=1", "paper.bootstrap.reps=50",
+                       "paper.variants=[switch_rel]"])
+    recs = [_record("main", "task1", 0, {"gcbc": [1], "switch_vae": [1]}),
+            _record("main_variants", "task1", 0, {"switch_rel": [0]})]
+    res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
+    res["world_standing"] = {"name": "human", "version": 3, "missed": ["route_modes"], "accepted": ["route_modes"]}
+    for folder in (project_root() / "docs", project_root() / "docs" / "human"):
+        text = document(cfg, res, recs, "make paper", 1.0, [], docs=docs_from(folder))
+        links = [t.split("#")[0] for t in re.findall(r"\]\(([^)]+)\)", text) if not t.startswith(("http", "img/"))]
+        assert len(links) >= 4 and all((folder / t).exists() for t in links), (folder, links)

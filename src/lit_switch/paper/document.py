@@ -22,8 +22,6 @@ from lit_switch.paper import report as R
 from lit_switch.paper.figures import profile_figure, start_curves, success_bars, switching_figure
 from lit_switch.paper.results import group
 
-NOTES = "notes/"  # the research notes: how each default was chosen (docs/notes/)
-
 
 def figures(cfg: DictConfig, records, res: dict, out: Path) -> list[Path]:
     img = out / "img"
@@ -56,7 +54,7 @@ def figures(cfg: DictConfig, records, res: dict, out: Path) -> list[Path]:
     return made
 
 
-def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, missing) -> list[str]:
+def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, missing, docs: str) -> list[str]:
     pr = res["protocol"]
     runs = {r.run_id or id(r): r for r in records}  # a job reusing another's run (demo_main) counts once
     compute = sum(r.wall_s for r in runs.values() if r.wall_s == r.wall_s)
@@ -67,7 +65,7 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         "",
         "Written by `lit-switch paper` (`make paper`) from `results.json` beside it; do not edit by hand: rerun "
         "the command. What the numbers mean and where they disagree with the paper: "
-        "[imitation.md](imitation.md#results-against-the-paper).",
+        f"[imitation.md]({docs}imitation.md#results-against-the-paper).",
         "",
         f"- Command: `{command}`; preset `{cfg.preset}`; {dt.date.today().isoformat()}; "
         f"{os.cpu_count()} CPU cores ({platform.machine()}).",
@@ -75,7 +73,7 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         f"{wall_s / 60:.1f} min; the jobs' own wall times add up to {compute / 60:.1f} job-minutes (the host's speed "
         "varies from day to day: compare job-minutes).",
         f"- Code: the runs came from commit(s) {commits}; world `{res['world']}`; reuse `{pr['reuse']}`.",
-        *_standing_line(res.get("world_standing")),
+        *_standing_line(res.get("world_standing"), docs),
         *([f"- **Partial**: {len(missing)} jobs are not done yet, and their cells read –: "
            f"{', '.join(missing[:12])}{' ...' if len(missing) > 12 else ''}. `lit-switch paper` runs them."]
           if missing else []),
@@ -88,7 +86,7 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         "- **Development protocol**: the dataset's `targets-<task>` demos (the expert's custom-target stream for "
         "other sequences) with the evaluation and development episode streams. Every default (budgets, EMA, demo "
         "shares, crop windows, thresholds, sigma's rule) and the declared Switch variant were chosen there, never on "
-        f"the test protocol ([research notes]({NOTES})). The unseen orders, the held-out development sequences, the "
+        f"the test protocol ([research notes]({docs}notes/)). The unseen orders, the held-out development sequences, the "
         "threshold sensitivity and the choice of sigma are development-protocol tables.",
         "- Cell: **mean success over runs [95% interval] (mean reward, 0-4)**. The interval is the hull of rliable's "
         "stratified bootstrap over runs and the Wilson interval over the runs' pooled episodes, which keeps the "
@@ -99,7 +97,7 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         "largest of three estimates on the same runs, biased upward.",
         *([f"- Rules beyond the paper's (`paper.variants`): {', '.join(ref.LABELS.get(v, v) for v in cfg.paper.variants)}; "
            "rows beside its three in Tables 2/4 and the held-out sequences, on the same runs' fine-tuned models, "
-           "declared on the development protocol before any held-out test result was read ([imitation.md](imitation.md))."]
+           f"declared on the development protocol before any held-out test result was read ([imitation.md]({docs}imitation.md))."]
           if cfg.paper.variants else []),
         f"- Reset: arm joints perturbed by N(0, {cfg.kitchen.reset.arm_std}²) rad at every reset; retrieval "
         f"`{cfg.retrieval.metric}`; alpha `{cfg.switch.alpha_mode}`; episode limit {cfg.evaluate.max_steps} steps. "
@@ -125,13 +123,15 @@ def _aggregates(res: dict, prefix: str, title: str, image: str | None, level: st
 
 
 def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, figs: list[Path],
-             missing: list[str] | tuple = ()) -> str:
-    """``missing``: the names of the plan's jobs not in the store (``report=partial``), named in the header."""
+             missing: list[str] | tuple = (), docs: str = "") -> str:
+    """``missing``: the names of the plan's jobs not in the store (``report=partial``), named in the header;
+    ``docs``: the path from the document's folder to the guide pages' (``""`` for docs/ itself, ``"../"``
+    for docs/human/), which its links start with."""
     p, T = cfg.paper, res["tables"]
     agents, frozen = list(p.agents), list(p.frozen_agents)
     with_variants = [*agents, *(p.variants or [])]  # Tables 2/4 and the held-out sequences: the variants beside them
     best = res["aggregates"].get("best_switch", {})
-    L = _header(cfg, res, records, command, wall_s, list(missing))
+    L = _header(cfg, res, records, command, wall_s, list(missing), docs)
     for key, title, ags, table, b in (("table2", "Table 2: fine-tuned on one demo, Tasks 1-3", with_variants, ref.FINETUNED, best),
                                       ("table4", "Table 4: fine-tuned on one demo, Tasks 4-5", with_variants, ref.FINETUNED, best),
                                       ("table3", "Table 3: without skill fine-tuning, Tasks 1-3", frozen, ref.FROZEN, None),
@@ -245,10 +245,10 @@ def measured_json(res: dict) -> dict:
     return strip(res)
 
 
-def _standing_line(st: dict | None) -> list[str]:
+def _standing_line(st: dict | None, docs: str) -> list[str]:
     """The header line naming the realism criteria a human world misses (none for the default world)."""
     if not st or not st.get("missed"):
         return []
     fixed = "a draft" if unaccepted(st) else "its version is fixed with them missed"
     return [f"- **World**: the human world v{st['version']} misses {', '.join(st['missed'])} of the realism "
-            f"criteria ({fixed}; [worlds.md](../worlds.md#where-the-worlds-stand))."]
+            f"criteria ({fixed}; [worlds.md]({docs}worlds.md#where-the-worlds-stand))."]

@@ -25,6 +25,7 @@ first job runs. The stage functions jobs call (``lit_switch.stages``) are handed
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from functools import partial
@@ -268,7 +269,7 @@ def paper(overrides: list[str]) -> Path | None:
     res["missing"] = list(missing)  # report=partial: the plan's jobs not done yet (their cells read –)
     figs = figures(cfg, records, res, out)
     command = "lit-switch paper " + " ".join(base) if base else "make paper"
-    text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing)
+    text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing, docs_from(out))
     _write(out / "results.json", json.dumps(res, indent=1, sort_keys=False) + "\n")
     _write(out / "results.md", text)
     if readme:
@@ -277,6 +278,16 @@ def paper(overrides: list[str]) -> Path | None:
     print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
           file=sys.stderr)
     return out / "results.md"
+
+
+def docs_from(out: Path) -> str:
+    """The link prefix from ``out`` to the project's docs/ ("" for docs/, "../" for docs/human/); ""
+    where ``out`` lies outside the project, whose links then name pages the reader has beside it."""
+    docs, here = (project_root() / "docs").resolve(), out.resolve()
+    if not here.is_relative_to(project_root().resolve()):
+        return ""
+    rel = Path(os.path.relpath(docs, here)).as_posix()
+    return "" if rel == "." else rel + "/"
 
 
 def _subset(key: str, values, allowed: tuple[str, str]) -> None:
