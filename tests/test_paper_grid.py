@@ -388,6 +388,32 @@ def test_the_expert_check_of_a_held_out_sequence_runs_once_and_is_cached(tmp_pat
     assert (tmp_path / "heldout-check.json").is_file()
 
 
+def test_the_expert_check_of_a_held_out_sequence_runs_the_worlds_own_demonstrator(tmp_path, monkeypatch):
+    """The check asks the demonstrator that records the world's test demos (the human one in a human
+    world), and a default-world answer is never read for it."""
+    import json
+
+    import lit_switch.kitchen.expert as expert
+    from lit_switch.kitchen.expert.style import Style
+    from lit_switch.pipelines import paper as P
+
+    styles = []
+
+    def fake(seq, seed, style=None, **kw):
+        styles.append(style)
+        return SimpleNamespace(success=style.world == "default")  # the human demonstrator fails it
+
+    monkeypatch.setattr(expert, "record_episode", fake)
+    cfg = load_config([f"out={tmp_path}", "paper.heldout.check_episodes=2"])
+    assert P.expert_performs(cfg)(TARGET_TASKS["task1"]) and styles == [Style(), Style()]  # no manifest: the default
+    human = {"noise": 0.05, "labels": "executed", "grasp": "visible", "push": "approach", "world": "human",
+             "world_version": 3}
+    (tmp_path / "manifest.json").write_text(json.dumps({"spec": {"style": {"targets": human}}}))
+    assert not P.expert_performs(cfg)(TARGET_TASKS["task1"]) and styles[-1] == Style(**human)
+    tags = json.loads((tmp_path / "heldout-check.json").read_text())
+    assert len(tags) == 2 and sorted(v["MW-K-BB-HC"] for v in tags.values()) == [False, True]
+
+
 def test_the_measured_part_of_results_json_leaves_out_what_one_store_alone_fixes():
     from lit_switch.paper.document import measured_json
 

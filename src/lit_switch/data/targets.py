@@ -103,6 +103,12 @@ def record(tasks: tuple[str, ...], n: int, *, seed: int, arm_std: float, max_ste
                     f"{len(attempt_seeds)} attempts: choose another order (docs/expert.md, 'Other orders') or give demo=PATH")
 
 
+def target_style(folder) -> dict | None:
+    """The style the dataset in ``folder`` records its target and test demos with (its manifest's;
+    None where it has none: the expert's default)."""
+    return _manifest_style_seed(Path(folder), 0)[1]
+
+
 def _manifest_style_seed(folder: Path, seed: int) -> tuple[dict | None, dict | None, int]:
     """(manifest or None, the dataset's target-demo style, the dataset's seed: the run's ``seed`` only
     where the folder has no manifest)."""

@@ -78,16 +78,21 @@ def play_chains(cfg: DictConfig) -> list[tuple[str, ...]]:
 
 
 def expert_performs(cfg: DictConfig):
-    """``performs(sequence)``: the scripted expert completes ``paper.heldout.check_episodes`` episodes of
-    it from seeds of their own, within the episode limit; answers cached in ``<dataset>/heldout-check.json``."""
+    """``performs(sequence)``: the world's demonstrator (the style its test demos are recorded with,
+    ``data.targets.target_style``) completes ``paper.heldout.check_episodes`` episodes of it from seeds
+    of their own, within the episode limit; answers cached in ``<dataset>/heldout-check.json``."""
     from lit_switch.data.generation import expert_version
     from lit_switch.data.protocol import protocol_seed
+    from lit_switch.data.targets import target_style
     from lit_switch.kitchen.expert import record_episode
+    from lit_switch.kitchen.expert.style import Style
     from lit_switch.kitchen.tasks import short_name
 
     n, arm_std, steps = int(cfg.paper.heldout.check_episodes), float(cfg.kitchen.reset.arm_std), int(cfg.evaluate.max_steps)
+    style = Style(**(target_style(output_dir(cfg)) or {}))
     path = output_dir(cfg) / "heldout-check.json"
-    tag = f"{expert_version()}/{n}/{arm_std}/{steps}"
+    # the expert's default style keeps the tag it had before styles were told apart
+    tag = f"{expert_version()}/{n}/{arm_std}/{steps}" + ("" if style == Style() else "/" + _style_tag(style))
     cache = json.loads(path.read_text()) if path.is_file() else {}
     mine = cache.setdefault(tag, {})
 
@@ -95,7 +100,7 @@ def expert_performs(cfg: DictConfig):
         name = short_name(seq)
         if name not in mine:
             mine[name] = all(record_episode(seq, protocol_seed("heldout-check", name, i), max_steps=steps,
-                                            arm_std=arm_std).success for i in range(n))
+                                            arm_std=arm_std, style=style).success for i in range(n))
             if path.parent.is_dir():
                 tmp = path.with_name(path.name + ".tmp")
                 tmp.write_text(json.dumps(cache, indent=1, sort_keys=True))
@@ -103,6 +108,15 @@ def expert_performs(cfg: DictConfig):
         return mine[name]
 
     return performs
+
+
+def _style_tag(style) -> str:
+    """A short name of an expert style for the check's cache (its fields, hashed)."""
+    import dataclasses
+    import hashlib
+
+    blob = json.dumps(dataclasses.asdict(style), sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()[:12]
 
 
 def heldout_draws(cfg: DictConfig, performs=None) -> dict:
