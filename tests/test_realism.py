@@ -396,13 +396,13 @@ def test_a_version_fixed_with_named_misses_runs_and_any_other_miss_is_refused(tm
     st = standing(fixed)
     assert st == {"name": "human", "version": 3, "missed": ["expert_bar", "route_modes"],
                   "accepted": ["expert_bar", "route_modes"]}
-    assert _standing_line(st) == ["- **World**: the human world v3 misses expert_bar, route_modes of the realism "
+    assert _standing_line(st, "../") == ["- **World**: the human world v3 misses expert_bar, route_modes of the realism "
                                   "criteria (its version is fixed with them missed; "
                                   "[worlds.md](../worlds.md#where-the-worlds-stand))."]
     with pytest.raises(UserError, match="human world v3, which misses mean_play_length of the realism criteria"):
         check_fixed(folder("v3-long", 3, {"route_modes", "expert_bar", "mean_play_length"}))
     with pytest.raises(UserError, match="human world v1, which misses expert_bar, route_modes"):
         check_fixed(folder("v1", 1, {"route_modes", "expert_bar"}))  # the same misses make version 1 a draft
-    assert "a draft" in _standing_line(standing(tmp_path / "v1"))[0]
-    assert _standing_line(standing(folder("all-met", 3, set()))) == []
+    assert "a draft" in _standing_line(standing(tmp_path / "v1"), "")[0]
+    assert _standing_line(standing(folder("all-met", 3, set())), "") == []
     assert standing(tmp_path / "a-d4rl-file.hdf5") is None
