@@ -145,8 +145,8 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
             continue
         seqs = draws.get(protocol, {})
         L += [f"## Held-out sequences, {name}: in play / not in play", "",
-              f"Drawn from `paper.heldout.{'test' if protocol == 'test' else 'dev'}_seed` among the sequences the scripted "
-              f"expert performs: in play {', '.join(seqs.get('in_play', []))} (chains the play data holds in that order); "
+              f"Drawn from `paper.heldout.{'test' if protocol == 'test' else 'dev'}_seed` among the sequences the world's "
+              f"demonstrator performs (the one that records its test demos): in play {', '.join(seqs.get('in_play', []))} (chains the play data holds in that order); "
               f"not in play {', '.join(seqs.get('not_in_play', []))} (a set play lacks, or another order)."
               + (" Read once, after the declaration." if protocol == "test" else " Agent-side choices are made here."), ""]
         for w, label in (("in_play", "In play"), ("not_in_play", "Not in play")):
