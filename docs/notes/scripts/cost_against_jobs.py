@@ -5,7 +5,8 @@
 
 Reads the dry run's job list (kind, estimated minutes, name) and the "Jobs" table of results.md
 (job, run, wall seconds, reused), and prints per group: jobs, estimated and measured job-minutes,
-and their ratio. A job reused from an earlier invocation keeps the wall time it was run in.
+and their ratio. A job reused from an earlier invocation keeps the wall time it was run in; one the
+dry run names otherwise counts at its group's mean estimate.
 """
 
 from __future__ import annotations
@@ -42,13 +43,19 @@ def measured(path: str) -> dict[str, float]:
 
 def main(plan_path: str, results_path: str) -> None:
     est, got = plan(plan_path), measured(results_path)
+    # a job the dry run names otherwise (a held-out sequence its draw, which assumes the expert
+    # performs every candidate, did not pick) is estimated as its group's mean job
+    by_group = defaultdict(list)
+    for name, minutes in est.items():
+        by_group[name.split("/")[0]].append(minutes)
     groups = defaultdict(lambda: [0, 0.0, 0.0])
     for name, minutes in got.items():
-        if name not in est:
+        group = name.split("/")[0]
+        if name not in est and not by_group[group]:
             continue
-        g = groups[name.split("/")[0]]
+        g = groups[group]
         g[0] += 1
-        g[1] += est[name]
+        g[1] += est.get(name, sum(by_group[group]) / max(len(by_group[group]), 1))
         g[2] += minutes
     print(f"{'group':<22} {'jobs':>4} {'est. min':>9} {'measured':>9} {'ratio':>6}")
     tot = [0, 0.0, 0.0]
