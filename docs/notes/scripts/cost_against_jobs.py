@@ -51,11 +51,11 @@ def main(plan_path: str, results_path: str) -> None:
     groups = defaultdict(lambda: [0, 0.0, 0.0])
     for name, minutes in got.items():
         group = name.split("/")[0]
-        if name not in est and not by_group[group]:
+        if name not in est and group not in by_group:
             continue
         g = groups[group]
         g[0] += 1
-        g[1] += est.get(name, sum(by_group[group]) / max(len(by_group[group]), 1))
+        g[1] += est[name] if name in est else sum(by_group[group]) / len(by_group[group])
         g[2] += minutes
     print(f"{'group':<22} {'jobs':>4} {'est. min':>9} {'measured':>9} {'ratio':>6}")
     tot = [0, 0.0, 0.0]

@@ -34,7 +34,7 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from lit_switch.config import load_config, project_root
-from lit_switch.data.store import MANIFEST, read_manifest
+from lit_switch.data.store import MANIFEST, fingerprint, read_manifest
 from lit_switch.data.worlds import standing
 from lit_switch.errors import UserError
 from lit_switch.paper import headline
@@ -89,10 +89,10 @@ def expert_performs(cfg: DictConfig):
     from lit_switch.kitchen.tasks import short_name
 
     n, arm_std, steps = int(cfg.paper.heldout.check_episodes), float(cfg.kitchen.reset.arm_std), int(cfg.evaluate.max_steps)
-    style = Style(**(target_style(output_dir(cfg)) or {}))
-    path = output_dir(cfg) / "heldout-check.json"
-    # the expert's default style keeps the tag it had before styles were told apart
-    tag = f"{expert_version()}/{n}/{arm_std}/{steps}" + ("" if style == Style() else "/" + _style_tag(style))
+    folder = output_dir(cfg)
+    style = Style(**(target_style(folder) or {}))
+    path = folder / "heldout-check.json"
+    tag = f"{expert_version()}/{n}/{arm_std}/{steps}/{fingerprint(style.to_dict())}"
     cache = json.loads(path.read_text()) if path.is_file() else {}
     mine = cache.setdefault(tag, {})
 
@@ -108,15 +108,6 @@ def expert_performs(cfg: DictConfig):
         return mine[name]
 
     return performs
-
-
-def _style_tag(style) -> str:
-    """A short name of an expert style for the check's cache (its fields, hashed)."""
-    import dataclasses
-    import hashlib
-
-    blob = json.dumps(dataclasses.asdict(style), sort_keys=True).encode()
-    return hashlib.sha256(blob).hexdigest()[:12]
 
 
 def heldout_draws(cfg: DictConfig, performs=None) -> dict:
@@ -297,10 +288,10 @@ def paper(overrides: list[str]) -> Path | None:
 def docs_from(out: Path) -> str:
     """The link prefix from ``out`` to the project's docs/ ("" for docs/, "../" for docs/human/); ""
     where ``out`` lies outside the project, whose links then name pages the reader has beside it."""
-    docs, here = (project_root() / "docs").resolve(), out.resolve()
-    if not here.is_relative_to(project_root().resolve()):
+    root, here = project_root().resolve(), out.resolve()
+    if not here.is_relative_to(root):
         return ""
-    rel = Path(os.path.relpath(docs, here)).as_posix()
+    rel = Path(os.path.relpath(root / "docs", here)).as_posix()
     return "" if rel == "." else rel + "/"
 
 
