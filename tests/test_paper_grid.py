@@ -145,7 +145,8 @@ def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_b
     res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
     cell = res["tables"]["table2"]["task1"]["gcbc"]
     assert cell["mean"] == 0.5 and len(cell["runs"]) == 3 and cell["ci95"] == list(wilson(3, 6))  # 3 of 6 episodes
-    assert cell["runs"][1] == {"run": 1, "pretrain_seed": None, "demo": 1, "finetune_seed": 1,
+    assert cell["ci95_runs"] == list(wilson(3, 6))  # one pretraining: the two levels are one
+    assert cell["runs"][1] == {"run": 1, "base": 0, "pretrain_seed": None, "demo": 1, "finetune_seed": 1,
                                "run_id": "main-task1-1", "success": 0.5, "reward": 2.0, "episodes": 2}
     assert list(res["tables"]["table4"]) == ["task4"] and res["tables"]["table3"] == {}
     agg = res["aggregates"]

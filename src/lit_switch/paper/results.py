@@ -10,9 +10,10 @@ Layout (the keys other tools read)::
      "missing": [job name, ...]}  # written by pipelines.paper: the plan's jobs not done (report=partial), else []
 
 A cell is ``{"runs": [{"run", "pretrain_seed", "demo", "finetune_seed", "run_id", "success",
-"reward", "episodes"}], "mean", "ci95", "reward", "episodes"}``: ``success`` of a run is the mean over its
-own episodes; ``mean`` and ``ci95`` are over runs (``paper.aggregate``). Nothing here runs a job or
-reads the store.
+"reward", "episodes", "base"}], "mean", "ci95", "ci95_runs", "reward", "episodes"}``: ``success`` of a run is
+the mean over its own episodes; ``mean`` and the intervals are over runs (``paper.aggregate``): ``ci95``
+at two levels (pretrainings, then runs within them), ``ci95_runs`` at one (runs alone). Nothing here
+runs a job or reads the store.
 """
 
 from __future__ import annotations
@@ -25,11 +26,13 @@ from omegaconf import DictConfig
 from lit_switch.kitchen.tasks import short_name
 from lit_switch.paper import aggregate as A
 from lit_switch.paper.jobs import SWITCHES, VARIANT_GROUPS, option
+from lit_switch.paper.runs import BASE_STRIDE
 from lit_switch.paper.zones import skill_shares
 
 MAIN = ("task1", "task2", "task3")
 EXTRA = ("task4", "task5")
 TAUS = np.linspace(0.0, 1.0, 21)
+NO_LEARNING = ("replay", "nn")  # rows that learn nothing: their runs do not depend on a pretraining
 
 
 def group(records, name: str, **match) -> list:
@@ -42,20 +45,32 @@ def _run_entry(r, agent: str) -> dict | None:
     if not eps:
         return None
     ps = option(r.job, "pretrain_seed", "null")
-    return {"run": r.job.labels.get("run", 0), "pretrain_seed": None if ps == "null" else int(ps),
-            "demo": int(option(r.job, "demo_index", "0")), "finetune_seed": int(option(r.job, "seed", "0")),
+    seed = int(option(r.job, "seed", "0"))
+    return {"run": r.job.labels.get("run", 0), "base": seed // BASE_STRIDE,  # paper.runs: seed 1000 b + r
+            "pretrain_seed": None if ps == "null" else int(ps),
+            "demo": int(option(r.job, "demo_index", "0")), "finetune_seed": seed,
             "run_id": r.run_id, "success": sum(bool(e["success"]) for e in eps) / len(eps),
             "reward": sum(float(e["reward"]) for e in eps) / len(eps), "episodes": len(eps)}
+
+
+def pretraining(run: dict) -> tuple:
+    """A run's pretraining key: its base and pretraining seed (base 0's first is seed None)."""
+    return (int(run.get("base", 0)), run["pretrain_seed"])
+
+
+def runs_cell(runs: list[dict], boot) -> dict:
+    """The cell of ``runs``: the mean over them with its two-level interval (``ci95``: pretrainings,
+    then runs within them) and its one-level one (``ci95_runs``), ``paper.aggregate.cell_levels``."""
+    got = A.cell_levels([e["success"] for e in runs], [e["episodes"] for e in runs], [pretraining(e) for e in runs],
+                        boot.reps, boot.seed)
+    return {"runs": runs, **got, "reward": sum(e["reward"] for e in runs) / len(runs),
+            "episodes": sum(e["episodes"] for e in runs)}
 
 
 def cell(records, agent: str, boot) -> dict | None:
     """The cell of ``agent`` over ``records`` (one per run), None where no record holds it."""
     runs = [e for e in (_run_entry(r, agent) for r in records) if e is not None]
-    if not runs:
-        return None
-    mean, ci = A.cell_interval([e["success"] for e in runs], [e["episodes"] for e in runs], boot.reps, boot.seed)
-    return {"runs": runs, "mean": mean, "ci95": list(ci), "reward": sum(e["reward"] for e in runs) / len(runs),
-            "episodes": sum(e["episodes"] for e in runs)}
+    return runs_cell(runs, boot) if runs else None
 
 
 def _table(records, grp: str, tasks, agents, boot, **match) -> dict:
@@ -85,38 +100,91 @@ def best_switch(table: dict) -> dict:
     return out
 
 
-def matrix(tables: list[dict], agent: str) -> np.ndarray | None:
-    """(runs x tasks) success of ``agent`` over every task of ``tables``, on the run indices every task
-    holds (a partial plan keeps what is complete); None where the agent is missing from a task."""
+def _run_key(e: dict) -> tuple:
+    return (int(e.get("base", 0)), e["run"])
+
+
+def runs_matrix(tables: list[dict], agents: tuple[str, ...]) -> tuple[list[np.ndarray], list, np.ndarray] | None:
+    """The (runs x tasks) success matrices of ``agents`` over every task of ``tables``, on the runs
+    (base, run index) every task holds for every one of them (a partial plan keeps what is complete;
+    two agents on the same rows are paired: one demo, one fine-tuning seed, one set of episodes per
+    run), with the rows' pretraining keys and the first agent's episode counts; None where an agent
+    is missing from a task."""
     rows = [row for table in tables for row in table.values()]
-    if not rows or any(agent not in row for row in rows):
+    if not rows or any(a not in row for row in rows for a in agents):
         return None
-    common = set.intersection(*({e["run"] for e in row[agent]["runs"]} for row in rows))
+    common = set.intersection(*({_run_key(e) for e in row[a]["runs"]} for row in rows for a in agents))
     if not common:
         return None
     order = sorted(common)
-    cols = [[next(e["success"] for e in row[agent]["runs"] if e["run"] == i) for i in order] for row in rows]
-    return np.asarray(cols, dtype=float).T
+
+    def pick(a, field):
+        by = [{_run_key(e): e for e in row[a]["runs"]} for row in rows]
+        return np.asarray([[b[k][field] for k in order] for b in by], dtype=float).T
+
+    first = {_run_key(e): e for e in rows[0][agents[0]]["runs"]}
+    return [pick(a, "success") for a in agents], [pretraining(first[k]) for k in order], pick(agents[0], "episodes")
+
+
+def matrix(tables: list[dict], agent: str) -> np.ndarray | None:
+    """(runs x tasks) success of ``agent`` over every task of ``tables`` (``runs_matrix``)."""
+    got = runs_matrix(tables, (agent,))
+    return None if got is None else got[0][0]
 
 
 def aggregates(tables: list[dict], agents, boot, prefix: str = "", switches=SWITCHES) -> dict:
     """IQM per agent and the probability of improvement of each Switch in ``switches`` (the paper's
-    three, and any variant beside them) over GCBC and FIST, over every task of ``tables`` together and per task."""
-    mats = {a: m for a in agents if (m := matrix(tables, a)) is not None}
+    three, and any variant beside them) over GCBC and FIST, over every task of ``tables`` together and
+    per task: rliable's unpaired estimator and the paired one (``paired_probability_of_improvement``:
+    X and Y compared within each run), each with its two-level ``ci95`` and one-level ``ci95_runs``
+    (``paper.aggregate``)."""
+    mats = {a: got for a in agents if (got := runs_matrix(tables, (a,))) is not None}
     if not mats:
         return {}
-    pairs = {f"{v}>{b}": (mats[v], mats[b]) for v in switches for b in ("gcbc", "fist") if v in mats and b in mats}
-    out = {f"{prefix}iqm": A.iqm(mats, boot.reps, boot.seed)}
-    if pairs:
-        out[f"{prefix}probability_of_improvement"] = A.probability_of_improvement(pairs, boot.reps, boot.seed)
-        per_task = {}
+    reps, seed = boot.reps, boot.seed
+    runs_iqm = A.iqm({a: m[0][0] for a, m in mats.items()}, reps, seed)
+    out = {f"{prefix}iqm": {a: A.iqm_levels(m[0][0], m[1], m[2], reps, seed, tuple(runs_iqm[a]["ci95"]))
+                            for a, m in mats.items()}}
+    names = [(v, b) for v in switches for b in ("gcbc", "fist") if v in mats and b in mats]
+    if names:
         tasks = [t for table in tables for t in table]
-        for i, t in enumerate(tasks):
-            per_task[t] = A.probability_of_improvement({k: (x[:, [i]], y[:, [i]]) for k, (x, y) in pairs.items()},
-                                                       boot.reps, boot.seed)
-        out[f"{prefix}probability_of_improvement_per_task"] = per_task
+
+        def poi(cols):
+            one = A.probability_of_improvement({f"{v}>{b}": (mats[v][0][0][:, cols], mats[b][0][0][:, cols])
+                                                for v, b in names}, reps, seed)
+            got, paired = {}, {}
+            for v, b in names:
+                k = f"{v}>{b}"
+                got[k] = A.improvement_levels(mats[v][0][0][:, cols], mats[b][0][0][:, cols], mats[v][1], mats[b][1],
+                                              reps, seed, tuple(one[k]["ci95"]))
+                if (pm := runs_matrix(tables, (v, b))) is not None:
+                    paired[k] = A.paired_improvement_levels(pm[0][0][:, cols], pm[0][1][:, cols], pm[1], reps, seed)
+            return got, paired
+
+        every = list(range(len(tasks)))
+        out[f"{prefix}probability_of_improvement"], out[f"{prefix}paired_probability_of_improvement"] = poi(every)
+        per = {t: poi([i]) for i, t in enumerate(tasks)}
+        out[f"{prefix}probability_of_improvement_per_task"] = {t: g for t, (g, _) in per.items()}
+        out[f"{prefix}paired_probability_of_improvement_per_task"] = {t: p for t, (_, p) in per.items()}
     out[f"{prefix}performance_profile"] = {"taus": [float(t) for t in TAUS],
-                                           **A.performance_profiles(mats, TAUS, boot.reps, boot.seed)}
+                                           **A.performance_profiles({a: m[0][0] for a, m in mats.items()}, TAUS,
+                                                                    reps, seed)}
+    return out
+
+
+def variance_shares(tables: dict, names=("table2", "table4", "table3", "table5")) -> dict:
+    """Per table of ``names`` (and over Tables 2 and 4 together, ``tables2+4``), the share of the
+    runs' variance that lies between pretrainings (``paper.aggregate.variance_share``), pooled over
+    the table's cells (every agent and task but the no-learning rows, whose runs do not read a
+    pretraining)."""
+    def cells_of(table):
+        return [([e["success"] for e in c["runs"]], [pretraining(e) for e in c["runs"]])
+                for row in table.values() for a, c in row.items() if a not in NO_LEARNING and c.get("runs")]
+
+    out = {n: got for n in names if (got := A.variance_share(cells_of(tables.get(n, {})))) is not None}
+    both = cells_of(tables.get("table2", {})) + cells_of(tables.get("table4", {}))
+    if (got := A.variance_share(both)) is not None:
+        out["tables2+4"] = got
     return out
 
 
@@ -208,6 +276,7 @@ def _all_aggregates(tables: dict, agents: list[str], variants: list[str], boot) 
         if tables[name]:  # each kind on its own as well: the claim is about the sequences play lacks
             aggs.update(aggregates([tables[name]], every, boot, f"{name}_", switches))
     aggs["best_switch"] = {**best_switch(tables["table2"]), **best_switch(tables["table4"])}
+    aggs["variance_share"] = variance_shares(tables)
     return aggs
 
 
