@@ -11,6 +11,8 @@
 report: false                # true: write results.md from what the store holds, running nothing; one line naming
                              # the jobs that are missing otherwise. partial: the same from the jobs done so far (a
                              # run still going or interrupted): missing cells read –, the header names what is missing
+pool: false                  # true: write the pooled report of paper.bases (pooled.md, pooled.json, the README block)
+                             # from their results.json alone, running nothing and reading no store
 dry_run: false               # true: print the plan (every job, its kind and an estimate of its cost) and run nothing
 paper:
   out: docs                  # results.md, results.json and img/*.png (relative to the project root)
@@ -18,6 +20,10 @@ paper:
                              # and human presets: README.md); null = none
   readme_block: results      # BLOCK: the block of this world's table (the human preset: results-human)
   tasks: [task1, task2, task3, task4, task5]  # Tables 2-5 (Tables 2/3: task1-3, Tables 4/5: task4-5)
+  bases: []                  # the results folders of this world's bases (paper.seed 0, 1, ...), base 0's first: after a
+                             # run of any of them, and with pool=true, every one that holds a results.json is pooled
+                             # into <first>/pooled.md and pooled.json (paper/pool.py), and the README block
+                             # (paper.readme) is written from the pool; [] = none, the block is this base's
   seed: 0                    # base of the runs' seeds (pretrainings, demos, fine-tuning seeds, test episodes; paper/runs.py),
                              # apart from `seed`, which fixes the dataset: another base reruns the tables in the same world
   runs: 5                    # R: runs per cell of Tables 2-5 and the held-out sequences; run r = its own test demo,

@@ -13,3 +13,4 @@ trainer:
 # make paper on this preset writes the README's headline table (paper/headline.py)
 paper:
   readme: README.md
+  bases: [docs, docs/rerun-seed1]  # pooled into docs/pooled.md and the README block (protocol.md, "Bases")

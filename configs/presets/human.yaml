@@ -23,3 +23,4 @@ paper:
   out: docs/human        # results.md, results.json and img/ of this world
   readme: README.md      # its headline table, in the README's own block beside the default world's
   readme_block: results-human
+  bases: [docs/human, docs/human/rerun-seed1]  # pooled into docs/human/pooled.md and the README block

@@ -2,7 +2,8 @@
 
 ``make paper`` (``paper.readme``; ``paper.readme_block`` names the block, one per world) replaces what
 lies between the block's two markers in the README with the runs-and-intervals table of Tables 2 and 4 and the paper's numbers
-beside it, and a one-line protocol. No commit or run id goes there (``results.md`` names them).
+beside it, and a one-line protocol. No commit or run id goes there (``results.md`` names them). ``res`` is
+one base's ``results.json`` or the pooled bases' dict (``paper.pool``), whose protocol names its bases.
 """
 
 from __future__ import annotations
@@ -47,12 +48,19 @@ def lines(res: dict) -> list[str]:
     out += [f"| {name} | " + " | ".join("–" if (v := get(t)) is None else f"{v:.0f}%" for t in tasks) + " |"
             for name, get in paper.items()]
     poi = res["aggregates"].get("probability_of_improvement", {})
-    vs = [f"P({ref.LABELS[declared]} > {ref.LABELS[b]}) = {poi[k]['value']:.2f} [{poi[k]['ci95'][0]:.2f}, "
-          f"{poi[k]['ci95'][1]:.2f}]" for b in ("gcbc", "fist") if (k := f"{declared}>{b}") in poi]
-    out += ["", f"Success, mean over {pr['runs']} runs per cell ({pr['pretrainings']} "
-            f"pretraining{'s' if pr['pretrainings'] != 1 else ''}, a test demo and a "
-            f"fine-tuning seed each, {pr['episodes']} test episodes per run) with its 95% interval: the stratified "
-            "bootstrap over runs, at least the Wilson interval over the pooled episodes; held-out test demos and "
+    paired = res["aggregates"].get("paired_probability_of_improvement", {})
+
+    def p(v):
+        return f"{v['value']:.2f} [{v['ci95'][0]:.2f}, {v['ci95'][1]:.2f}]"
+
+    vs = [f"P({ref.LABELS[declared]} > {ref.LABELS[b]}) = {p(poi[k])}" + (f", paired {p(paired[k])}" if k in paired else "")
+          for b in ("gcbc", "fist") if (k := f"{declared}>{b}") in poi]
+    n_p = pr["pretrainings"]
+    over = (f"{pr['bases']} bases, {pr['runs']} runs, {n_p} pretrainings" if pr.get("bases", 1) > 1 else
+            f"{pr['runs']} runs, {n_p} pretraining{'s' if n_p != 1 else ''}")
+    out += ["", f"Success, mean per cell over {over} (a test demo and a fine-tuning seed per run, {pr['episodes']} "
+            "test episodes each) with its 95% interval: the two-level bootstrap (the pretrainings resampled, then "
+            "the runs within each), at least the Wilson interval over the pooled episodes; held-out test demos and "
             "episodes, every choice made on the development protocol."
             + (f" Over Tables 2 and 4: {'; '.join(vs)}." if vs else "")]
     if res.get("missing"):

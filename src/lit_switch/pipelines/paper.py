@@ -16,6 +16,8 @@ reuses its finished MLflow run (``paper.runner``), so an interrupted run continu
   ``RAY_ADDRESS`` a local Ray of ``workers`` CPUs (the global key; 0 = all cores) is started;
   with one, the plan runs on that cluster (docs/registry.md).
 - ``report=true``: only the write-up, from what the store holds.
+- ``pool=true``: only the pooled report of the world's bases (``paper.bases``), from their
+  results.json alone (``paper.pool``); a run of any base ends with it too.
 
 The plan is checked against the data (``paper.checks``) and the pretrained versions before the
 first job runs. The stage functions jobs call (``lit_switch.stages``) are handed to ``paper`` here
@@ -45,6 +47,9 @@ from lit_switch.paper.cluster import Later, Spec, connect, layout, run_plan, run
 from lit_switch.paper.cost import dry_run
 from lit_switch.paper.document import document, figures
 from lit_switch.paper.heldout import draw_both
+from lit_switch.paper.pool import load as load_results
+from lit_switch.paper.pool import pool as pool_results
+from lit_switch.paper.pool_document import document as pool_document
 from lit_switch.paper.results import build
 from lit_switch.paper.runner import REUSE, Stages, experiments, find_record, world_fingerprint
 from lit_switch.paper.runs import check_grid
@@ -241,6 +246,8 @@ def paper(overrides: list[str]) -> Path | None:
     base = list(overrides)
     cfg = load_config([*base, "trainer.progress_bar=false"])
     _check(cfg)
+    if cfg.pool:
+        return write_pool(cfg, "lit-switch paper " + " ".join(base))
     if cfg.dry_run:
         jobs = plan(cfg, heldout_draws(cfg, performs=lambda seq: True))
         print(dry_run(cfg, jobs, later_jobs(cfg, jobs)))
@@ -277,12 +284,42 @@ def paper(overrides: list[str]) -> Path | None:
     text = document(cfg, res, records, command, time.perf_counter() - t0, figs, missing, docs_from(out))
     _write(out / "results.json", json.dumps(res, indent=1, sort_keys=False) + "\n")
     _write(out / "results.md", text)
-    if readme:
+    pooled = write_pool(cfg, command) if out in bases(cfg) else None  # the README block is the pool's then
+    if readme and pooled is None:
         headline.write(readme, res, str(cfg.paper.readme_block))
     _log(cfg, [out / "results.md", out / "results.json"], figs, time.perf_counter() - t0)
     print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
           file=sys.stderr)
     return out / "results.md"
+
+
+def bases(cfg: DictConfig) -> list[Path]:
+    """The results folders of this world's bases (``paper.bases``), resolved; base 0's first."""
+    return [(project_root() / str(b)).resolve() for b in cfg.paper.bases or []]
+
+
+def write_pool(cfg: DictConfig, command: str) -> Path:
+    """Pool every base of ``paper.bases`` that holds a results.json (``paper.pool``) into
+    ``<first base>/pooled.json`` and ``pooled.md``, and write the README block (``paper.readme``) from
+    the pool; reads no store and runs nothing. Returns the path of pooled.md."""
+    folders = bases(cfg)
+    if not folders:
+        raise UserError(f"paper.bases is empty for preset {cfg.preset}: name this world's results folders, base 0's "
+                        "first (e.g. paper.bases=[docs,docs/rerun-seed1])")
+    have = [f for f in folders if (f / "results.json").is_file()]
+    if not have:
+        raise UserError(f"none of paper.bases ({', '.join(map(str, cfg.paper.bases))}) holds a results.json: run "
+                        f"`make paper PRESET={cfg.preset}` first")
+    pooled = pool_results(load_results(have), cfg.paper.bootstrap)
+    out, root = folders[0], project_root().resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    names = [os.path.relpath(f / "results.json", root) for f in have]
+    _write(out / "pooled.json", json.dumps(pooled, indent=1) + "\n")
+    _write(out / "pooled.md", pool_document(pooled, names, command, docs_from(out)))
+    if cfg.paper.readme and out.is_relative_to(root):
+        headline.write(root / str(cfg.paper.readme), pooled, str(cfg.paper.readme_block))
+    print(f"paper: pooled {len(have)} base(s) ({', '.join(names)}) into {out / 'pooled.md'}", file=sys.stderr)
+    return out / "pooled.md"
 
 
 def docs_from(out: Path) -> str:
