@@ -6,8 +6,10 @@ video: 0                 # render the first N episodes of each agent to MP4 in t
                          # offscreen MuJoCo: ~1-1.5 frames/s at 320x240 on a CPU with osmesa; 0 = off, costs nothing
 evaluate:
   seed: 0                # seed of the episode seeds (disjoint from play and targets)
-  stream: evaluation     # evaluation: the final tables' stream, nothing is tuned on it | development: the stream
-                         # choices are made on (windows, budgets, thresholds, sigma), also the probe's
+  stream: evaluation     # evaluation: the stream of lit-switch evaluate/finetune; before the test protocol existed
+                         # choices were read on it too (EMA, the declared Switch: docs/protocol.md, "Protocol
+                         # log"); make paper's final tables read the test protocol's episodes instead |
+                         # development: the stream choices are made on (windows, budgets, thresholds, sigma), also the probe's
   start: reset           # reset: independent perturbed resets (kitchen.reset.arm_std) | demo: the demo's own first
                          # state + N(0, start_std^2) on the arm joints (the paper's shared fixed reset, at sigma 0)
   start_std: 0.02        # sigma (rad) of start=demo

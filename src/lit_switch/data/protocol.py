@@ -8,7 +8,8 @@
   protocol's base (``test_seed``), the sequence and an index into [2^62, 2^63), apart from every
   seed of the layout ``data.generation.episode_seed`` (< 10^10), so no test demo or episode
   shares a seed with play, targets, the evaluation stream or the development stream. The
-  dataset's seed is not among them: every world reads the same test draw.
+  dataset's seed is not among them: a given sequence and index get the same seeds in every world
+  (which sequences are drawn can differ between worlds: ``paper.heldout``).
 
 A run of ``make paper`` is (pretraining seed, demo, fine-tuning seed): ``demo_index`` picks its
 demo, ``evaluate.seed`` its episodes. Everything here is pure.

@@ -87,10 +87,11 @@ def _header(cfg: DictConfig, res: dict, records, command: str, wall_s: float, mi
         "other sequences) with the evaluation and development episode streams. Every default (budgets, EMA, demo "
         "shares, crop windows, thresholds, sigma's rule) and the declared Switch variant were chosen there, never on "
         f"the test protocol ([research notes]({docs}notes/)). The unseen orders, the held-out development sequences, the "
-        "threshold sensitivity and the choice of sigma are development-protocol tables.",
-        "- Cell: **mean success over runs [95% interval] (mean reward, 0-4)**. The interval is the hull of rliable's "
-        "stratified bootstrap over runs and the Wilson interval over the runs' pooled episodes, which keeps the "
-        "episodes' own uncertainty where every run scores the same (a one-run cell: Wilson over its episodes). "
+        "threshold sensitivity, the choice of sigma and the probe (development-stream episodes) are development-protocol tables.",
+        "- Cell: **mean success over runs [95% interval] (mean reward, 0-4)**. The interval is the two-level "
+        "bootstrap (the pretrainings resampled, then the runs within each), hulled with the Wilson interval over the "
+        "runs' pooled episodes, which keeps the episodes' own uncertainty where every run scores the same (a one-run "
+        "cell: Wilson over its episodes); results.json keeps the one-level interval (runs alone) as `ci95_runs`. "
         "`/ paper` = its printed success (reward). Call two agents different only where their intervals, or the probability of improvement's, say so.",
         f"- Declared Switch variant: **{ref.LABELS.get(pr['declared'], pr['declared'])}** (`paper.declared`), fixed on "
         "the development protocol before these tables ran. \"best Switch (max of 3)\" is the paper's reading: the "
@@ -113,8 +114,9 @@ def _aggregates(res: dict, prefix: str, title: str, image: str | None, level: st
     out = [f"{level} {title}", "", *R.iqm_table(a[f"{prefix}iqm"]), ""]
     if f"{prefix}probability_of_improvement" in a:
         out += ["Probability of improvement P(X > Y) (rliable: the Mann-Whitney share of run pairs where X beats Y, "
-                "averaged over tasks) with its 95% interval; above 0.5 with the lower bound above 0.5 is an "
-                "improvement the runs support.", "",
+                "averaged over tasks) with its two-level 95% interval, floored (protocol.md, \"Floors\"); above 0.5 "
+                "with the lower bound above 0.5 is an improvement the runs support. results.json also holds the "
+                "paired estimate (`paired_probability_of_improvement`: X and Y on the same run).", "",
                 *R.improvement_table(a[f"{prefix}probability_of_improvement"],
                                      a.get(f"{prefix}probability_of_improvement_per_task")), ""]
     if image:
@@ -177,7 +179,7 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
         for t, rows in T["start"].items():
             L += [f"### {t}", "", *R.start_table(rows, agents), ""]
     if T["probe"]:
-        L += ["## The closed-loop probe (not in the paper)", "",
+        L += ["## The closed-loop probe (development protocol; not in the paper)", "",
               "Each subtask of the demo started from the demo's own recorded state where the subtask's crop window "
               "opens, with small arm noise; success = that subtask done within twice the demo's own steps "
               "(`lit-switch probe`, its own development-stream episodes, run 0's fine-tuned models and test demo). "

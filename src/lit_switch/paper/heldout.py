@@ -6,8 +6,11 @@ Each protocol draws its own from its own seed (``paper.heldout.test_seed`` / ``d
 Candidates are shuffled by ``numpy.random.default_rng([seed, TAG])`` and taken in that order while
 ``performable(sequence)`` (the scripted expert does it) holds, skipping what the other protocol or
 ``exclude`` (the unseen orders already read) holds. The draw depends on the play chains, the seed
-and the expert alone: every world with the same play sets draws the same sequences. Pure but for
-``performable``, which the caller supplies.
+and ``performable`` alone. ``make paper`` passes the world's own demonstrator (the one that records
+its test demos), so two worlds with the same play sets draw the same sequences in play but may
+differ outside it, where one demonstrator fails an order the other performs (the human world's
+test draw outside play differs from the default world's: docs/protocol.md, "Held-out sequences").
+Pure but for ``performable``, which the caller supplies.
 """
 
 from __future__ import annotations

@@ -8,10 +8,11 @@ how a rerun finds and reuses it.
 
 Every cell is a set of runs (``paper.runs``): run r (``paper.runs.Run``) fine-tunes on its own
 demo with its own fine-tuning seed from pretraining r mod ``paper.pretrainings`` and is scored on
-its own episodes. The final tables (Tables 1-5, the held-out test sequences, the start distance,
-the look-up and the probe) read the **test** protocol; the unseen orders, the held-out
-development sequences, the threshold sensitivity and the choice of the demo-centred sigma read
-the **development** protocol (``data.protocol``).
+its own episodes. The final tables (Tables 1-5, the held-out test sequences, the start distance
+and the look-up) read the **test** protocol; the unseen orders, the held-out development
+sequences, the threshold sensitivity, the choice of the demo-centred sigma and the probe (run 0's
+test-demo fine-tunings, scored on development-stream episodes of its own, ``evaluation.probe``)
+read the **development** protocol (``data.protocol``).
 
 A job also names the jobs whose results it reads (``needs``, filled by ``link``), so jobs can
 run side by side in an order that is always sound: an evaluation of fine-tuned models reads them
@@ -252,8 +253,9 @@ def lookup_jobs(p: DictConfig, cfg: DictConfig, data_seed: int) -> list[Job]:
 
 
 def probe_jobs(p: DictConfig, data_seed: int) -> list[Job]:
-    """The closed-loop probe of every task (each subtask from the demo's own state; development
-    stream episodes) on run 0's fine-tuned models and test demo."""
+    """The closed-loop probe of every task (each subtask from the demo's own state) on run 0's
+    fine-tuned models and test demo: a development-protocol table, since its episodes are
+    development-stream seeds (``evaluation.probe.DEV_STREAM``), not the test protocol's."""
     run = grid(p, data_seed, 1)[0]
     return [Job("probe", "probe", (f"task={t}", "demos=1", f"agents={_list(p.agents)}",
                                    f"trials={int(p.probe.trials)}", *_run("test", p, run)), {"task": _task_name(t)})

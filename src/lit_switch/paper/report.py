@@ -1,8 +1,8 @@
 """The markdown tables of results.md, each written from a table of ``results.json`` (``paper.results``).
 
 A cell reads ``mean [95% interval] (mean reward)`` over its runs (``paper.aggregate``: the hull of
-rliable's stratified bootstrap over runs and Wilson over the pooled episodes; a one-run cell keeps
-its Wilson interval over episodes);
+the two-level bootstrap, pretrainings then runs, and Wilson over the pooled episodes; a one-run cell
+keeps its Wilson interval over episodes);
 ``/ paper`` adds the paper's printed success (reward) where it has one.
 """
 

@@ -5,7 +5,9 @@ runs spread over ``paper.pretrainings`` pretrainings: run r fine-tunes on its ow
 (``demo_index`` r of the protocol), with its own fine-tuning seed, from pretraining r mod P, and
 is scored on its own ``paper.episodes`` episodes (episode group ``evaluate.seed`` r). Every seed
 comes from the base ``paper.seed``, apart from ``seed``, which fixes the dataset: a rerun with
-another base reads the same world with other pretrainings, demos, fine-tuning seeds and episodes.
+another base reads the same world with other pretrainings and fine-tuning seeds, and on the test
+protocol other demos and episodes too (``test_seed`` = the base). A development-protocol job of
+another base reads the same development demos and episodes (the dataset's split and streams).
 
 Pretraining k of base b is seeded ``seed + 1000 b + k``, except base 0's first: the
 ``@pretrained`` versions ``make pretrain`` registers (fitted with ``seed``; ``pretrain_seed``
