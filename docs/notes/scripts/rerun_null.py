@@ -3,7 +3,8 @@
 The criterion (paper/compare.py): a cell agrees when each base's mean lies inside the other's 95%
 interval. Even two draws from one distribution miss it now and then. This script pools the runs of
 both results.json per cell of Tables 2 and 4 and deals them again into two bases, then scores the
-criterion with the cells' own interval (paper.aggregate.cell_interval):
+criterion with the cells' own interval (``paper.aggregate.cell_levels``: two levels, each run keeping
+its pretraining; ``--one-level``: the runs alone, ``cell_interval``):
 
 - ``runs``: the pooled runs dealt at random into two halves (runs exchangeable);
 - ``pretrainings``: the four pretrainings dealt into two pairs, each run staying with its own
@@ -25,15 +26,21 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_switch.paper.aggregate import cell_interval
+from lit_switch.paper.aggregate import cell_interval, cell_levels
 from lit_switch.paper.compare import DEFAULT_TABLES, cells, difference_holds_zero, means_inside
+
+LEVELS = [2]
 
 
 def _agree(a: list[dict], b: list[dict], reps: int) -> bool:
-    """``means_inside`` on the two cells that ``a`` and ``b``'s runs make (``cell_interval``)."""
+    """``means_inside`` on the two cells that ``a`` and ``b``'s runs make (``cell_levels`` or ``cell_interval``)."""
     def cell(runs):
-        mean, ci = cell_interval([r["success"] for r in runs], [r["episodes"] for r in runs], reps, 0)
-        return {"mean": mean, "ci95": ci}
+        xs, ns = [r["success"] for r in runs], [r["episodes"] for r in runs]
+        if LEVELS[0] == 1:
+            mean, ci = cell_interval(xs, ns, reps, 0)
+            return {"mean": mean, "ci95": ci}
+        got = cell_levels(xs, ns, [(r["base"], r["pretrain_seed"]) for r in runs], reps, 0)
+        return {"mean": got["mean"], "ci95": got["ci95"]}
 
     return means_inside(cell(a), cell(b))
 
@@ -52,8 +59,13 @@ def main() -> None:
     ap.add_argument("b", type=Path)
     ap.add_argument("--deals", type=int, default=60)
     ap.add_argument("--reps", type=int, default=2000, help="bootstrap resamples per interval (the cells' own: 2000)")
+    ap.add_argument("--one-level", action="store_true", help="the cells' runs-only interval instead of the two-level one")
     args = ap.parse_args()
+    LEVELS[0] = 1 if args.one_level else 2
     ca, cb = (cells(json.loads(p.read_text()), DEFAULT_TABLES) for p in (args.a, args.b))
+    for base, cs in enumerate((ca, cb)):  # each run keeps its base: its pretraining's key
+        for c in cs.values():
+            c["runs"] = [{**r, "base": base} for r in c["runs"]]
     common = sorted(set(ca) & set(cb))
     observed = np.mean([_agree(ca[k]["runs"], cb[k]["runs"], args.reps) for k in common])
     observed_diff = np.mean([_diff_agree(ca[k]["runs"], cb[k]["runs"], args.reps) for k in common])
@@ -87,7 +99,7 @@ def main() -> None:
     print("pretrainings dealt in pairs (the first is the real split): " + ", ".join(f"{s:.3f}" for s in pairings))
     print(f"difference criterion: observed {observed_diff:.3f}; runs dealt at random: mean {np.mean(by_runs_diff):.3f}, "
           f"5-95% [{np.quantile(by_runs_diff, 0.05):.3f}, {np.quantile(by_runs_diff, 0.95):.3f}]")
-    print(json.dumps({"name": "rerun_null", "observed": float(observed), "observed_difference": float(observed_diff),
+    print(json.dumps({"name": "rerun_null", "levels": LEVELS[0], "observed": float(observed), "observed_difference": float(observed_diff),
                       "difference_runs_mean": float(np.mean(by_runs_diff)), "runs_mean": float(np.mean(by_runs)),
                       "runs_q05": float(np.quantile(by_runs, 0.05)), "runs_q95": float(np.quantile(by_runs, 0.95)),
                       "pretraining_pairings": [float(s) for s in pairings]}))
