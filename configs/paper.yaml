@@ -33,6 +33,8 @@ paper:
   other_runs: 1              # runs of the other experiments (unseen orders, look-up, start distance, demo-centred tables)
   declared: switch_vae       # the one Switch variant reported beside the best of three, declared on the development
                              # protocol before any test table ran (results.md's header says on what)
+  logs: outputs/paper-logs   # each job's own output (stdout and stderr), one file per job under <logs>/<preset>/base<seed>/,
+                             # also logged to the job's MLflow run (logs/); the driver's terminal shows only its display
   reuse: code                # code: a finished job is reused only when the same code ran it (a digest of src/ and configs/
                              # is in its key) | any: whatever code ran it (say so when you publish the tables)
   cost:                      # dry_run's estimate (paper/cost.py): per optimiser step on one CPU thread, per agent-episode
@@ -47,7 +49,8 @@ paper:
     test_seed: 1             # the test protocol's draw (read only by the final tables)
     dev_seed: 2              # the development protocol's draw (where agent-side choices are made)
     check_episodes: 3        # the expert must complete this many of its own episodes of a sequence for it to be drawn
-    protocols: [test, development]  # whose sequences run: [development] measures the agent-side choices before any test sequence is read
+    protocols: [test]        # whose sequences run: the development draw serves choices, not the final tables, so it runs
+                             # on its own (make paper-dev: [development], before any test sequence is read); [test, development]: both
     where: [in_play, not_in_play]   # which kinds of sequence run ([not_in_play]: the sequences play lacks alone)
   agents: [replay, nn, bc, gcbc, fist, switch_cls, switch_oldvae, switch_vae]  # Tables 2/4 (replay, nn: no-learning rows)
   frozen_agents: [fist, switch_cls, switch_oldvae, switch_vae]  # Tables 3/5: finetune_skills=false

@@ -31,7 +31,7 @@ def _draws():
 
 
 def test_the_default_plan_has_every_table_once_and_distinct_keys():
-    cfg = load_config()
+    cfg = load_config(["paper.heldout.protocols=[test,development]"])
     jobs = plan(cfg, _draws(), seed=0)
     by = Counter(j.group for j in jobs)
     R = 5  # paper.runs
@@ -39,6 +39,8 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
                   "table1": 3 + 2 * (2 * 3 + 3 * 3), "unseen": 3, "sensitivity": 2 * 12, "lookup": 5,
                   "probe": 5, "start": 5 * 4, "start_dev": 5 * 4,
                   "main_variants": 5 * R, "heldout_variants": 6 * R, "heldout_dev_variants": 6 * R}
+    default = Counter(j.group for j in plan(load_config(), _draws(), seed=0))  # make paper: the development draw apart
+    assert "heldout_dev" not in default and default == {k: v for k, v in by.items() if not k.startswith("heldout_dev")}
     assert len({j.key("w") for j in jobs}) == len(jobs)
     t1 = [j for j in jobs if j.group == "table1"]
     assert not any(j.labels.get("dataset") == "subtask_local" and j.labels.get("demos") == 1 for j in t1)  # = main's fist
@@ -139,11 +141,23 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     from lit_switch.stages.resolve_fits import pretrain_spec
 
     pretrain(pretrain_spec(smoke_cfg(f"out={fake_dataset}")))
-    base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", *TINY]
+    base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", f"paper.logs={tmp_path / 'logs'}", *TINY]
     with pytest.raises(UserError, match=r"^(\d+) of \1 jobs are not in the store yet \(pretrain/pretrain_seed=1, .*\): "
                                         r"run them first"):
         paper([*base, "report=true"])
+    capsys.readouterr()
     paper([*base, "workers=2", "paper.sensitivity.tasks=[]"])  # every job but the 4 of the sweep
+    err = capsys.readouterr().err
+    for chatter in ("GPU available", "TPU available", "litlogger", "Trainer.fit", "Registered model", "Created version",
+                    "(pid=", "(pretrain/", "(main/"):
+        assert chatter not in err, chatter  # Lightning's, MLflow's and Ray's worker lines stay in the jobs' logs
+    ours = [line for line in err.splitlines() if line.strip()]
+    assert all(line.startswith("paper") for line in ours), [x for x in ours if not x.startswith("paper")][:5]
+    assert re.search(r"^paper: \d+ jobs: \d+ ran, \d+ reused, 0 failed; .* job-minutes against", err, re.M)
+    log = tmp_path / "logs" / "smoke" / "base0" / "main__task=task1__run=0.log"
+    assert "paper: main/task=task1/run=0: running (finetune" in log.read_text()  # the job's own lines, in its file
+    run_id = re.search(r"main/task=task1/run=0: ran in .* \(run (\w+)\)", err)[1]
+    assert [a.path for a in client(smoke_cfg()).list_artifacts(run_id, "logs")] == ["logs/main__task=task1__run=0.log"]
     part = paper([*base, "report=partial"]).read_text()
     assert "**Partial**: 4 jobs are not done yet" in part
     assert "sensitivity/task=task1/param=cls_threshold/value=0.5" in part.split("## Jobs")[0]

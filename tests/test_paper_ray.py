@@ -70,6 +70,8 @@ def _fake(spec: Spec, where: Placement) -> Record:
         if not Path(theirs).exists():
             raise RuntimeError(f"{theirs} never appeared: the two jobs did not run side by side")
     fail = J.option(spec.job, "fail")
+    for i in range(int(J.option(spec.job, "chatter", "0"))):  # what a job prints (Lightning, MLflow, its own lines)
+        print(f"{spec.job.labels['id']} line {i}")
     if fail == "user":
         raise UserError("give x=1")
     if fail:
@@ -168,6 +170,24 @@ def test_a_failed_job_is_raised_once_not_retried_and_a_user_error_stays_one(loca
         run_plan([_job("u", fail="user")], _fake, _spec, log=lambda line: None)
     with pytest.raises(RuntimeError, match=r"paper job t/id=b needs t/id=nobody, which no job before it makes"):
         run_plan([_job("b", "nobody")], _fake, _spec, log=lambda line: None)
+
+
+@needs_netns
+def test_a_jobs_output_goes_to_its_log_and_a_failed_job_shows_its_last_lines_and_the_logs_path(local_ray, tmp_path):
+    def spec(job):
+        return Spec(job, ("preset=smoke",), "w", logs=str(tmp_path / "logs"))
+
+    lines: list[str] = []
+    run_plan([_job("ok", chatter=3)], _fake, spec, log=lines.append)
+    assert (tmp_path / "logs" / "t__id=ok.log").read_text() == "ok line 0\nok line 1\nok line 2\n"
+    assert len(lines) == 1 and lines[0].startswith("paper: [1/1] t/id=ok: ran in ") and "line" not in lines[0]
+    lines.clear()
+    with pytest.raises(RuntimeError, match="paper job t/id=bad failed: ValueError: a bug"):
+        run_plan([_job("bad", fail="bug", chatter=30)], _fake, spec, log=lines.append)
+    log = tmp_path / "logs" / "t__id=bad.log"
+    assert lines[0] == f"paper: job t/id=bad failed; its log: {log}"
+    assert lines[1:21] == [f"  | bad line {i}" for i in range(10, 30)]  # its last 20 lines
+    assert lines[-1].startswith("paper: stopped with 0 of 1 jobs done; run the same command again to resume")
 
 
 @needs_netns

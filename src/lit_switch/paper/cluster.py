@@ -5,7 +5,8 @@ passes the needed jobs' object refs as the task's arguments, so Ray holds the ta
 they are ready and runs it on any node with the CPUs (and GPUs) it declares. ``Later`` makes
 jobs that cannot be written down before their needs are done (the look-up jobs name the best
 Switch variant of the main tables; the demo-centred tables the chosen sigma): the driver submits
-them once ``ray.wait`` has seen their needs finish. Progress is printed as each task ends.
+them once ``ray.wait`` has seen their needs finish. The driver's display (``paper.progress``) is
+updated as each task starts and ends; each task's own output goes to its log file (``paper.joblog``).
 
 What travels to a node is a ``Spec`` (the job, the user's overrides, the world its key hashes,
 its resources): the node loads its own config from the project's YAML files, as the driver does.
@@ -24,6 +25,8 @@ where that must not happen, run inside a network namespace with only loopback up
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
 import socket
 import sys
@@ -32,6 +35,7 @@ from dataclasses import dataclass
 
 from lit_switch.errors import UserError
 from lit_switch.paper.jobs import Job
+from lit_switch.paper.progress import Progress
 from lit_switch.paper.runner import Record, Stages, run_job
 
 RETRIES = 3  # runs of a task lost with its node (not of a job that raised)
@@ -49,6 +53,8 @@ class Spec:
     world: str
     cpus: float = 1.0
     gpus: float = 0.0
+    logs: str = ""  # the folder of the jobs' log files (``paper.joblog``), relative to the project root; "" = none
+    notify: object = None  # a Ray queue the task puts its job's name on when it starts (the driver's display)
 
 
 @dataclass(frozen=True)
@@ -77,18 +83,51 @@ def share(base: Sequence[str], cpus: int) -> tuple[str, ...]:
 
 
 def run_spec(spec: Spec, where: Placement, stages: Stages) -> Record:
-    """A paper job on a node: ``runner.run_job`` with its share of the CPUs, its run tagged with the node."""
-    return run_job(list(spec.base), spec.job, spec.world, stages, extra=share(spec.base, where.cpus),
-                   tags={"ray.node_id": where.node_id})
+    """A paper job on a node: ``runner.run_job`` with its share of the CPUs, its run tagged with the node,
+    quiet as the CLI is; with ``spec.logs`` (the task writes into the job's log file, ``_task``) that
+    file is logged to the job's MLflow run as well (``logs/``)."""
+    from lit_switch.terminal import configure, verbose
+
+    configure(verbose())  # a Ray worker is a fresh process: the CLI's quieting is not in it yet
+    rec = run_job(list(spec.base), spec.job, spec.world, stages, extra=share(spec.base, where.cpus),
+                  tags={"ray.node_id": where.node_id})
+    if spec.logs and rec.run_id and not rec.reused:
+        from lit_switch.config import load_config, project_root
+        from lit_switch.paper.joblog import log_path
+        from lit_switch.registry.store import client
+
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()
+        with contextlib.suppress(Exception):  # the log is a convenience: a store that refuses it fails no job
+            client(load_config(list(spec.base))).log_artifact(
+                rec.run_id, str(log_path(project_root() / spec.logs, spec.job.name)), "logs")
+    return rec
 
 
 def _task(run: Callable[[Spec, Placement], Record], spec: Spec, *needs) -> tuple[Record, str]:
-    """The Ray task's body (``needs``: the needed jobs' results, here only to order the tasks)."""
+    """The Ray task's body (``needs``: the needed jobs' results, here only to order the tasks). With
+    ``spec.logs`` everything the job writes goes to its own log file (``paper.joblog``), and a job
+    that raises carries that file's path and last lines to the driver (``paper_log`` on the exception)."""
     import ray
 
     ctx = ray.get_runtime_context()
-    cpus = int(ctx.get_assigned_resources().get("CPU", spec.cpus))
-    return run(spec, Placement(ctx.get_node_id(), max(1, cpus))), ctx.get_node_id()
+    if spec.notify is not None:
+        with contextlib.suppress(Exception):  # the display's, never the job's concern
+            spec.notify.put_nowait(spec.job.name)
+    where = Placement(ctx.get_node_id(), max(1, int(ctx.get_assigned_resources().get("CPU", spec.cpus))))
+    if not spec.logs:
+        return run(spec, where), ctx.get_node_id()
+    from lit_switch.config import project_root
+    from lit_switch.paper.joblog import TAIL, captured, log_path, tail
+
+    path = log_path(project_root() / spec.logs, spec.job.name)
+    try:
+        with captured(path):
+            return run(spec, where), ctx.get_node_id()
+    except BaseException as e:
+        with contextlib.suppress(Exception):
+            e.paper_log = (str(path), tail(path, TAIL))
+        raise
 
 
 def loopback_only() -> bool:
@@ -108,9 +147,10 @@ def connect(cpus: int) -> bool:
     try:
         if address:
             _reachable(address)  # ray.init retries an address that does not answer for minutes
-            ray.init(address=address)
+            ray.init(address=address, log_to_driver=False, logging_level=logging.ERROR)
             return False
-        ray.init(address="local", num_cpus=cpus, include_dashboard=False)
+        ray.init(address="local", num_cpus=cpus, include_dashboard=False, log_to_driver=False,
+                 logging_level=logging.ERROR)  # the workers' output goes to the jobs' log files
         return True
     except Exception as e:  # noqa: BLE001 - Ray raises several kinds; each gets the same hint
         why = f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
@@ -162,34 +202,82 @@ def _raise(name: str, err: BaseException) -> None:
                        "finished jobs are reused)") from err
 
 
+def _log_of(name: str, err: BaseException, spec: Spec | None) -> tuple[str | None, list[str]]:
+    """A failed job's log path and last lines: carried on its exception from the node, else read here."""
+    import ray
+
+    from lit_switch.paper.joblog import log_path, tail
+
+    cause = err.cause if isinstance(err, ray.exceptions.RayTaskError) else err
+    got = getattr(cause, "paper_log", None)
+    if got:
+        return got[0], list(got[1])
+    if spec is None or not spec.logs:
+        return None, []
+    from lit_switch.config import project_root
+
+    path = log_path(project_root() / spec.logs, name)
+    return (str(path), tail(path)) if path.is_file() else (None, [])
+
+
+def _queue():
+    """A Ray queue on the driver's node that running tasks name themselves on (None where Ray has none)."""
+    try:
+        import ray
+        from ray.util.queue import Queue
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+        here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=True)
+        return Queue(actor_options={"num_cpus": 0, "scheduling_strategy": here})
+    except Exception:  # noqa: BLE001 - the display does without it
+        return None
+
+
+def _started(queue, progress: Progress) -> None:
+    if queue is None:
+        return
+    with contextlib.suppress(Exception):
+        while not queue.empty():
+            progress.start(queue.get_nowait())
+
+
 def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec: Callable[[Job], Spec], *,
-             later: Sequence[Later] = (), retries: int = RETRIES, log=None) -> dict[str, Record]:
+             later: Sequence[Later] = (), retries: int = RETRIES, log=None, progress: Progress | None = None,
+             later_estimate: float = 1.0) -> dict[str, Record]:
     """Run ``jobs`` and ``later``'s on the connected Ray cluster; every record by job name.
 
     ``run(spec, placement)``: a job's body on its node (a module-level function, or a partial of
-    one: Ray ships it by reference); ``spec(job)``: its ``Spec``. ``log``: one line per event
-    (default: stderr). Jobs must list their needs before themselves (``plan`` does).
+    one: Ray ships it by reference); ``spec(job)``: its ``Spec``. ``progress``: the display
+    (``paper.progress``; default: one line per event, each job weighing the same, to ``log`` or
+    stderr); ``later_estimate``: the weight of a job ``later`` writes down. Jobs must list their
+    needs before themselves (``plan`` does).
     """
+    import dataclasses
+
     import ray
 
-    say = log or (lambda line: print(line, file=sys.stderr, flush=True))
+    laters = [x for x in later if x.names]
+    if progress is None:
+        progress = Progress({**{j.name: 1.0 for j in jobs}, **{n: 1.0 for x in laters for n in x.names}},
+                            tty=False, say=log)
     env = {k: os.environ[k] for k in SHARED_ENV if k in os.environ}
     options = {"max_retries": retries, "retry_exceptions": False, **({"runtime_env": {"env_vars": env}} if env else {})}
     remote = ray.remote(_task)
     body = ray.put(run)
     refs: dict[str, ray.ObjectRef] = {}
     names: dict[ray.ObjectRef, str] = {}
-    laters = [x for x in later if x.names]
-    total = len(jobs) + sum(len(x.names) for x in laters)
+    specs: dict[str, Spec] = {}
+    queue = _queue()
 
     def submit(job: Job) -> None:
         missing = [n for n in job.needs if n not in refs]
         if missing:
             raise RuntimeError(f"paper job {job.name} needs {', '.join(missing)}, which no job before it makes")
         s = spec(job)
+        s = dataclasses.replace(s, notify=queue) if queue is not None else s
         ref = remote.options(num_cpus=s.cpus, num_gpus=s.gpus, name=job.name, **options).remote(
             body, s, *(refs[n] for n in job.needs))
-        refs[job.name], names[ref] = ref, job.name
+        refs[job.name], names[ref], specs[job.name] = ref, job.name, s
 
     for job in jobs:
         submit(job)
@@ -197,19 +285,23 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
     pending = list(refs.values())
     try:
         while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
+            ready, pending = ray.wait(pending, num_returns=1, timeout=1.0)
+            _started(queue, progress)
+            progress.tick()
             for ref in ready:
                 name = names[ref]
                 try:
                     rec, node = ray.get(ref)
                 except ray.exceptions.RayError as e:  # the job's own error (RayTaskError) or Ray's
+                    progress.fail(name, *_log_of(name, e, specs.get(name)))
                     _raise(name, e)
                 done[name] = rec
-                say(f"paper: [{len(done)}/{total}] {name}: {_how(rec, node)}")
+                progress.finish(name, _how(rec, node), rec.reused)
             for x in [x for x in laters if all(n in done for n in x.needs)]:
                 laters.remove(x)
                 for job in x.make(done):
                     if job.name in x.names:
+                        progress.add(job.name, later_estimate)
                         submit(job)
                         pending.append(refs[job.name])
         if laters:
@@ -218,5 +310,9 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
     except BaseException:
         for ref in pending:
             ray.cancel(ref)  # a running job gets KeyboardInterrupt: its run is marked FAILED
+        progress.close()
+        progress.write(f"paper: stopped with {len(done)} of {len(progress.est)} jobs done; run the same command "
+                       "again to resume (every finished job is reused)")
         raise
+    progress.close()
     return done

@@ -85,7 +85,7 @@ def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
 
 # config entries that say how a job runs or where its report goes, not what it computes (the
 # progress bar needs none: job_config always turns it off)
-NOT_SETTINGS = ("paper", "report", "dry_run", "workers", "paths", "evaluate.workers")
+NOT_SETTINGS = ("paper", "report", "pool", "dry_run", "workers", "paths", "evaluate.workers")
 REUSE = ("code", "any")
 
 

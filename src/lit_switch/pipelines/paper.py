@@ -44,12 +44,13 @@ from lit_switch.paper import jobs as J
 from lit_switch.paper import report as R
 from lit_switch.paper.checks import check_demos, held_demos
 from lit_switch.paper.cluster import Later, Spec, connect, layout, run_plan, run_spec
-from lit_switch.paper.cost import dry_run
+from lit_switch.paper.cost import dry_run, job_seconds
 from lit_switch.paper.document import document, figures
 from lit_switch.paper.heldout import draw_both
 from lit_switch.paper.pool import load as load_results
 from lit_switch.paper.pool import pool as pool_results
 from lit_switch.paper.pool_document import document as pool_document
+from lit_switch.paper.progress import Progress, summary
 from lit_switch.paper.results import build
 from lit_switch.paper.runner import REUSE, Stages, experiments, find_record, world_fingerprint
 from lit_switch.paper.runs import check_grid
@@ -275,6 +276,7 @@ def paper(overrides: list[str]) -> Path | None:
             print(f"paper: {_missing_line(missing, len(records) + len(missing))}: their cells read –", file=sys.stderr)
     else:
         records = _run(cfg, base, jobs, world)
+    ran_s = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     res = build(cfg, records, world=world, draws=draws, sigma=demo_sigma(records), task_names=R.task_names)
     res["world_standing"] = standing(output_dir(cfg))  # a human world: the realism criteria it misses
@@ -288,9 +290,28 @@ def paper(overrides: list[str]) -> Path | None:
     if readme and pooled is None:
         headline.write(readme, res, str(cfg.paper.readme_block))
     _log(cfg, [out / "results.md", out / "results.json"], figs, time.perf_counter() - t0)
-    print(f"paper: wrote {out / 'results.md'} and {len(figs)} figures in {(time.perf_counter() - t0) / 60:.1f} min",
+    if not cfg.report:
+        for line in summary(records, estimates(cfg, jobs), ran_s):
+            print(line, file=sys.stderr)
+    print(f"paper: wrote {out / 'results.md'}, {out / 'results.json'} and {len(figs)} figures in "
+          f"{(time.perf_counter() - t0) / 60:.1f} min" + ("" if cfg.report else f"; the jobs' logs in {logs_of(cfg)}/"),
           file=sys.stderr)
     return out / "results.md"
+
+
+def logs_of(cfg: DictConfig) -> str:
+    """The folder of this plan's job logs (``paper.logs``/preset/base N), relative to the project root."""
+    return f"{cfg.paper.logs}/{cfg.preset}/base{int(cfg.paper.seed)}"
+
+
+def estimates(cfg: DictConfig, jobs: list[J.Job]) -> dict[str, float]:
+    """Every job's estimated core-seconds (``paper.cost``), the later ones at the mean frozen job's, as ``dry_run``."""
+    got = {j.name: job_seconds(cfg, j) for j in jobs}
+    frozen = [got[j.name] for j in jobs if j.group == "frozen"]
+    extra = sum(frozen) / len(frozen) if frozen else 0.0
+    for names, _, _ in later_jobs(cfg, jobs):
+        got.update(dict.fromkeys(names, extra))
+    return got
 
 
 def bases(cfg: DictConfig) -> list[Path]:
@@ -365,10 +386,14 @@ def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str) -> lis
     n_later = sum(len(x.names) for x in later)
     started = connect(workers(cfg))
     try:
-        print(f"paper: {len(jobs)} jobs (+ {n_later} demo-centred jobs), world {world}, {layout()}",
-              file=sys.stderr)
-        spec = partial(Spec, base=tuple(base), world=world, cpus=float(cfg.paper.cpus), gpus=float(cfg.paper.gpus))
-        done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later)
+        est = estimates(cfg, jobs)
+        print(f"paper: {len(jobs)} jobs (+ {n_later} demo-centred jobs), world {world}, {layout()}; estimated "
+              f"{sum(est.values()) / 60:.0f} job-minutes; each job's output in {logs_of(cfg)}/", file=sys.stderr)
+        spec = partial(Spec, base=tuple(base), world=world, cpus=float(cfg.paper.cpus), gpus=float(cfg.paper.gpus),
+                       logs=logs_of(cfg))
+        frozen = [est[j.name] for j in jobs if j.group == "frozen"]
+        done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later, progress=Progress(est),
+                        later_estimate=sum(frozen) / len(frozen) if frozen else 1.0)
     finally:
         if started:
             ray.shutdown()

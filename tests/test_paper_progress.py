@@ -1,0 +1,94 @@
+"""make paper's driver display (paper.progress) and the jobs' log files (paper.joblog): a fake clock,
+fake records, real file descriptors; no Ray."""
+
+import io
+import os
+import subprocess
+import sys
+from types import SimpleNamespace
+
+from lit_switch.config import load_config, project_root
+from lit_switch.paper.joblog import captured, log_path, tail
+from lit_switch.paper.progress import Progress, summary
+
+
+class Clock:
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+def test_without_a_terminal_one_line_per_job_and_the_eta_from_what_ran():
+    clock, lines = Clock(), []
+    p = Progress({"a": 60.0, "b": 60.0, "c": 120.0, "d": 60.0}, tty=False, say=lines.append, heartbeat_s=120, clock=clock)
+    p.finish("a", "reused run r1", reused=True)  # reused: no rate yet
+    assert lines[-1] == "paper: [1/4] a: reused run r1; 20% of the estimate, ETA –"
+    p.start("b")
+    clock.t = 30.0
+    p.finish("b", "ran in 30.0 s on node n (run r2)", reused=False)  # 60 s of estimate in 30 s of wall: rate 2
+    assert p.eta_s() == 90.0  # (300 - 120) / 2
+    assert lines[-1].startswith("paper: [2/4] b: ran in 30.0 s on node n (run r2); 40% of the estimate, ETA 1.5 min")
+    p.start("c")
+    clock.t = 200.0
+    p.tick()
+    assert lines[-1] == "paper: 3.3 min elapsed, 2/4 jobs, 40% of the estimate, ETA 10.0 min; running: c"  # the rate falls while c runs
+    n = len(lines)
+    clock.t = 210.0
+    p.tick()  # less than a heartbeat since the last
+    assert len(lines) == n
+    p.add("d", 99.0)  # already known: its estimate stays
+    p.add("e", 60.0)
+    assert p.total == 360.0 and len(p.est) == 5
+    p.fail("c", "/x/c.log", [f"line {i}" for i in range(30)])
+    assert lines[-21] == "paper: job c failed; its log: /x/c.log" and lines[-1] == "  | line 29" and lines[-20] == "  | line 10"
+
+
+def test_on_a_terminal_one_bar_redraws_in_place():
+    buf = io.StringIO()
+    p = Progress({"a": 1.0, "b": 1.0}, tty=True, stream=buf, clock=Clock())
+    p.start("a")
+    p.finish("a", "ran", reused=False)
+    p.close()
+    out = buf.getvalue()
+    assert "paper" in out and "1/2 jobs" in out and "\r" in out and "[1/2] a" not in out
+
+
+def test_the_summary_counts_jobs_and_job_minutes_per_group():
+    def rec(name, group, wall, reused):
+        return SimpleNamespace(job=SimpleNamespace(name=name, group=group), wall_s=wall, reused=reused)
+
+    recs = [rec("m1", "main", 120.0, False), rec("m2", "main", 60.0, False), rec("f1", "frozen", 30.0, True)]
+    got = summary(recs, {"m1": 60.0, "m2": 60.0, "f1": 30.0}, 600.0, failed=1)
+    assert got[0] == "paper: 3 jobs: 2 ran, 1 reused, 1 failed; 10.0 min wall, 3.0 job-minutes against 2.0 estimated (1.50)"
+    assert got[1:] == ["paper:   main: 3.0 job-min against 2.0 estimated (1.50)"]
+
+
+def test_a_jobs_output_at_the_descriptor_level_goes_to_its_log_and_nowhere_else(tmp_path, capfd):
+    path = log_path(tmp_path / "logs", "main/task=task1/run=0")
+    assert path.name == "main__task=task1__run=0.log"
+    print("before")
+    with captured(path):
+        print("from python")
+        os.write(2, b"from C on fd 2\n")
+        sys.stderr.write("progress 1\rprogress 2\n")
+        subprocess.run([sys.executable, "-c", "print('from a child process')"], check=True)
+    print("after")
+    out, err = capfd.readouterr()
+    assert "from python" not in out + err and out == "before\nafter\n"
+    text = path.read_text()
+    for line in ("from python", "from C on fd 2", "from a child process"):
+        assert line in text
+    assert tail(path, 2) == ["progress 2", "from a child process"] and tail(tmp_path / "none.log") == []
+
+
+def test_a_smoke_paper_writes_no_tracked_file():
+    """make paper PRESET=smoke: its results, figures and logs go where git ignores them, and no README block."""
+    cfg = load_config(["preset=smoke"])
+    assert cfg.paper.readme is None and not cfg.paper.bases
+    out = str(cfg.paper.out)
+    for rel in (f"{out}/results.md", f"{out}/results.json", f"{out}/img/success.png", f"{cfg.paper.logs}/smoke/base0/x.log"):
+        assert subprocess.run(["git", "check-ignore", "-q", rel], cwd=project_root()).returncode == 0, rel
+    tracked = subprocess.run(["git", "ls-files", out], cwd=project_root(), capture_output=True, text=True).stdout
+    assert tracked == ""
