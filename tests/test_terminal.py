@@ -43,3 +43,23 @@ def test_an_error_is_one_line_and_debug_shows_the_traceback(tmp_path):
         "lit-switch: error: unknown target task 'task9': use task1..task5 or a sequence such as MW-BB-TB-SC"]
     debug = _cli(["evaluate", "task=task9", "--debug"], tmp_path)
     assert debug.returncode != 0 and "Traceback" in debug.stderr
+
+
+def test_a_bar_written_to_a_file_prints_lines_not_redraws():
+    import io
+
+    from lit_switch.terminal import LineBar, progress_bar
+
+    t = [0.0]
+    buf = io.StringIO()
+    bar = LineBar(100, "recording demos", "demo", stream=buf, clock=lambda: t[0])
+    for _ in range(100):
+        t[0] += 1.0
+        bar.update(1)
+        bar.set_postfix_str("2 rejected")
+    bar.close()
+    lines = buf.getvalue().splitlines()
+    assert "\r" not in buf.getvalue() and len(lines) == 4  # at 30%, 60% and 90% (30 s apart), and the end
+    assert lines[0] == "recording demos: 30/100 demo (30%), 0.5 min elapsed, ETA 1.2 min, 2 rejected"
+    assert lines[-1] == "recording demos: 100/100 demo (100%), 1.7 min elapsed, 2 rejected"
+    assert isinstance(progress_bar(10, "x", stream=io.StringIO()), LineBar)  # not a terminal

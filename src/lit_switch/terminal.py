@@ -52,3 +52,57 @@ def silence_notices() -> None:
         farama_notifications.notifications.pop("gymnasium_robotics", None)
     except ImportError:
         pass
+
+
+class LineBar:
+    """A progress bar for a stream that is not a terminal (a file, CI, ``nohup``): instead of
+    tqdm's carriage-return redraws, one line ``DESC: k/N (P%), E elapsed, ETA M`` at most each
+    ``every`` share of the total and at least ``min_s`` apart, and one at the end. The calls
+    the project makes of tqdm: ``update``, ``set_postfix_str``, ``close``."""
+
+    def __init__(self, total: float, desc: str, unit: str = "it", stream=None, every: float = 0.1,
+                 min_s: float = 30.0, clock=None):
+        import sys
+        import time
+
+        self.total, self.desc, self.unit = float(total or 0), desc, unit
+        self.stream, self.every, self.min_s = stream or sys.stderr, float(every), float(min_s)
+        self.clock = clock or time.monotonic
+        self.t0 = self.last_t = self.clock()
+        self.n, self.next, self.postfix, self.closed = 0.0, float(every), "", False
+
+    def _line(self) -> str:
+        el = self.clock() - self.t0
+        share = self.n / self.total if self.total else 1.0
+        eta = el * (1 - share) / share if share > 0 else None
+        tail = f", {self.postfix}" if self.postfix else ""
+        return (f"{self.desc}: {self.n:g}/{self.total:g} {self.unit} ({100 * share:.0f}%), {el / 60:.1f} min elapsed"
+                + ("" if eta is None or share >= 1 else f", ETA {eta / 60:.1f} min") + tail)
+
+    def update(self, n: float = 1) -> None:
+        self.n += n
+        share = self.n / self.total if self.total else 1.0
+        if share >= self.next and self.clock() - self.last_t >= self.min_s and share < 1:
+            print(self._line(), file=self.stream, flush=True)
+            self.last_t = self.clock()
+            self.next = (int(share / self.every) + 1) * self.every
+
+    def set_postfix_str(self, s: str = "", refresh: bool = True) -> None:
+        self.postfix = s
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            print(self._line(), file=self.stream, flush=True)
+
+
+def progress_bar(total: float, desc: str, unit: str = "it", stream=None, **tqdm_kw):
+    """tqdm on a terminal, ``LineBar`` anywhere else: output that reads the same in a file."""
+    import sys
+
+    stream = stream or sys.stderr
+    if stream.isatty():
+        from tqdm import tqdm
+
+        return tqdm(total=total, desc=desc, unit=unit, file=stream, **tqdm_kw)
+    return LineBar(total, desc, unit, stream)

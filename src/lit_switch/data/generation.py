@@ -184,7 +184,7 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
     each round re-tries the deficit with the next attempt numbers. A group that has not filled
     after 3 * count + 20 attempts is a UserError (the expert fails that sequence).
     """
-    from tqdm import tqdm
+    from lit_switch.terminal import progress_bar
 
     results: dict[str, dict[int, Trajectory | None]] = {g.name: {} for g in groups}
     done: dict[str, dict[int, tuple[bool, tuple[str, ...]]]] = {g.name: {} for g in groups}
@@ -201,8 +201,7 @@ def record_groups(groups: list[Group], seed: int, *, max_steps: int, workers: in
         return out
 
     pool = mp.get_context("forkserver").Pool(workers) if workers > 1 else None
-    bar = tqdm(total=sum(g.count for g in groups), desc="recording demos", unit="demo",
-               file=sys.stderr, mininterval=1.0, dynamic_ncols=True)
+    bar = progress_bar(sum(g.count for g in groups), "recording demos", "demo", mininterval=1.0, dynamic_ncols=True)
     try:
         while True:
             jobs = []

@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
-import sys
 import time
 
 import numpy as np
@@ -128,9 +127,9 @@ def expert_eval(episodes: int, chains: str | None, workers: int, seed: int,
     n_workers = workers or os.cpu_count() or 1
     results: dict = {}
     t0 = time.time()
-    from tqdm import tqdm
+    from lit_switch.terminal import progress_bar
 
-    bar = tqdm(total=len(jobs), desc="expert eval", file=sys.stderr, unit="ep")
+    bar = progress_bar(len(jobs), "expert eval", "ep")
     if n_workers == 1:
         it = map(_run_one, jobs)
         for tasks, s, r in it:

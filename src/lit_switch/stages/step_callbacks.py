@@ -61,6 +61,31 @@ class StepProgressBar(TQDMProgressBar):
         super().on_train_batch_end(trainer, pl_module, outputs, batch, trainer.global_step - self._steps_before_epoch() - 1)
 
 
+class StepLines(Callback):
+    """The fit's progress as lines, for a stream that is not a terminal (``terminal.LineBar``): one
+    line each tenth of ``max_steps`` (at least 30 s apart) and one at the end, instead of tqdm's
+    carriage-return redraws, so a fit written to a file reads as it does on a terminal."""
+
+    def __init__(self, name: str) -> None:
+        self.name, self.bar = name, None
+
+    def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        from lit_switch.terminal import LineBar
+
+        self.bar = LineBar(max(int(trainer.max_steps), 1), f"fit {self.name}", "steps")
+        self.bar.n = float(trainer.global_step)
+
+    def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, outputs, batch, batch_idx: int) -> None:
+        if self.bar is not None:
+            loss = trainer.callback_metrics.get("train/loss")
+            self.bar.set_postfix_str("" if loss is None else f"train/loss {float(loss):.4g}")
+            self.bar.update(trainer.global_step - self.bar.n)
+
+    def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 class Snapshots(Callback):
     """Writes ``<folder>/step-<N>/weights.pt`` (the weights-only form, ``registry/weights.py``)
     each time the fit passes a multiple of ``every`` optimiser steps, and at its end.

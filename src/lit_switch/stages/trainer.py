@@ -14,6 +14,7 @@ intervals, the progress bar) is in optimiser steps.
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -28,7 +29,7 @@ from lit_switch.components.chunking import steps_per_call
 from lit_switch.errors import UserError
 from lit_switch.signals import deferred, release_unwound
 from lit_switch.specs.stages import Threads
-from lit_switch.stages.step_callbacks import GradClip, Snapshots, StepProgressBar
+from lit_switch.stages.step_callbacks import GradClip, Snapshots, StepLines, StepProgressBar
 
 LAST_CKPT = "last.ckpt"
 CKPT_ARTIFACT = "last/last.ckpt"  # where MLFlowLogger(log_model="all") logs last.ckpt in the run (<stem>/<name>)
@@ -174,7 +175,8 @@ def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
         kwargs["check_val_every_n_epoch"] = None
     if t.limit_val_batches is not None:
         kwargs["limit_val_batches"] = t.limit_val_batches
-    extra: list[Callback] = [StepProgressBar()] if t.progress_bar else []
+    bar = bool(t.progress_bar) and sys.stderr.isatty()  # a file gets lines (StepLines), not redraws
+    extra: list[Callback] = [StepProgressBar()] if bar else [StepLines(component)] if t.progress_bar else []
     if int(t.get("snapshot_every", 0) or 0) > 0:
         extra.append(Snapshots(int(t.snapshot_every), ckpt_dir / "snapshots"))
     clip = section.get("grad_clip", None)
@@ -183,7 +185,7 @@ def build_trainer(cfg: DictConfig, component: str, ckpt_dir: Path,
     return L.Trainer(
         accelerator=t.accelerator, devices=t.devices, strategy=t.strategy, num_nodes=t.num_nodes,
         precision=t.precision, max_steps=max_steps, max_epochs=max_epochs,
-        log_every_n_steps=int(t.log_every_n_steps), enable_progress_bar=bool(t.progress_bar),
+        log_every_n_steps=int(t.log_every_n_steps), enable_progress_bar=bar,
         enable_model_summary=False, deterministic=bool(t.deterministic),
         default_root_dir=str(ckpt_dir), logger=logger, callbacks=[ReleaseOnInterrupt(), ckpt, StopOnNonFinite(component), *callbacks, *extra],
         **kwargs)
