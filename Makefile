@@ -16,7 +16,7 @@ export PYTHONWARNINGS := ignore
 NETNS   := unshare -n sh -c 'ip link set lo up && exec "$$0" "$$@"'
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all data stats expert-eval pretrain finetune evaluate paper walkthrough test test-slow lint bench ui clean
+.PHONY: help venv all data stats expert-eval pretrain finetune evaluate paper paper-dev walkthrough test test-slow lint bench ui clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-12s %s\n", $$1, $$2}'
@@ -61,6 +61,13 @@ paper: $(STAMP) ## the paper's Tables 1-5, Figures 4-5 and our extra studies -> 
 	$(BIN)/lit-switch data generate preset=$(PRESET) $(ARGS)
 	$(BIN)/lit-switch pretrain preset=$(PRESET) resume=true $(ARGS)
 	$(BIN)/lit-switch paper preset=$(PRESET) $(ARGS)
+
+paper-dev: $(STAMP) ## the development protocol's held-out sequences (the draw choices are made on), apart from make paper's final tables
+	$(BIN)/lit-switch data generate preset=$(PRESET) $(ARGS)
+	$(BIN)/lit-switch pretrain preset=$(PRESET) resume=true $(ARGS)
+	$(BIN)/lit-switch paper preset=$(PRESET) paper.heldout.protocols=[development] paper.tasks=[] paper.table1.tasks=[] \
+	  paper.unseen=[] paper.sensitivity.tasks=[] paper.probe.trials=0 paper.start.sigmas=[] paper.readme=null paper.bases=[] \
+	  paper.out=outputs/paper-dev-$(PRESET) $(ARGS)
 
 walkthrough: $(STAMP) ## a newcomer's walk: every README command as printed on a fresh clone, timed (ARGS="--skip 'make all'")
 	$(BIN)/python scripts/walkthrough.py $(ARGS)

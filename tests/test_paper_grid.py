@@ -343,7 +343,8 @@ def test_a_rerun_with_one_success_in_50_episodes_agrees_with_one_at_0_of_50():
 
 
 def test_held_out_jobs_fill_their_tables_by_protocol_and_kind():
-    cfg = load_config(["paper.tasks=[task1]", "paper.runs=2", "paper.pretrainings=1", "paper.bootstrap.reps=50"])
+    cfg = load_config(["paper.tasks=[task1]", "paper.runs=2", "paper.pretrainings=1", "paper.bootstrap.reps=50",
+                       "paper.heldout.protocols=[test,development]"])
     draws = {"test": {"in_play": [TARGET_TASKS["task2"]], "not_in_play": [("kettle", "microwave", "top burner", "hinge cabinet")]},
              "development": {"in_play": [], "not_in_play": [("light switch", "kettle", "microwave", "top burner")]}}
     jobs = J.heldout_jobs(cfg.paper, 0, draws)

@@ -51,6 +51,7 @@ finetune:
   classifier:
     max_steps: 20
 paper:
+  out: outputs/paper-smoke     # untracked: a smoke run never writes over the shipped docs/results.*
   runs: 2                      # the default's grid, small: 2 runs over 2 pretrainings, 2 episodes each
   pretrainings: 2
   episodes: 2
