@@ -16,6 +16,8 @@ import numpy as np
 
 from lit_switch.agents.base import Agent, Trace
 from lit_switch.data.trajectory import Trajectory, state_view
+from lit_switch.evaluation.chain import TOUCH
+from lit_switch.kitchen.tasks import OBS_ELEMENT_INDICES, SUBTASKS
 
 
 @dataclass
@@ -29,6 +31,7 @@ class Episode:
     length: int
     trace: Trace
     positions: np.ndarray | None = None  # (length + 1, 30) states, kept for a video only
+    touched: list[tuple[str, int]] | None = None  # non-target subtasks whose object moved (``chain.TOUCH``), first step each
 
     @property
     def reward(self) -> int:
@@ -56,7 +59,8 @@ class Episode:
         out = {"agent": self.agent, "seed": self.seed, "tasks": list(self.tasks),
                "completed": [[t, s] for t, s in self.completed], "reward": self.reward,
                "success": self.success, "ordered": self.ordered, "length": self.length,
-               "skill_steps": self.skill_steps, "switches": self.switches}
+               "skill_steps": self.skill_steps, "switches": self.switches,
+               "touched": [[t, s] for t, s in self.touched or []]}
         if trace:
             out["trace"] = self.trace.cut(self.length).to_dict()
         return out
@@ -71,6 +75,9 @@ def play(agent: Agent, demo: Trajectory, envs, seeds: list[int], max_steps: int,
     agent.reset(demo, seeds, t0)
     n = len(seeds)
     completed: list[list[tuple[str, int]]] = [[] for _ in range(n)]
+    others = [(t, np.asarray(OBS_ELEMENT_INDICES[t])) for t in SUBTASKS if t not in tasks]
+    found = state_view(obs, "positions")  # where the episode found every object (the chain report's "wrong object")
+    touched: list[list[tuple[str, int]]] = [[] for _ in range(n)]
     active = np.ones(n, dtype=bool)
     length = np.full(n, max_steps)
     kept = [[] for _ in range(min(keep, n))]
@@ -80,6 +87,12 @@ def play(agent: Agent, demo: Trajectory, envs, seeds: list[int], max_steps: int,
                 rows.append(state_view(obs[i:i + 1], "positions")[0])
         actions = agent.act(obs)
         obs, done = envs.step(actions, active)
+        pos = state_view(obs, "positions")
+        for task, idx in others:
+            moved = np.linalg.norm(pos[:, idx] - found[:, idx], axis=1) > TOUCH
+            for i in np.flatnonzero(moved & active):
+                if task not in (c for c, _ in touched[i]):
+                    touched[i].append((task, t))
         for i in np.flatnonzero(active):
             for task in done[i]:
                 if task in tasks and task not in (c for c, _ in completed[i]):
@@ -93,4 +106,4 @@ def play(agent: Agent, demo: Trajectory, envs, seeds: list[int], max_steps: int,
         if len(rows) == length[i]:
             rows.append(state_view(obs[i:i + 1], "positions")[0])  # the state the last action led to
     return [Episode(agent.name, seeds[i], tasks, completed[i], int(length[i]), agent.traces[i],
-                    np.stack(kept[i]) if i < len(kept) else None) for i in range(n)]
+                    np.stack(kept[i]) if i < len(kept) else None, touched[i]) for i in range(n)]

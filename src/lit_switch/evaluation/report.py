@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 
+from lit_switch.evaluation.chain import MODES as CHAIN_MODES
 from lit_switch.specs.evaluation import EvaluationSpec
 from lit_switch.specs.store import Store
 
@@ -38,7 +39,20 @@ def format_table(result: dict) -> str:
                       for k, v in result.get("alpha", {}).items())
     one = ("One run (one pretraining, demo and fine-tuning seed): the intervals are over its episodes only; "
            "`make paper` gives each cell over runs (docs/results.md).")
-    return "\n".join([head, "", *rows, "", one] + (["", alpha] if alpha else [])) + "\n"
+    chain = chain_lines(result["agents"])
+    return "\n".join([head, "", *rows, "", one] + (["", alpha] if alpha else []) + (["", *chain] if chain else [])) + "\n"
+
+
+def chain_lines(agents: dict) -> list[str]:
+    """Where each agent's failed episodes broke (``evaluation.chain``): one line per agent."""
+    from lit_switch.evaluation.chain import REGRESS_STEPS, STALL_STEPS, text
+
+    got = [f"- {name}: {text(m['chain'])}" for name, m in agents.items() if m.get("chain")]
+    if not got:
+        return []
+    return [f"Where the chain broke: per failed episode, the first target subtask missed and how (stall: no new "
+            f"furthest demo index for {STALL_STEPS} steps; regression: {REGRESS_STEPS}+ demo steps back; time: still "
+            "advancing at the end; wrong object: a non-target object moved):", *got]
 
 
 def log_evaluation(spec: EvaluationSpec, result: dict, episodes: dict, table: str, run_id: str | None) -> str:
@@ -64,6 +78,8 @@ def log_evaluation(spec: EvaluationSpec, result: dict, episodes: dict, table: st
     for k, v in result.get("alpha", {}).items():
         params[f"eval.{k}.alpha"] = f"{v['used']:.6g}"
     metrics = [Metric(f"{a}.{k}", float(m[k]), 0, 0) for a, m in result["agents"].items() for k in METRICS]
+    metrics += [Metric(f"{a}.chain.{mode.replace(' ', '_')}", float(m["chain"]["modes"].get(mode, 0)), 0, 0)
+                for a, m in result["agents"].items() if m.get("chain") for mode in CHAIN_MODES]
     try:
         c.log_batch(run_id, metrics=metrics, params=[Param(k, str(v)) for k, v in params.items()],
                     tags=[RunTag(k, str(v)) for k, v in tags.items() if k != "kind"] if not own else [])  # a fine-tuning run stays kind=finetune

@@ -15,14 +15,14 @@ from lit_switch.specs.stages import EvaluateSpec
 from lit_switch.stages.trainer import set_threads
 
 JSON_KEYS = ("success_rate", "success_ci95", "mean_reward", "reward_ci95", "ordered_success_rate", "mean_length",
-             "skill_share", "switches")
+             "skill_share", "switches", "chain")
 
 
 def summary_json(result: dict) -> dict:
     """The last-line JSON of an evaluation result."""
     return {"task": result["task"], "seeds": result["seeds"], "run_id": result.get("run_id"),
             "alpha": {k: {"used": v["used"], "fixed": v["fixed"], "auto": v["auto"]} for k, v in result["alpha"].items()},
-            "agents": {a: {k: m[k] for k in JSON_KEYS} for a, m in result["agents"].items()}}
+            "agents": {a: {k: m[k] for k in JSON_KEYS if k in m} for a, m in result["agents"].items()}}
 
 
 def _init_distributed() -> bool:
