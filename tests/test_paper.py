@@ -37,8 +37,9 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
     R = 5  # paper.runs
     assert by == {"pretrain": 1, "main": 5 * R, "frozen": 5 * R, "heldout": 6 * R, "heldout_dev": 6 * R,
                   "table1": 3 + 2 * (2 * 3 + 3 * 3), "unseen": 3, "sensitivity": 2 * 12, "lookup": 5,
-                  "probe": 5, "start": 5 * 4, "start_dev": 5 * 4,
+                  "probe": 5, "probe_transits": 5, "start": 5 * 4, "start_dev": 5 * 4,
                   "main_variants": 5 * R, "heldout_variants": 6 * R, "heldout_dev_variants": 6 * R}
+    assert all(J.option(j, "probe.mode") == "transits" for j in jobs if j.group == "probe_transits")
     default = Counter(j.group for j in plan(load_config(), _draws(), seed=0))  # make paper: the development draw apart
     assert "heldout_dev" not in default and default == {k: v for k, v in by.items() if not k.startswith("heldout_dev")}
     assert len({j.key("w") for j in jobs}) == len(jobs)
@@ -49,7 +50,8 @@ def test_the_default_plan_has_every_table_once_and_distinct_keys():
     assert sum(j.kind == "pretrain" for j in t1) == 3
     assert all("finetune_skills=false" in j.overrides for j in jobs if j.group == "frozen")
     for grp, protocol in (("main", "test"), ("frozen", "test"), ("heldout", "test"), ("table1", "test"),
-                          ("start", "test"), ("lookup", "test"), ("probe", "test"), ("heldout_dev", "development"),
+                          ("start", "test"), ("lookup", "test"), ("probe", "test"), ("probe_transits", "test"),
+                          ("heldout_dev", "development"),
                           ("unseen", "development"), ("sensitivity", "development"), ("start_dev", "development")):
         assert all(J.option(j, "protocol") == protocol for j in jobs if j.group == grp and j.kind != "pretrain"), grp
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from lit_switch.cli import main
+from lit_switch.config import load_config
 from lit_switch.data.trajectory import Trajectory
 from lit_switch.errors import UserError
 from lit_switch.evaluation.callback import eval_seeds
@@ -36,6 +37,18 @@ def test_each_subtask_starts_before_its_window_never_before_the_previous_reward(
     assert (k.start, k.reward, k.budget) == (41, 60, 40)              # not before the microwave's reward + 1
     with pytest.raises(UserError, match="does not complete kettle"):
         probe_starts(demo({"microwave": 40}), TASKS, windows, 5, 2.0, 10)
+
+
+def test_the_transit_probe_starts_each_subtask_after_the_previous_reward():
+    d = demo({"microwave": 40, "kettle": 90})
+    windows = {"microwave": (-25, 14), "kettle": (-15, 20)}
+    mw, k = probe_starts(d, TASKS, windows, lead=0, budget_factor=2.0, min_budget=10, mode="transits")
+    assert (mw.start, mw.budget) == (0, 82)    # from the demo's first state: the approach is in the trial
+    assert (k.start, k.budget) == (41, 100)    # the transit from the microwave, not the kettle's window (75)
+    sub = probe_starts(d, TASKS, windows, lead=0, budget_factor=2.0, min_budget=10)
+    assert sub[1].start == 75 and sub[0].start == 15
+    with pytest.raises(UserError, match="probe.mode=chains: give subtasks"):
+        probe_spec(load_config(["probe.mode=chains"]))
 
 
 def test_development_and_evaluation_seeds_are_disjoint():

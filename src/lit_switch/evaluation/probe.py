@@ -8,6 +8,11 @@ arm joints (``kitchen.starts``); every agent imitates the whole demo as its refe
 succeeds when subtask k completes within ``budget_factor`` x the demo's own steps to it (at
 least ``min_budget``). The seeds come from the development stream (``DEV_STREAM``), never the
 evaluation stream, so choices made with the probe do not touch the final tables.
+
+``probe.mode=transits`` starts subtask k instead the step after subtask k-1's reward (subtask 1
+from the demo's first state): the transit from the previous subtask and the approach, which the
+crops removed from the subtask-local data, are inside the trial, and each transit is scored on
+its own.
 """
 
 from __future__ import annotations
@@ -48,8 +53,10 @@ class ProbeStart:
 
 
 def probe_starts(demo: Trajectory, tasks, windows: Windows | None, lead: int, budget_factor: float,
-                 min_budget: int) -> list[ProbeStart]:
-    """One ``ProbeStart`` per subtask of ``tasks`` the demo completes (see the module docstring)."""
+                 min_budget: int, mode: str = "subtasks") -> list[ProbeStart]:
+    """One ``ProbeStart`` per subtask of ``tasks`` the demo completes (see the module docstring);
+    ``mode="transits"``: each from the step after the previous subtask's reward, the first from the
+    demo's first state (``lead`` unread)."""
     steps = demo.reward_steps()
     missing = [t for t in tasks if t not in steps]
     if missing:
@@ -58,7 +65,7 @@ def probe_starts(demo: Trajectory, tasks, windows: Windows | None, lead: int, bu
     for t in tasks:
         t_r = steps[t]
         open_at = crop_bounds(t_r, t, len(demo), windows)[0]
-        start = max(prev + 1, open_at - int(lead), 0)
+        start = prev + 1 if mode == "transits" else max(prev + 1, open_at - int(lead), 0)
         budget = max(int(min_budget), math.ceil(budget_factor * (t_r + 1 - start)))
         out.append(ProbeStart(t, start, t_r, budget))
         prev = t_r
@@ -99,8 +106,10 @@ def run_probe(agents: dict, demo: Trajectory, tasks, starts: list[ProbeStart], *
 def format_probe(result: dict) -> str:
     """Markdown: one row per agent, one column per subtask, success [95% CI]."""
     subs = [s["subtask"] for s in result["starts"]]
+    where = ("the step after the previous subtask's reward (transits)" if result.get("mode") == "transits"
+             else "the demo's state before each subtask")
     head = (f"probe {result['task']} ({', '.join(result['tasks'])}): {result['trials']} development episodes per cell "
-            f"from the demo's state before each subtask, arm noise {result['arm_std']} rad")
+            f"from {where}, arm noise {result['arm_std']} rad")
     rows = ["| agent | " + " | ".join(subs) + " |", "|---|" + "---|" * len(subs)]
     for name, cells in result["agents"].items():
         row = []

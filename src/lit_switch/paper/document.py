@@ -186,6 +186,15 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
               "Diagnostic rows: FIST with q_psi's mean z, and the decoder alone with q_phi's z of the demo's own window.", ""]
         for t, r in T["probe"].items():
             L += [f"### {t}", "", *R.probe_table(r), ""]
+    if T.get("probe_transits"):
+        L += ["## The transit probe (development protocol; not in the paper)", "",
+              "Each subtask of the demo started from the step after the previous subtask's reward (the first from the "
+              "demo's first state), so the transit and the approach the crops removed are inside the trial; success = "
+              "that subtask done within twice the demo's own steps from there (`lit-switch probe probe.mode=transits`, "
+              "the same models, demo and kind of episodes as the probe above). A column names the subtask the transit "
+              "leads to.", ""]
+        for t, r in T["probe_transits"].items():
+            L += [f"### {t}", "", *R.probe_table(r), ""]
     L += [] if not T["table1"] else [
           f"## Table 1: FIST, subtask-local vs ideal dataset, {' / '.join(str(d) for d in p.table1.demos)} demos", "",
           "The ideal dataset is the play data minus the target's own demos (uncropped: transitions kept). "
@@ -202,6 +211,9 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
           "Share of steps on the skills, pooled over every run's episodes of Tables 2/4 and the unseen orders. "
           "Ideally high inside and low outside (transitions: GCBC's job). Steps of a subtask never completed count "
           "as outside.", "", *R.share_table(T["skill_shares"], ["fist", *J.SWITCHES]), ""]
+    if T.get("chain"):
+        L += ["## Where the chain broke (not in the paper)", "", *R.chain_section(T["chain"], [a for a in ("gcbc", "fist", p.declared)
+                                                                                    if a in agents]), ""]
     if T["unseen"]:
         L += ["## Unseen orders (development protocol)", "",
               "Sequences in no play demo, each fine-tuned on one demo the scripted expert recorded.", "",

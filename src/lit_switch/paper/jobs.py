@@ -253,12 +253,14 @@ def lookup_jobs(p: DictConfig, cfg: DictConfig, data_seed: int) -> list[Job]:
 
 
 def probe_jobs(p: DictConfig, data_seed: int) -> list[Job]:
-    """The closed-loop probe of every task (each subtask from the demo's own state) on run 0's
-    fine-tuned models and test demo: a development-protocol table, since its episodes are
-    development-stream seeds (``evaluation.probe.DEV_STREAM``), not the test protocol's."""
+    """The closed-loop probe of every task (each subtask from the demo's own state: ``probe``) and
+    its transit probe (each subtask from the step after the previous one's reward: ``probe_transits``)
+    on run 0's fine-tuned models and test demo: development-protocol tables, since their episodes
+    are development-stream seeds (``evaluation.probe.DEV_STREAM``), not the test protocol's."""
     run = grid(p, data_seed, 1)[0]
-    return [Job("probe", "probe", (f"task={t}", "demos=1", f"agents={_list(p.agents)}",
-                                   f"trials={int(p.probe.trials)}", *_run("test", p, run)), {"task": _task_name(t)})
+    return [Job(group, "probe", (f"task={t}", "demos=1", f"agents={_list(p.agents)}", f"trials={int(p.probe.trials)}",
+                                 *mode, *_run("test", p, run)), {"task": _task_name(t)})
+            for group, mode in (("probe", ()), ("probe_transits", ("probe.mode=transits",)))
             for t in p.tasks] if p.probe.trials else []
 
 

@@ -150,5 +150,23 @@ def improvement_table(poi: dict, per_task: dict | None = None) -> list[str]:
     return rows
 
 
+def chain_section(chain: dict, agents: list[str]) -> list[str]:
+    """Per table of ``chain`` (results.json's ``tables.chain``), one row per task: for each of
+    ``agents``, its failed episodes over every run, the first subtask each missed and how."""
+    from lit_switch.evaluation.chain import REGRESS_STEPS, STALL_STEPS
+    from lit_switch.evaluation.chain import text as chain_text
+
+    out = [f"Each failed episode of every run: the first target subtask it missed, and how (`evaluation/chain.py`): "
+           f"**stall**, no new furthest demo index for {STALL_STEPS} steps; **regression**, {REGRESS_STEPS}+ demo "
+           "steps back from the furthest; **time**, still advancing at the end; **wrong object**, a non-target "
+           "object moved; **no index**, an agent without a demo look-up.", ""]
+    for name, table in chain.items():
+        out += [f"### {name}", "", *_head("task", [ref.LABELS.get(a, a) for a in agents])]
+        for t, row in table.items():
+            out.append(f"| {t} | " + " | ".join("–" if (r := row.get(a)) is None else chain_text(r) for a in agents) + " |")
+        out.append("")
+    return out
+
+
 def task_names(tasks) -> list[str]:
     return [resolve_task(t)[0] for t in tasks]

@@ -23,6 +23,7 @@ from collections import defaultdict
 import numpy as np
 from omegaconf import DictConfig
 
+from lit_switch.evaluation.chain import report as chain_report
 from lit_switch.kitchen.tasks import short_name
 from lit_switch.paper import aggregate as A
 from lit_switch.paper.jobs import SWITCHES, VARIANT_GROUPS, option
@@ -188,6 +189,18 @@ def variance_shares(tables: dict, names=("table2", "table4", "table3", "table5")
     return out
 
 
+def chain_table(records, grp: str, tasks, agents, **match) -> dict:
+    """Per task and agent, the chain report (``evaluation.chain``) over every run's episodes of ``grp``."""
+    out = {}
+    for t in tasks:
+        rs = group(records, grp, task=t, **match)
+        row = {a: chain_report(eps) for a in agents if (eps := [e for r in rs for e in (r.episodes or {}).get(a, [])])
+               and all("completed" in e for e in eps)}
+        if row:
+            out[t] = row
+    return out
+
+
 def _sensitivity(records, task: str, boot) -> dict:
     out = {}
     for r in group(records, "sensitivity", task=task):
@@ -306,7 +319,14 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
         for name, ts in zip(names, (t23, t45), strict=True):
             tables[f"demo_{name}"] = _table(records, grp, ts, ags, boot)
     tables["probe"] = {t: rs[0].result for t in tasks if (rs := group(records, "probe", task=t))}
+    tables["probe_transits"] = {t: rs[0].result for t in tasks if (rs := group(records, "probe_transits", task=t))}
     tables["skill_shares"] = _shares(records, task_names([*p.tasks, *p.unseen]), ["fist", *SWITCHES])
+    chains = {"table2": ("main", t23, {}), "table4": ("main", t45, {}), "table3": ("frozen", t23, {}),
+              "table5": ("frozen", t45, {}),
+              **{f"heldout_{w}": ("heldout", [short_name(s) for s in draws.get("test", {}).get(w, [])], {"where": w})
+                 for w in ("in_play", "not_in_play")}}
+    tables["chain"] = {name: got for name, (grp, ts, match) in chains.items()
+                       if (got := chain_table(records, grp, ts, agents, **match))}
     aggs = _all_aggregates(tables, agents, variants, boot)
     commits = sorted({r.commit for r in records if r.commit})
     return {

@@ -42,6 +42,7 @@ class ProbeSpec:
     block: int
     seed: int
     experiment: str
+    mode: str = "subtasks"  # subtasks | transits (evaluation.probe.probe_starts)
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ def log_probe(spec: ProbeSpec, result: dict) -> str:
     run_id = c.create_run(exp, run_name=f"probe-{result['task']}-{result['demos']}demo", tags=tags).info.run_id
     try:
         params = {"probe.trials": result["trials"], "probe.arm_std": result["arm_std"], "probe.seed": spec.seed,
-                  "probe.lead": spec.lead, "probe.budget_factor": spec.budget_factor,
+                  "probe.lead": spec.lead, "probe.mode": spec.mode, "probe.budget_factor": spec.budget_factor,
                   "probe.min_budget": spec.min_budget, "probe.retrieval": spec.evaluation.agent.metric}
         metrics = [Metric(f"{a}.{s.replace(' ', '_')}.success_rate", float(v["success_rate"]), 0, 0)
                    for a, cells in result["agents"].items() for s, v in cells.items()]
@@ -66,14 +66,14 @@ def run_probe_stage(spec: ProbeSpec) -> dict:
     inputs = read_inputs(spec.inputs)
     demo, tasks = inputs.demos[0], ev.tasks
     windows = crop_windows(inputs.folder) if inputs.folder.exists() else None
-    starts = probe_starts(demo, tasks, windows, spec.lead, spec.budget_factor, spec.min_budget)
+    starts = probe_starts(demo, tasks, windows, spec.lead, spec.budget_factor, spec.min_budget, spec.mode)
     models, alphas, view = assemble(ev, uris, demo, inputs.offline)
     used = {k: v["used"] for k, v in alphas.items()}
     agents = {n: build_agent(n, models, ev.agent, used, view) for n in ev.agents}
     t0 = time.perf_counter()
     cells = run_probe(agents, demo, tasks, starts, trials=spec.trials, seed=spec.seed, arm_std=spec.arm_std,
                       workers=ev.workers, block=spec.block)
-    result = {"task": ev.task_name, "tasks": list(tasks), "trials": spec.trials, "arm_std": spec.arm_std,
+    result = {"task": ev.task_name, "tasks": list(tasks), "trials": spec.trials, "arm_std": spec.arm_std, "mode": spec.mode,
               "agents": cells, "starts": [s.__dict__ for s in starts], "models": uris, "alpha": alphas,
               "demos": spec.inputs.demos, "exact_states": demo.sim_state is not None,
               "wall_s": round(time.perf_counter() - t0, 1)}

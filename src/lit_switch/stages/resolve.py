@@ -195,11 +195,15 @@ def probe_agents(cfg: DictConfig) -> list[str]:
     return check_agents(list(dict.fromkeys([*map(str, cfg.agents), *map(str, cfg.probe.diagnostics)])))
 
 
+PROBE_MODES = ("subtasks", "transits")
+
 def check_probe(cfg: DictConfig) -> None:
     p = cfg.probe
     checks = [(int(cfg.trials) >= 1, f"trials={cfg.trials}: run at least 1 episode per agent and subtask"),
               (float(p.arm_std) >= 0, f"probe.arm_std={p.arm_std}: must be >= 0 (rad)"),
               (int(p.lead) >= 0, f"probe.lead={p.lead}: must be >= 0 (steps)"),
+              (str(p.mode) in PROBE_MODES, f"probe.mode={p.mode}: give subtasks (each subtask alone, from its crop "
+                                             "window) or transits (each from the previous subtask's reward)"),
               (float(p.budget_factor) > 0, f"probe.budget_factor={p.budget_factor}: must be > 0"),
               (int(p.min_budget) >= 1, f"probe.min_budget={p.min_budget}: must be >= 1 (steps)"),
               (int(p.block) >= 1, f"probe.block={p.block}: must be >= 1 (trials per block)")]
@@ -214,5 +218,5 @@ def probe_spec(cfg: DictConfig) -> ProbeSpec:
     evaluation = evaluation_of(cfg, agents=probe_agents(cfg))
     p = cfg.probe
     return ProbeSpec(threads=threads_of(cfg), inputs=inputs_of(cfg), evaluation=evaluation, trials=int(cfg.trials),
-                     arm_std=float(p.arm_std), lead=int(p.lead), budget_factor=float(p.budget_factor),
+                     arm_std=float(p.arm_std), lead=int(p.lead), budget_factor=float(p.budget_factor), mode=str(p.mode),
                      min_budget=int(p.min_budget), block=int(p.block), seed=int(p.seed), experiment=str(p.experiment))
