@@ -1,6 +1,13 @@
 """The chain report (evaluation/chain.py): where a failed episode's chain broke, from hand-made episodes."""
 
-from lit_switch.evaluation.chain import REGRESS_STEPS, STALL_STEPS, failure, first_missed, report, text
+from lit_switch.evaluation.chain import (
+    REGRESS_STEPS,
+    STALL_STEPS,
+    failure,
+    first_missed,
+    report,
+    text,
+)
 
 TASKS = ["microwave", "kettle", "light switch", "slide cabinet"]
 

@@ -88,5 +88,5 @@ def summarize(episodes: list[dict]) -> dict:
         "skill_steps": float(np.mean(skill)) if n else math.nan,
         "skill_share": float(np.sum(skill) / max(1, np.sum(lengths))),
         "switches": float(np.mean([int(e.get("switches", 0)) for e in episodes])) if n else math.nan,
-        "chain": chain_report(episodes) if episodes and all("completed" in e for e in episodes) else None,
+        "chain": chain_report(episodes) if episodes and all("tasks" in e and "completed" in e for e in episodes) else None,
     }

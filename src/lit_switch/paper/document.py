@@ -178,23 +178,21 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
               "![start distance](img/start-distance.png)", ""]
         for t, rows in T["start"].items():
             L += [f"### {t}", "", *R.start_table(rows, agents), ""]
-    if T["probe"]:
-        L += ["## The closed-loop probe (development protocol; not in the paper)", "",
-              "Each subtask of the demo started from the demo's own recorded state where the subtask's crop window "
-              "opens, with small arm noise; success = that subtask done within twice the demo's own steps "
-              "(`lit-switch probe`, its own development-stream episodes, run 0's fine-tuned models and test demo). "
-              "Diagnostic rows: FIST with q_psi's mean z, and the decoder alone with q_phi's z of the demo's own window.", ""]
-        for t, r in T["probe"].items():
-            L += [f"### {t}", "", *R.probe_table(r), ""]
-    if T.get("probe_transits"):
-        L += ["## The transit probe (development protocol; not in the paper)", "",
-              "Each subtask of the demo started from the step after the previous subtask's reward (the first from the "
-              "demo's first state), so the transit and the approach the crops removed are inside the trial; success = "
-              "that subtask done within twice the demo's own steps from there (`lit-switch probe probe.mode=transits`, "
-              "the same models, demo and kind of episodes as the probe above). A column names the subtask the transit "
-              "leads to.", ""]
-        for t, r in T["probe_transits"].items():
-            L += [f"### {t}", "", *R.probe_table(r), ""]
+    probes = (("probe", "The closed-loop probe", "Each subtask of the demo started from the demo's own recorded state where "
+               "the subtask's crop window opens, with small arm noise; success = that subtask done within twice the demo's "
+               "own steps (`lit-switch probe`, its own development-stream episodes, run 0's fine-tuned models and test "
+               "demo). Diagnostic rows: FIST with q_psi's mean z, and the decoder alone with q_phi's z of the demo's own "
+               "window."),
+              ("probe_transits", "The transit probe", "Each subtask of the demo started from the step after the previous "
+               "subtask's reward (the first from the demo's first state), so the transit and the approach the crops "
+               "removed are inside the trial; success = that subtask done within twice the demo's own steps from there "
+               "(`lit-switch probe probe.mode=transits`, the same models, demo and kind of episodes as the probe above). "
+               "A column names the subtask the transit leads to."))
+    for key, title, what in probes:
+        if T.get(key):
+            L += [f"## {title} (development protocol; not in the paper)", "", what, ""]
+            for t, r in T[key].items():
+                L += [f"### {t}", "", *R.probe_table(r), ""]
     L += [] if not T["table1"] else [
           f"## Table 1: FIST, subtask-local vs ideal dataset, {' / '.join(str(d) for d in p.table1.demos)} demos", "",
           "The ideal dataset is the play data minus the target's own demos (uncropped: transitions kept). "

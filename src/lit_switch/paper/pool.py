@@ -109,6 +109,15 @@ def pool(results: list[dict], boot) -> dict:
 
 
 def restat(res: dict, boot) -> dict:
-    """``res`` (one base) with its Tables 2-5 cells recomputed from their runs at both levels (``pool`` of one base)."""
-    got = pool([res], boot)
-    return {**res, "tables": {**res["tables"], **got["tables"]}}
+    """``res`` (one base) with each Tables 2-5 cell that records its runs recomputed from them at both
+    levels (``results.runs_cell``); a cell without runs is kept as it is."""
+    base = int(res.get("protocol", {}).get("seed", 0))
+
+    def again(c):
+        if not (isinstance(c, dict) and c.get("runs")):
+            return c
+        return {**c, **runs_cell([{**e, "base": base} for e in c["runs"]], boot)}
+
+    tables = {name: {t: {a: again(c) for a, c in row.items()} for t, row in res["tables"].get(name, {}).items()}
+              for name in RUN_TABLES if name in res["tables"]}
+    return {**res, "tables": {**res["tables"], **tables}}

@@ -195,7 +195,7 @@ def chain_table(records, grp: str, tasks, agents, **match) -> dict:
     for t in tasks:
         rs = group(records, grp, task=t, **match)
         row = {a: chain_report(eps) for a in agents if (eps := [e for r in rs for e in (r.episodes or {}).get(a, [])])
-               and all("completed" in e for e in eps)}
+               and all("tasks" in e and "completed" in e for e in eps)}
         if row:
             out[t] = row
     return out
