@@ -100,6 +100,17 @@ def test_a_job_key_follows_the_settings_that_change_its_result_and_not_how_it_ru
     assert job_key([*base, "evaluate.max_steps=100"], job, "w") != k
     # how it runs and where the report goes are not
     for run_only in ("workers=2", "evaluate.workers=1", "trainer.progress_bar=true", "paper.out=/tmp/x",
-                     "paper.cpus=2"):
+                     "paper.cpus=2", "paper.logs=/tmp/logs", "pool=true"):
         assert job_key([*base, run_only], job, "w") == k, run_only
+    # a key added later counts only away from the default that reproduces the runs stored before it
+    from lit_switch.paper.runner import COMPAT, settings_digest
+
+    cfg = load_config(base)
+    assert COMPAT["probe.mode"] == cfg.probe.mode == "subtasks"
+    from omegaconf import OmegaConf
+
+    older = OmegaConf.to_container(cfg)
+    del older["probe"]["mode"]
+    assert settings_digest(cfg, "c") == settings_digest(OmegaConf.create(older), "c")
+    assert job_key([*base, "probe.mode=transits"], job, "w") != k
     assert job_key(base, job, "other world") != k

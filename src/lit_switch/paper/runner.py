@@ -32,7 +32,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from lit_switch.config import load_config, to_container
 from lit_switch.paper.jobs import Job
@@ -87,6 +87,9 @@ def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
 # progress bar needs none: job_config always turns it off)
 NOT_SETTINGS = ("paper", "report", "pool", "dry_run", "workers", "paths", "evaluate.workers")
 REUSE = ("code", "any")
+# keys added after runs were stored, at the default that reproduces what those runs did: left out of
+# the digest at that value, so a stored job's key still matches (paper.reuse=any); another value counts
+COMPAT = {"probe.mode": "subtasks"}
 
 
 def settings_digest(cfg: DictConfig, code: str | None = None) -> str:
@@ -96,7 +99,7 @@ def settings_digest(cfg: DictConfig, code: str | None = None) -> str:
     if code is None:
         code = code_digest() if str(cfg.paper.reuse) == "code" else "any"
     blob["_code"] = code
-    for path in NOT_SETTINGS:
+    for path in (*NOT_SETTINGS, *(k for k, v in COMPAT.items() if OmegaConf.select(cfg, k) == v)):
         *up, last = path.split(".")
         node = blob
         for k in up:
