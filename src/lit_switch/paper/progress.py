@@ -2,8 +2,10 @@
 
 Each job weighs its estimate (``paper.cost``: core-seconds). The ETA is the estimate still to do
 divided by the rate at which the jobs that ran (not the reused ones) have worked off their
-estimates per wall-clock second, so it carries the host's speed that day and the number of
-workers, whatever the estimate's own scale. It is shown from the first job that ran.
+estimates per wall-clock second over the last third of the elapsed time, so it carries the host's
+speed, its load and the number of workers, whatever the estimate's own scale, and follows a plan
+whose early jobs weigh more than their estimates (the smoke plan's fine-tunings: 4.4x; its other
+groups 2.5-3x). It is shown from the first job that ran.
 
 On a terminal (``tty``) one tqdm bar redraws in place: jobs done, elapsed, ETA and the jobs
 running now. Anywhere else (CI, a file, ``nohup``) it prints one line per finished job,
@@ -20,6 +22,8 @@ from collections import Counter
 from collections.abc import Callable
 
 from lit_switch.paper.joblog import TAIL
+
+MIN_WINDOW_S = 60.0  # the ETA's rate window: the last third of the elapsed time, at least this
 
 
 def _minutes(s: float) -> str:
@@ -41,6 +45,7 @@ class Progress:
         self.running: dict[str, float] = {}
         self.ran_est = self.done_est = 0.0
         self.first_run: float | None = None
+        self.history: list[tuple[float, float]] = [(self.t0, 0.0)]  # (time, ran_est) at each ran job's end
         self.bar = None
         if self.tty:
             from tqdm import tqdm
@@ -57,10 +62,17 @@ class Progress:
                 self.bar.total = len(self.est)
 
     def eta_s(self) -> float | None:
-        """Seconds to the end at the rate of the jobs that ran so far (None before the first)."""
+        """Seconds to the end at the recent rate of the jobs that ran (None before the first): the
+        estimate they worked off over the last third of the elapsed time (at least ``MIN_WINDOW_S``),
+        or since the start where that window saw none finish."""
         if self.first_run is None or self.ran_est <= 0:
             return None
-        rate = self.ran_est / max(self.clock() - self.t0, 1e-9)
+        now = self.clock()
+        since = now - max((now - self.t0) / 3.0, MIN_WINDOW_S)
+        t, est = next(((t, e) for t, e in reversed(self.history) if t <= since), self.history[0])
+        rate = (self.ran_est - est) / max(now - t, 1e-9)
+        if rate <= 0:
+            rate = self.ran_est / max(now - self.t0, 1e-9)
         return max(self.total - self.done_est, 0.0) / rate
 
     def _status(self) -> str:
@@ -88,6 +100,7 @@ class Progress:
         if not reused:
             self.ran_est += est
             self.first_run = self.first_run if self.first_run is not None else self.clock()
+            self.history.append((self.clock(), self.ran_est))
         if self.bar is not None:
             self.bar.update(1)
             self._refresh()
