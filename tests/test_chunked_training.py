@@ -200,7 +200,10 @@ def test_steps_per_call_divides_every_cadence():
         steps_per_call(load_config(["trainer.steps_per_call=0"]), "bc")
 
 
-def test_the_progress_bar_counts_optimiser_steps(tmp_path):
+def test_the_progress_bar_counts_optimiser_steps(tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # a terminal: the tqdm bar
     seen = []
 
     class _Look(L.Callback):
@@ -212,3 +215,17 @@ def test_the_progress_bar_counts_optimiser_steps(tmp_path):
     dm, m = _build("bc", cfg)
     build_trainer(cfg, "bc", tmp_path, logger=False, callbacks=[_Look()]).fit(m, datamodule=dm)
     assert seen == [(20, 20), (3, 3)]  # epoch 0: 20 steps; epoch 1: the 3 left to max_steps
+
+
+def test_a_fit_written_to_a_file_prints_lines_of_optimiser_steps(tmp_path, capsys):
+    """stderr not a terminal (pytest's capture): StepLines, no carriage returns."""
+    from lit_switch.stages.step_callbacks import StepLines
+
+    cfg = _cfg("bc", 5, "trainer.progress_bar=true")
+    dm, m = _build("bc", cfg)
+    trainer = build_trainer(cfg, "bc", tmp_path, logger=False)
+    assert any(isinstance(c, StepLines) for c in trainer.callbacks)
+    assert not any(isinstance(c, StepProgressBar) for c in trainer.callbacks)
+    trainer.fit(m, datamodule=dm)
+    err = capsys.readouterr().err
+    assert "\r" not in err and "fit bc: 23/23 steps (100%)" in err
