@@ -235,12 +235,12 @@ def test_a_job_lost_with_its_node_runs_again_on_another(tmp_path):
 # --- real paper jobs on a two-node cluster on this machine (slow) ---------------------------------
 
 # a small subset of the plan at tiny budgets: the smoke grid's second pretraining, Tables 2/3 (2 runs),
-# Table 1's 0-demo column, the probe, two start distances with their development-protocol twins,
-# then the look-up and demo-centred tables (14 jobs; no variant rows); each job's env pool is sized by Ray
+# Table 1's 0-demo column, the probe and the transit probe, two start distances with their development-protocol
+# twins, then the look-up and demo-centred tables (15 jobs; no variant rows); each job's env pool is sized by Ray
 # (evaluate.workers left out)
 SUBSET = (*(o for o in TINY if not o.startswith("evaluate.workers=")), "paper.table1.ideal=false",
           "paper.sensitivity.tasks=[]", "paper.variants=[]")
-JOBS = 14
+JOBS = 15
 KEYED = JOBS - 2  # the pretraining keys its fits, not a run; the demo-centred Table 2 is the start job of its sigma
 
 
