@@ -92,9 +92,8 @@ def document(pooled: dict, sources: list[str], command: str, docs: str = "") -> 
     L = ["# Pooled bases: every base's runs of Tables 2-5 as one set of cells", "",
          f"Written by `{command}` from {', '.join(f'`{s}`' for s in sources)}; do not edit by hand. "
          f"How the intervals are made: [protocol.md]({docs}protocol.md#intervals-and-aggregates).", "",
-         f"- Preset `{pooled['preset']}`; bases {', '.join(str(b) for b in pooled['bases'])} (`paper.seed`); "
-         f"world(s) {', '.join(f'`{w}`' for w in pooled['worlds'])}; the runs came from commit(s) "
-         f"{', '.join(f'`{c}`' for c in pooled['commits']) or 'unknown'}.",
+         f"- Preset `{pooled['preset']}`; bases {', '.join(str(b) for b in pooled['bases'])} (`paper.seed`); each "
+         "base's results.md names the world and the commits its runs came from (pooled.json lists them).",
          f"- A cell holds up to {pr['runs']} runs over {pr['pretrainings']} pretrainings ({pr['episodes']} test "
          "episodes per run). Cell: **mean [two-level 95% interval]** (the pretrainings resampled, then the runs "
          "within each), then the one-level interval (the runs alone, as each base's results.md gives it) and the "

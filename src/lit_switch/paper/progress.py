@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import sys
 import time
-from collections import Counter
 from collections.abc import Callable
 
 from lit_switch.paper.joblog import TAIL
@@ -134,9 +133,6 @@ class Progress:
         if self.bar is not None:
             self.bar.close()
             self.bar = None
-
-    def counts(self) -> Counter:
-        return Counter("reused" if r else "ran" for r in self.done.values())
 
 
 def summary(records, estimates: dict[str, float], wall_s: float, failed: int = 0) -> list[str]:

@@ -149,6 +149,7 @@ def aggregates(tables: list[dict], agents, boot, prefix: str = "", switches=SWIT
     names = [(v, b) for v in switches for b in ("gcbc", "fist") if v in mats and b in mats]
     if names:
         tasks = [t for table in tables for t in table]
+        paired_rows = {(v, b): runs_matrix(tables, (v, b)) for v, b in names}  # the runs both hold, once
 
         def poi(cols):
             one = A.probability_of_improvement({f"{v}>{b}": (mats[v][0][0][:, cols], mats[b][0][0][:, cols])
@@ -158,7 +159,7 @@ def aggregates(tables: list[dict], agents, boot, prefix: str = "", switches=SWIT
                 k = f"{v}>{b}"
                 got[k] = A.improvement_levels(mats[v][0][0][:, cols], mats[b][0][0][:, cols], mats[v][1], mats[b][1],
                                               reps, seed, tuple(one[k]["ci95"]))
-                if (pm := runs_matrix(tables, (v, b))) is not None:
+                if (pm := paired_rows[(v, b)]) is not None:
                     paired[k] = A.paired_improvement_levels(pm[0][0][:, cols], pm[0][1][:, cols], pm[1], reps, seed)
             return got, paired
 
