@@ -34,6 +34,8 @@ retrieval:
   metric: euclidean      # euclidean: on states normalised with GCBC's statistics | learned: d = ||h(s) - h(s')||^2 (App. A.2, the paper's);
                          # euclidean by default: more precise on held-out demos (scripts/check_pretrained.py, docs/training.md)
   horizon: ${skill_vae.horizon}  # the subgoal is the demo state H steps after the nearest one (clipped to the demo's end)
+  window: null           # null: the nearest over the whole demo (the paper's) | W: over [last index, last index + W]
+                         # only, so progress along the demo cannot jump back (not the paper's)
 fist:
   replan_every: 2        # env steps between re-inferring z from q_psi (FIST's code: 2); 1 = every step
   sample_z: true         # z ~ q_psi(z | s, g) (FIST samples); false = its mean

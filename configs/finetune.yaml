@@ -35,12 +35,16 @@ finetune:
     skip_start_pause: false  # true: fit the demo from the first step its arm moves (data/trajectory.py, start_pause),
                          # without the leading steps where it stands still at the reset; measured no better on the
                          # unseen orders (docs/notes/imitation-log.md, "What stops GCBC on the unseen orders")
+    l2sp: null           # alpha of an L2-SP penalty (alpha/2) ||theta - theta_pretrained||^2 (Li et al. 2018) | null: none
+    demo_noise: null     # sigma (rad) of noise on the demo rows' arm joints, labels kept (noise injection) | null: none
   bc:
     max_steps: 5000      # as GCBC
     demo_share: 0.02     # as GCBC
     lr: null             # as GCBC
     ema: 0.999           # as GCBC (the baseline fine-tuned as GCBC is)
     skip_start_pause: false  # as GCBC
+    l2sp: null           # as GCBC
+    demo_noise: null     # as GCBC
   classifier:
     max_steps: 2000      # optimiser steps (Table 7 gives no fine-tuning budget for it; ~9 ms each, about 20 s)
     demo_share: 0.02     # share of each batch from the demo(s)

@@ -63,8 +63,8 @@ def roles_of(names, metric: str = "learned") -> list[str]:
 
 
 def retriever_args(settings: AgentSettings, models: dict) -> dict:
-    """GoalRetriever keywords: horizon, metric, and the distance or GCBC's (else the skills') normaliser."""
-    return {"horizon": settings.horizon, "metric": settings.metric,
+    """GoalRetriever keywords: horizon, metric, window, and the distance or GCBC's (else the skills') normaliser."""
+    return {"horizon": settings.horizon, "metric": settings.metric, "window": settings.window,
             "distance": models.get("distance") if settings.metric == "learned" else None,
             "normalizer": models.get("gcbc", models.get("skills", models.get("bc")))}
 

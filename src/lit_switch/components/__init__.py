@@ -60,8 +60,10 @@ def build_component(name: str, cfg: DictConfig, dm: KitchenDataModule) -> Compon
     return cls(**kwargs)
 
 
-def datamodule_for(name: str, cfg: DictConfig, trajectories: list[Trajectory], demos: list[Trajectory] | None = None) -> KitchenDataModule:
-    """The datamodule that serves component `name` its batches (seed, view, horizons from cfg)."""
+def datamodule_for(name: str, cfg: DictConfig, trajectories: list[Trajectory], demos: list[Trajectory] | None = None,
+                   demo_noise: float = 0.0) -> KitchenDataModule:
+    """The datamodule that serves component `name` its batches (seed, view, horizons from cfg;
+    ``demo_noise``: the fine-tuning's ``finetune.<comp>.demo_noise``)."""
     s = _section(name, cfg)
     return KitchenDataModule(
         trajectories,
@@ -75,6 +77,7 @@ def datamodule_for(name: str, cfg: DictConfig, trajectories: list[Trajectory], d
         classifier_horizon=tuple(cfg.classifier.horizon_range),
         demos=demos,
         demo_share=s["demo_share"],
+        demo_noise=demo_noise,
         batches_per_epoch=s["batches_per_epoch"],
         steps_per_call=steps_per_call(cfg, name),
         val_batches=s["val_batches"],

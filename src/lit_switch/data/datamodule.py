@@ -23,9 +23,11 @@ from torch.utils.data import DataLoader, IterableDataset, get_worker_info
 from lit_switch.data import samplers as S
 from lit_switch.data.normalization import MIN_STD, Normalizer
 from lit_switch.data.trajectory import Trajectory, state_view
+from lit_switch.kitchen.reset import N_ARM
 from lit_switch.errors import UserError
 
 COMPONENT_BATCHES = ("skill_vae", "distance", "gcbc", "bc", "classifier")
+NOISY = ("gcbc", "bc")  # the components whose demo rows demo_noise perturbs (a state and its action label)
 
 
 @dataclass
@@ -112,6 +114,8 @@ class KitchenDataModule(L.LightningDataModule):
         demos: target demonstrations mixed into every training batch (fine-tuning), or None.
         demo_share: share of each training batch from ``demos`` (paper C.2: 0.02 for GCBC);
             validation batches stay offline-only.
+        demo_noise: sigma (rad) of Gaussian noise on the arm joints of the demo rows' states
+            (gcbc, bc), their goals and actions kept: noise injection on the demo (not the paper's; 0: off).
         batches_per_epoch: length of a training epoch, in batches (= optimiser steps).
         steps_per_call: batches per Lightning training step (a chunk; ``components.chunking``);
             recorded in checkpoints, and a resume with another value is refused.
@@ -141,6 +145,7 @@ class KitchenDataModule(L.LightningDataModule):
         classifier_horizon: tuple[int, int] = (5, 15),
         demos: list[Trajectory] | None = None,
         demo_share: float = 0.0,
+        demo_noise: float = 0.0,
         batches_per_epoch: int = 1000,
         steps_per_call: int = 1,
         val_batches: int = 10,
@@ -183,6 +188,11 @@ class KitchenDataModule(L.LightningDataModule):
         self.val = FlatBuffer.build([trajectories[i] for i in val_ids], state_view) if len(val_ids) else None
         self.demos = FlatBuffer.build(demos, state_view) if demos else None
         self.n_demo = S.demo_count(batch_size, demo_share)
+        if not demo_noise >= 0.0:
+            raise UserError(f"demo_noise={demo_noise}: give a sigma >= 0 in rad (0: off)")
+        if demo_noise and component not in NOISY:
+            raise UserError(f"demo_noise={demo_noise} applies to {' and '.join(NOISY)} only, not {component}: set it to 0")
+        self.demo_noise = float(demo_noise)
         if self.n_demo and self.demos is None:
             raise UserError(f"demo_share={demo_share} needs target demos: pass demos= or set demo_share=0")
         for buf, what in ((self.train, "train"), (self.val, "validation"), (self.demos, "demo")):
@@ -241,6 +251,9 @@ class KitchenDataModule(L.LightningDataModule):
         batch = self.sample(self.train, self.batch_size - self.n_demo, rng)
         if self.n_demo:
             demo = self.sample(self.demos, self.n_demo, rng)
+            if self.demo_noise:
+                arm = demo["state"][:, :N_ARM]
+                arm += torch.from_numpy(rng.normal(0.0, self.demo_noise, arm.shape).astype(np.float32))
             batch = {k: torch.cat([batch[k], demo[k]]) for k in batch}
         return batch
 

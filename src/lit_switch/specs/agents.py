@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class AgentSettings:
-    """``retrieval.metric`` / ``.horizon``, ``fist.replan_every`` / ``.sample_z``, and the
+    """``retrieval.metric`` / ``.horizon`` / ``.window``, ``fist.replan_every`` / ``.sample_z``, and the
     switches' ``switch.*``: the alpha mode, scale and windows of the auto calibration, the fixed
     alphas and the classifier's threshold; the variants' ``cls_hysteresis`` and ``dwell``. No
     defaults: every field comes from the config (``stages.resolve.agent_settings``), the one place
@@ -25,3 +25,4 @@ class AgentSettings:
     cls_threshold: float
     cls_hysteresis: float
     dwell: int
+    window: int | None = None  # retrieval.window: None, the whole demo (older configs have no such key)

@@ -48,12 +48,13 @@ from lit_switch.registry.store import (
     mark_failed,
 )
 from lit_switch.specs.stages import FinetuneSpec
+from lit_switch.stages.l2sp import L2SP
 from lit_switch.stages.trainer import RegisterOnFitEnd, build_trainer, make_logger, set_threads
 
 DEMO_ONLY = ("skill_vae", "distance")  # epochs over the demo (paper C.2: the demo alone; the skill VAE mixes offline
                                        # windows in below demo_share 1); the rest mix in offline data for max_steps
 FINETUNABLE = ("skill_vae", "distance", "gcbc", "bc", "classifier")
-ADDED_LATER = {"gcbc": ("lr", "ema"), "bc": ("lr", "ema")}  # finetune.<comp> settings added after versions were
+ADDED_LATER = {"gcbc": ("lr", "ema", "l2sp", "demo_noise"), "bc": ("lr", "ema", "l2sp", "demo_noise")}  # finetune.<comp> settings added after versions were
                                                             # registered: null stays out of their key
 
 
@@ -169,7 +170,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     for p in module.parameters():
         p.requires_grad_(True)
     trajs, mix = (demos, None) if demo_only(cfg, comp) else (offline, demos)
-    dm = comps.datamodule_for(comp, sub, trajs, demos=mix)
+    dm = comps.datamodule_for(comp, sub, trajs, demos=mix, demo_noise=float(sec.get("demo_noise") or 0.0))
     tracking = ensure_store(cfg)
     ctags = {**tags, "component": comp, "finetuned_from": source_uri, "mlflow.parentRunId": parent,
              "kind": "finetune-component"}
@@ -182,6 +183,8 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     logged.update({k: module.hparams[k] for k in ("lr", "optimizer") if sec.get(k) is not None})
     if ema_decay(sec, comp) is not None:
         logged["ema"] = ema_decay(sec, comp)
+    if anchor(comp, sec):
+        logged["l2sp"] = float(sec.l2sp)
     if comp in DEMO_ONLY:  # the setting as given (1.0: the demo alone), not the datamodule's 0 = no mixing
         logged["demo_share"] = skill_demo_share(cfg, comp)
     c.log_batch(run_id, params=[Param(f"ft.{k}", str(v)) for k, v in logged.items()]
@@ -190,7 +193,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     reg_cfg = OmegaConf.merge(sub, {"registry": {"alias": alias}})
     reg = RegisterOnFitEnd(lambda m: log_and_register(reg_cfg, m, comp, run_id, ctags))
     ckpt = checkpoints_dir(cfg) / f"finetune-{alias}-{comp}"
-    trainer = build_trainer(sub, comp, ckpt, logger, [*weight_average(sub, comp, sec), reg, *callbacks])
+    trainer = build_trainer(sub, comp, ckpt, logger, [*anchor(comp, sec), *weight_average(sub, comp, sec), reg, *callbacks])
     t0 = time.perf_counter()
     trainer.fit(module, datamodule=dm)
     evaluated_s = sum(getattr(cb, "fit_end_s", 0.0) for cb in callbacks)  # the evaluation after the last fit
@@ -201,6 +204,16 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
           f"{registered_name(cfg, comp)} version {reg.version} @{alias}", file=sys.stderr)
     return {"component": comp, "version": reg.version, "steps": int(trainer.global_step), "fit_s": round(fit_s, 1),
             "run_id": run_id, "finetuned_from": source_uri, "reused": False}
+
+
+def anchor(comp: str, sec) -> list:
+    """``[L2SP(alpha)]`` when ``finetune.<comp>.l2sp`` is set (checked > 0), else []."""
+    alpha = sec.get("l2sp")
+    if alpha is None:
+        return []
+    if not float(alpha) > 0.0:
+        raise UserError(f"finetune.{comp}.l2sp={alpha}: give a penalty weight > 0, e.g. 0.1, or null for none")
+    return [L2SP(float(alpha))]
 
 
 def weight_average(cfg: DictConfig, comp: str, sec) -> list:

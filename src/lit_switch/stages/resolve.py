@@ -149,7 +149,13 @@ def agent_settings(cfg: DictConfig) -> AgentSettings:
                          alpha_mode=str(s.alpha_mode), auto_scale=float(s.auto_scale), auto_windows=int(s.auto_windows),
                          alpha_vae=float(s.alpha_vae), alpha_oldvae=float(s.alpha_oldvae),
                          cls_threshold=float(s.cls_threshold), cls_hysteresis=float(s.cls_hysteresis),
-                         dwell=int(s.dwell))
+                         dwell=int(s.dwell), window=window_of(cfg))
+
+
+def window_of(cfg: DictConfig) -> int | None:
+    """``retrieval.window``: None (the whole demo) where unset or null."""
+    w = cfg.retrieval.get("window")
+    return None if w is None else int(w)
 
 
 def models_of(cfg: DictConfig, task_name: str) -> ModelsSpec:
