@@ -85,7 +85,7 @@ def cell(task: str, setting: str, run: int, args) -> dict:
     res = json.loads(out.strip().splitlines()[-1])
     g = res["agents"]["gcbc"]
     return {"setting": setting, "task": task, "run": run, "pretrain_seed": args.pretrainings[run % len(args.pretrainings)],
-            "success": g["success_rate"], "episodes": g["episodes"], "subtasks": g["mean_reward"],
+            "success": g["success_rate"], "episodes": int(res["seeds"]), "subtasks": g["mean_reward"],
             "chain": g.get("chain"), "run_id": res.get("run_id"), "seconds": round(time.perf_counter() - t0, 1),
             "finetune": list(ft), "evaluate": list(ev)}
 

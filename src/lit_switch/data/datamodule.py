@@ -23,8 +23,8 @@ from torch.utils.data import DataLoader, IterableDataset, get_worker_info
 from lit_switch.data import samplers as S
 from lit_switch.data.normalization import MIN_STD, Normalizer
 from lit_switch.data.trajectory import Trajectory, state_view
-from lit_switch.kitchen.reset import N_ARM
 from lit_switch.errors import UserError
+from lit_switch.kitchen.reset import N_ARM
 
 COMPONENT_BATCHES = ("skill_vae", "distance", "gcbc", "bc", "classifier")
 NOISY = ("gcbc", "bc")  # the components whose demo rows demo_noise perturbs (a state and its action label)
