@@ -170,7 +170,7 @@ def finetune_one(cfg: DictConfig, comp: str, *, offline, demos, alias: str, sour
     for p in module.parameters():
         p.requires_grad_(True)
     trajs, mix = (demos, None) if demo_only(cfg, comp) else (offline, demos)
-    dm = comps.datamodule_for(comp, sub, trajs, demos=mix, demo_noise=float(sec.get("demo_noise") or 0.0))
+    dm = comps.datamodule_for(comp, sub, trajs, demos=mix, demo_noise=demo_noise(comp, sec))
     tracking = ensure_store(cfg)
     ctags = {**tags, "component": comp, "finetuned_from": source_uri, "mlflow.parentRunId": parent,
              "kind": "finetune-component"}
@@ -214,6 +214,16 @@ def anchor(comp: str, sec) -> list:
     if not float(alpha) > 0.0:
         raise UserError(f"finetune.{comp}.l2sp={alpha}: give a penalty weight > 0, e.g. 0.1, or null for none")
     return [L2SP(float(alpha))]
+
+
+def demo_noise(comp: str, sec) -> float:
+    """``finetune.<comp>.demo_noise`` checked to be >= 0 (rad); 0.0 where unset or null."""
+    sigma = sec.get("demo_noise")
+    if sigma is None:
+        return 0.0
+    if not float(sigma) >= 0.0:
+        raise UserError(f"finetune.{comp}.demo_noise={sigma}: give a sigma >= 0 in rad, e.g. 0.03, or null for none")
+    return float(sigma)
 
 
 def weight_average(cfg: DictConfig, comp: str, sec) -> list:

@@ -126,6 +126,8 @@ def check_settings(cfg: DictConfig) -> None:
         (int(cfg.evaluate.max_steps) >= 1, f"evaluate.max_steps={cfg.evaluate.max_steps}: must be >= 1 (the env's limit is 280)"),
         (str(cfg.retrieval.metric) in METRICS, f"retrieval.metric={cfg.retrieval.metric!r}: use one of {', '.join(METRICS)}"),
         (int(cfg.retrieval.horizon) >= 0, f"retrieval.horizon={cfg.retrieval.horizon}: must be >= 0"),
+        (window_of(cfg) is None or window_of(cfg) >= 1,
+         f"retrieval.window={cfg.retrieval.get('window')}: must be >= 1 (steps ahead of the last index), or null for the whole demo"),
         (int(cfg.fist.replan_every) >= 1, f"fist.replan_every={cfg.fist.replan_every}: must be >= 1 (1 = every step)"),
         (str(cfg.switch.alpha_mode) in ("auto", "fixed"), f"switch.alpha_mode={cfg.switch.alpha_mode!r}: use auto or fixed"),
         (float(cfg.switch.auto_scale) > 0, f"switch.auto_scale={cfg.switch.auto_scale}: must be > 0"),

@@ -12,7 +12,7 @@ from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS, resolve_task
 from lit_switch.registry.aliases import finetuned_alias, pretrained_alias, source_alias
 from lit_switch.specs.stages import FinetuneSpec, FitSpec, PretrainSpec
-from lit_switch.stages.finetune import DEMO_ONLY, FINETUNABLE, ema_decay, skill_demo_share
+from lit_switch.stages.finetune import DEMO_ONLY, FINETUNABLE, anchor, demo_noise, ema_decay, skill_demo_share
 from lit_switch.stages.resolve import (
     dataset_of,
     demo_count,
@@ -26,7 +26,7 @@ DATASETS = ("subtask_local", "ideal")
 
 
 def finetune_spec(cfg: DictConfig) -> FinetuneSpec:
-    """``lit-switch finetune``'s spec: typos, a bad demo_share or ema decay and (with
+    """``lit-switch finetune``'s spec: typos, a bad demo_share, ema decay, L2-SP weight or demo noise and (with
     ``finetune.evaluate``) bad agents or settings fail before data is read, demos recorded or the store touched."""
     comps = [str(c) for c in cfg.finetune.components]
     bad = [c for c in comps if c not in FINETUNABLE]
@@ -36,6 +36,8 @@ def finetune_spec(cfg: DictConfig) -> FinetuneSpec:
         skill_demo_share(cfg, comp)
     for comp in comps:
         ema_decay(cfg.finetune[comp], comp)
+        anchor(comp, cfg.finetune[comp])
+        demo_noise(comp, cfg.finetune[comp])
     evaluation = evaluation_of(cfg) if cfg.finetune.evaluate else None
     name, _ = resolve_task(cfg.task)
     demo_count(cfg)
