@@ -12,7 +12,14 @@ from lit_switch.errors import UserError
 from lit_switch.kitchen.tasks import TARGET_TASKS, resolve_task
 from lit_switch.registry.aliases import finetuned_alias, pretrained_alias, source_alias
 from lit_switch.specs.stages import FinetuneSpec, FitSpec, PretrainSpec
-from lit_switch.stages.finetune import DEMO_ONLY, FINETUNABLE, anchor, demo_noise, ema_decay, skill_demo_share
+from lit_switch.stages.finetune import (
+    DEMO_ONLY,
+    FINETUNABLE,
+    anchor,
+    demo_noise,
+    ema_decay,
+    skill_demo_share,
+)
 from lit_switch.stages.resolve import (
     dataset_of,
     demo_count,
