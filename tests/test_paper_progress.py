@@ -27,15 +27,15 @@ def test_without_a_terminal_one_line_per_job_and_the_eta_from_what_ran():
     assert lines[-1] == "paper: [1/4] a: reused run r1; 20% of the estimate, ETA –"
     p.start("b")
     clock.t = 30.0
-    p.finish("b", "ran in 30.0 s on node n (run r2)", reused=False)  # 60 s of estimate in 30 s of wall: rate 2
-    assert p.eta_s() == 90.0  # (300 - 120) / 2
+    p.finish("b", "ran in 30.0 s on node n (run r2)", reused=False)  # 60 s of estimate in 30 s of wall: ratio 0.5
+    assert p.eta_s() == 90.0  # (120 + 60) x 0.5 on the one worker measured
     assert lines[-1].startswith("paper: [2/4] b: ran in 30.0 s on node n (run r2); 40% of the estimate, ETA 1.5 min")
     p.start("c")
-    clock.t = 200.0
-    p.tick()
-    assert lines[-1] == "paper: 3.3 min elapsed, 2/4 jobs, 40% of the estimate, ETA 10.0 min; running: c"  # the rate falls while c runs
+    clock.t = 130.0
+    p.tick()  # c has used more than its 60 s: nothing left of it, d's 30 s
+    assert lines[-1] == "paper: 2.2 min elapsed, 2/4 jobs, 40% of the estimate, ETA 0.5 min; running: c"
     n = len(lines)
-    clock.t = 210.0
+    clock.t = 140.0
     p.tick()  # less than a heartbeat since the last
     assert len(lines) == n
     p.add("d", 99.0)  # already known: its estimate stays
@@ -43,6 +43,23 @@ def test_without_a_terminal_one_line_per_job_and_the_eta_from_what_ran():
     assert p.total == 360.0 and len(p.est) == 5
     p.fail("c", "/x/c.log", [f"line {i}" for i in range(30)])
     assert lines[-21] == "paper: job c failed; its log: /x/c.log" and lines[-1] == "  | line 29" and lines[-20] == "  | line 10"
+
+
+def test_the_eta_weighs_each_group_by_its_own_measured_ratio_over_the_workers_measured():
+    clock = Clock()
+    est = {"pretrain/a": 100.0, "pretrain/b": 100.0, "main/1": 10.0, "main/2": 10.0, "main/3": 10.0, "frozen/1": 10.0}
+    p = Progress(est, tty=False, say=lambda _: None, clock=clock)
+    assert p.eta_s() is None
+    p.start("pretrain/a"), p.start("pretrain/b")
+    clock.t = 200.0
+    p.finish("pretrain/a", "ran", reused=False, wall_s=200.0)  # twice its estimate, beside another job: 2 workers
+    assert p.eta_s() == (4 * 10 * 2.0) / 2                    # b has used its 200 s; the groups not seen at 2x
+    p.finish("pretrain/b", "ran", reused=False, wall_s=200.0)
+    p.start("main/1"), p.start("main/2")
+    clock.t = 205.0
+    p.finish("main/1", "ran", reused=False, wall_s=5.0)        # the main group at 0.5, whatever pretraining's 2
+    workers = (405.0 + 5.0) / 205.0                              # job-seconds measured (and running) over the elapsed
+    assert abs(p.eta_s() - (0.0 + 5.0 + 10 * (405 / 210)) / workers) < 1e-9  # main/2: used its 5 s; frozen: the overall 405/210
 
 
 def test_on_a_terminal_one_bar_redraws_in_place():

@@ -1,11 +1,13 @@
 """The driver's view of a plan: one progress display, weighted by each job's estimated cost, with an ETA.
 
-Each job weighs its estimate (``paper.cost``: core-seconds). The ETA is the estimate still to do
-divided by the rate at which the jobs that ran (not the reused ones) have worked off their
-estimates per wall-clock second over the last third of the elapsed time, so it carries the host's
-speed, its load and the number of workers, whatever the estimate's own scale, and follows a plan
-whose early jobs weigh more than their estimates (the smoke plan's fine-tunings: 4.4x; its other
-groups 2.5-3x). It is shown from the first job that ran.
+Each job weighs its estimate (``paper.cost``: core-seconds). The ETA is the work still to do over
+the workers: each job not done costs its estimate times the measured-to-estimated ratio of its
+group's jobs that ran (a group with none yet: that ratio over every job that ran), a running job
+what of that it has not yet used, and the workers are the job-seconds measured so far over the
+elapsed time. So it carries the host's speed, its load and the number of workers, and a group
+that runs slower or faster than its estimate (the smoke plan's fine-tunings at 4.4x, a full
+plan's pretraining at 1.7x against its evaluations at 0.9x) weighs only its own jobs. It is shown
+from the first job that ran.
 
 On a terminal (``tty``) one tqdm bar redraws in place: jobs done, elapsed, ETA and the jobs
 running now. Anywhere else (CI, a file, ``nohup``) it prints one line per finished job,
@@ -22,7 +24,11 @@ from collections.abc import Callable
 
 from lit_switch.paper.joblog import TAIL
 
-MIN_WINDOW_S = 60.0  # the ETA's rate window: the last third of the elapsed time, at least this
+
+
+def group_of(name: str) -> str:
+    """A job's group: its name up to the first ``/`` (``main/task=task1/run=0`` -> ``main``)."""
+    return name.partition("/")[0]
 
 
 def _minutes(s: float) -> str:
@@ -42,9 +48,9 @@ class Progress:
         self.t0 = self.last_beat = clock()
         self.done: dict[str, bool] = {}  # name -> reused
         self.running: dict[str, float] = {}
-        self.ran_est = self.done_est = 0.0
+        self.done_est = 0.0
         self.first_run: float | None = None
-        self.history: list[tuple[float, float]] = [(self.t0, 0.0)]  # (time, ran_est) at each ran job's end
+        self.measured: dict[str, list[float]] = {}  # group -> [job-seconds, estimated seconds] of its jobs that ran
         self.bar = None
         if self.tty:
             from tqdm import tqdm
@@ -60,19 +66,25 @@ class Progress:
             if self.bar is not None:
                 self.bar.total = len(self.est)
 
+    def _ratio(self) -> Callable[[str], float]:
+        """Measured over estimated seconds of the jobs that ran, per group (every group's where it has none)."""
+        m = sum(v[0] for v in self.measured.values())
+        e = sum(v[1] for v in self.measured.values())
+        overall = m / e if e > 0 else 1.0
+        return lambda g: self.measured[g][0] / self.measured[g][1] if self.measured.get(g, [0, 0])[1] > 0 else overall
+
     def eta_s(self) -> float | None:
-        """Seconds to the end at the recent rate of the jobs that ran (None before the first): the
-        estimate they worked off over the last third of the elapsed time (at least ``MIN_WINDOW_S``),
-        or since the start where that window saw none finish."""
-        if self.first_run is None or self.ran_est <= 0:
+        """Seconds to the end (None before the first job that ran): the jobs not done at their group's
+        measured ratio, less what the running ones have used, over the workers measured so far."""
+        if self.first_run is None:
             return None
         now = self.clock()
-        since = now - max((now - self.t0) / 3.0, MIN_WINDOW_S)
-        t, est = next(((t, e) for t, e in reversed(self.history) if t <= since), self.history[0])
-        rate = (self.ran_est - est) / max(now - t, 1e-9)
-        if rate <= 0:
-            rate = self.ran_est / max(now - self.t0, 1e-9)
-        return max(self.total - self.done_est, 0.0) / rate
+        ratio = self._ratio()
+        left = sum(e * ratio(group_of(n)) for n, e in self.est.items() if n not in self.done and n not in self.running)
+        left += sum(max(self.est.get(n, 0.0) * ratio(group_of(n)) - (now - t), 0.0) for n, t in self.running.items())
+        busy = sum(v[0] for v in self.measured.values()) + sum(now - t for t in self.running.values())
+        workers = max(busy / max(now - self.t0, 1e-9), 1.0)
+        return left / workers
 
     def _status(self) -> str:
         eta = self.eta_s()
@@ -91,15 +103,20 @@ class Progress:
         self.running[name] = self.clock()
         self._refresh()
 
-    def finish(self, name: str, how: str, reused: bool) -> None:
-        self.running.pop(name, None)
+    def finish(self, name: str, how: str, reused: bool, wall_s: float | None = None) -> None:
+        """``wall_s``: the job's own wall time (its record's); else the time since its ``start``."""
+        started = self.running.pop(name, None)
         self.done[name] = reused
         est = self.est.get(name, 0.0)
         self.done_est += est
         if not reused:
-            self.ran_est += est
             self.first_run = self.first_run if self.first_run is not None else self.clock()
-            self.history.append((self.clock(), self.ran_est))
+            wall = wall_s if wall_s is not None and wall_s == wall_s else (
+                self.clock() - started if started is not None else None)
+            if wall is not None and est > 0:
+                got = self.measured.setdefault(group_of(name), [0.0, 0.0])
+                got[0] += float(wall)
+                got[1] += est
         if self.bar is not None:
             self.bar.update(1)
             self._refresh()

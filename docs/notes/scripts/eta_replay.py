@@ -1,0 +1,86 @@
+"""The ETA of ``make paper``'s display, replayed on a finished run: what it would have said, and when.
+
+Reads a driver log of ``lit-switch paper`` (its ``paper: [k/N] NAME: ran in X s ... (run ID)``
+lines, each stamped with its epoch and a tab where the log was written so), takes each job's end from
+its stamp, or else its start from its MLflow run (the store of the overrides given) and its end
+as that start plus the job's wall time, and feeds the starts and ends in time order to
+``paper.progress.Progress`` on a clock of its own, with the plan's estimates (``paper.cost``,
+the same overrides as the run). At each share of the estimate asked for, it prints the ETA shown
+against the time the run actually took from there. Last line: one JSON object.
+
+    PYTHONPATH=src .venv/bin/python docs/notes/scripts/eta_replay.py /tmp/human_rerun.log \
+        preset=human paper.seed=1 paper.heldout.count=0 ... --at 0.25,0.5,0.75
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import re
+import sys
+
+LINE = re.compile(r"^(?:(\d+)\t)?paper: \[\d+/\d+\] (\S+): ran in ([\d.]+) s .*\(run ([0-9a-f]{32})\)")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("log")
+    ap.add_argument("--at", default="0.25,0.5,0.75", help="shares of the plan's estimate done")
+    args, overrides = ap.parse_known_args()
+
+    from lit_switch.config import load_config
+    from lit_switch.paper.progress import Progress
+    from lit_switch.pipelines.paper import estimates, heldout_draws, plan
+    from lit_switch.registry.store import client
+
+    cfg = load_config(overrides)
+    est = estimates(cfg, plan(cfg, heldout_draws(cfg)))  # the draws: cached where the run made them
+    c = client(cfg)
+    events, ran = [], 0
+    for line in open(args.log, encoding="utf-8", errors="replace"):
+        m = LINE.match(line.strip())
+        if not m:
+            continue
+        stamp, name, wall, run_id = m.group(1), m.group(2), float(m.group(3)), m.group(4)
+        if name not in est:
+            raise SystemExit(f"eta_replay: job {name} of the log is not in the plan of these overrides: give the run's own")
+        if stamp:  # a log stamped line by line (the epoch, a tab): the line is the job's end
+            events += [(float(stamp) - wall, 0, name), (float(stamp), 1, name, wall)]
+        else:  # a pretraining's run ends before its last fit does: its start, and the job's wall
+            start = c.get_run(run_id).info.start_time / 1000.0
+            events += [(start, 0, name), (start + wall, 1, name, wall)]
+        ran += 1
+    names = {ev[2] for ev in events}
+    left_out = sorted(n for n in est if n not in names)  # jobs the plan has now and the run did not (a newer plan)
+    est = {n: e for n, e in est.items() if n in names}
+    events.sort()
+    t0, t_end = events[0][0], max(ev[0] for ev in events if ev[1] == 1)
+    now = [t0]
+    prog = Progress(est, tty=False, say=lambda _: None, clock=lambda: now[0], stream=io.StringIO())
+    marks = [float(x) for x in args.at.split(",")]
+    got, first = [], None
+    for t, kind, name, *wall in events:
+        now[0] = t
+        if kind == 0:
+            prog.start(name)
+            continue
+        prog.finish(name, "ran", reused=False, wall_s=wall[0])
+        eta = prog.eta_s()
+        if first is None and eta is not None:
+            first = {"after_s": t - t0, "eta_min": eta / 60, "left_min": (t_end - t) / 60}
+        share = prog.done_est / prog.total
+        while marks and share >= marks[0]:
+            left = t_end - t
+            got.append({"share": marks.pop(0), "at_share": round(share, 3), "elapsed_min": round((t - t0) / 60, 1),
+                        "eta_min": round(eta / 60, 1), "left_min": round(left / 60, 1),
+                        "error": round((eta - left) / left, 3) if left > 0 else None})
+            print(f"at {100 * share:.0f}% of the estimate ({got[-1]['elapsed_min']} min in): ETA {got[-1]['eta_min']} min, "
+                  f"took {got[-1]['left_min']} min, {100 * got[-1]['error']:+.0f}%")
+    print(json.dumps({"name": "eta_replay", "jobs": ran, "plan_jobs_not_in_log": len(left_out), "wall_min": round((t_end - t0) / 60, 1),
+                      "first": first, "marks": got}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
