@@ -25,7 +25,6 @@ from collections.abc import Callable
 from lit_switch.paper.joblog import TAIL
 
 
-
 def group_of(name: str) -> str:
     """A job's group: its name up to the first ``/`` (``main/task=task1/run=0`` -> ``main``)."""
     return name.partition("/")[0]
