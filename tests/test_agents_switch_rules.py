@@ -80,3 +80,25 @@ def test_the_relative_scan_labels_the_windows_where_the_skills_reproduce_the_dem
     assert scores[H + 1] == -6.0 and scores[H + 2] == 6.0
     assert scores[H - 1] == -18.0  # window 0..2: skills exact, GCBC off by 3 in both dims at each step
     assert "switch_rel" in AGENT_ROLES and "switch_rel" not in AGENTS  # beside the paper's rows, not in them
+
+
+def test_a_stall_hands_over_to_the_other_policy_for_h_steps_then_the_rule_decides_again():
+    """switch.stall N: after N steps in which the retrieved index has not passed its furthest, the
+    other policy acts for the skills' horizon H (3 here), per env, then the rule's choice again."""
+    import pytest
+
+    from lit_switch.agents.switch import SwitchAgent
+
+    agent = object.__new__(SwitchAgent)  # hand_over reads only its own counters, stall and horizon
+    agent.stall, agent.horizon = 2, 3
+    agent.furthest, agent.since, agent.handover = np.full(2, -1), np.zeros(2, int), np.zeros(2, int)
+    use = np.array([False, True])
+    got = [agent.hand_over(use, np.array(idx)).tolist()
+           for idx in ([0, 0], [1, 0], [1, 0], [1, 1], [1, 2], [1, 3], [1, 4], [1, 5], [1, 5])]
+    # env 0 stops at index 1: two steps without growth, three of the other policy, then the rule;
+    # a stall still there two steps later hands over again
+    assert [g[0] for g in got] == [False, False, False, True, True, True, False, True, True]
+    # env 1 stalls at index 0 (its rule: the skills), GCBC for 3 steps, then it advances
+    assert [g[1] for g in got] == [True, True, False, False, False, True, True, True, True]
+    with pytest.raises(ValueError, match="stall >= 0"):
+        SwitchAgent("switch_rel", "rel", _FakeVAE(), _FakeGCBC(), {}, stall=-1)

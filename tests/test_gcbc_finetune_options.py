@@ -1,5 +1,6 @@
 """The fine-tuning and look-up options of the human world's GCBC sweep: a forward look-up window
-(``retrieval.window``), L2-SP toward the pretrained weights (``finetune.gcbc.l2sp``) and noise on
+(``retrieval.window``), the switches' hand-over on a stall (``switch.stall``, its rule in
+tests/test_agents_switch_rules.py), L2-SP toward the pretrained weights (``finetune.gcbc.l2sp``) and noise on
 the demo rows' arm joints with their labels kept (``finetune.gcbc.demo_noise``). Each is off at
 null, and a bad value is a one-line error before anything is fitted or stored."""
 
@@ -144,8 +145,10 @@ def test_the_new_settings_at_null_keep_the_earlier_keys(smoke_cfg):
             del before.finetune.gcbc[k]
             del before.finetune.bc[k]
         del before.retrieval["window"]
+        del before.switch["stall"]
     assert key(smoke_cfg()) == key(before)
     assert key(smoke_cfg("finetune.gcbc.l2sp=0.1")) != key(before)
     assert key(smoke_cfg("finetune.gcbc.demo_noise=0.03")) != key(before)
     assert settings_digest(smoke_cfg(), "c") == settings_digest(before, "c")      # make paper's stored jobs stay valid
     assert settings_digest(smoke_cfg("retrieval.window=20"), "c") != settings_digest(before, "c")
+    assert settings_digest(smoke_cfg("switch.stall=20"), "c") != settings_digest(before, "c")

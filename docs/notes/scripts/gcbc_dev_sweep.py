@@ -69,25 +69,26 @@ def run_overrides(run: int, pretrainings: list[int], episodes: int) -> list[str]
             "evaluate.stream=development", f"evaluate.seed={run}", f"seeds={episodes}"]
 
 
-def cell(task: str, setting: str, run: int, args) -> dict:
-    """Fine-tune (unless the setting has no demo) and evaluate GCBC; the evaluation's GCBC row."""
+def cell(task: str, setting: str, run: int, args) -> list[dict]:
+    """Fine-tune (unless the setting has no demo) and evaluate ``--agents``; one row per agent."""
     ft, ev = SETTINGS[setting]
     common = ["preset=human", f"task={task}", *run_overrides(run, args.pretrainings, args.episodes),
-              "agents=[gcbc]", "evaluate.workers=1", "trainer.progress_bar=false"]
+              f"agents=[{','.join(args.agents)}]", "evaluate.workers=1", "trainer.progress_bar=false"]
     t0 = time.perf_counter()
     if "demos=0" not in ft:
-        comps = [o for o in ft if o.startswith("finetune.components=")] or ["finetune.components=[gcbc]"]
+        comps = [o for o in ft if o.startswith("finetune.components=")] or [f"finetune.components=[{args.components}]"]
         rest = [o for o in ft if not o.startswith("finetune.components=")]
         subprocess.run([str(BIN), "finetune", *common, "demos=1", *comps, *rest, "finetune.evaluate=false"],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = subprocess.run([str(BIN), "evaluate", *common, *(ft if "demos=0" in ft else ["demos=1"]), *ev, "--json"],
                          check=True, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True).stdout
     res = json.loads(out.strip().splitlines()[-1])
-    g = res["agents"]["gcbc"]
-    return {"setting": setting, "task": task, "run": run, "pretrain_seed": args.pretrainings[run % len(args.pretrainings)],
-            "success": g["success_rate"], "episodes": int(res["seeds"]), "subtasks": g["mean_reward"],
-            "chain": g.get("chain"), "run_id": res.get("run_id"), "seconds": round(time.perf_counter() - t0, 1),
-            "finetune": list(ft), "evaluate": list(ev)}
+    secs = round(time.perf_counter() - t0, 1)
+    return [{"setting": setting, "task": task, "run": run, "agent": a,
+             "pretrain_seed": args.pretrainings[run % len(args.pretrainings)], "success": g["success_rate"],
+             "episodes": int(res["seeds"]), "subtasks": g["mean_reward"], "switches": g.get("switches"),
+             "chain": g.get("chain"), "run_id": res.get("run_id"), "seconds": secs, "finetune": list(ft),
+             "evaluate": list(ev)} for a, g in res["agents"].items()]
 
 
 def do_run(args) -> int:
@@ -102,11 +103,12 @@ def do_run(args) -> int:
             for setting in args.settings:
                 if (setting, task, run) in done:
                     continue
-                row = cell(task, setting, run, args)
+                rows = cell(task, setting, run, args)
                 with open(args.out, "a") as f:
-                    f.write(json.dumps(row) + "\n")
-                print(f"{setting:18s} {task} run {run}: {row['success']:.2f} ({row['subtasks']:.2f} subtasks) "
-                      f"in {row['seconds']:.0f} s", flush=True)
+                    f.write("".join(json.dumps(row) + "\n" for row in rows))
+                for row in rows:
+                    print(f"{setting:18s} {task} run {run} {row['agent']}: {row['success']:.2f} ({row['subtasks']:.2f} "
+                          f"subtasks, {row['switches'] or 0:.1f} switches) in {row['seconds']:.0f} s", flush=True)
     return 0
 
 
@@ -115,12 +117,15 @@ def do_table(args) -> int:
     from lit_switch.paper.aggregate import cell_levels
 
     rows = [json.loads(x) for f in args.files for x in Path(f).read_text().splitlines() if x.strip()]
+    for r in rows:  # rows of the GCBC-only sweep carry no agent: GCBC's
+        r.setdefault("agent", "gcbc")
+        r["setting"] = r["setting"] if r["agent"] == "gcbc" else f"{r['setting']}:{r['agent']}"
     out = []
     settings = list(dict.fromkeys(r["setting"] for r in rows))
     tasks = sorted({r["task"] for r in rows})
-    print(f"{'setting':18s} " + " ".join(f"{t:>26s}" for t in tasks))
+    print(f"{'setting':30s} " + " ".join(f"{t:>26s}" for t in tasks))
     for s in settings:
-        line = f"{s:18s} "
+        line = f"{s:30s} "
         for t in tasks:
             rs = sorted((r for r in rows if r["setting"] == s and r["task"] == t), key=lambda r: r["run"])
             if not rs:
@@ -129,12 +134,13 @@ def do_table(args) -> int:
             lv = cell_levels([r["success"] for r in rs], [r["episodes"] for r in rs],
                              [r["pretrain_seed"] for r in rs], 2000, 0)
             sub = sum(r["subtasks"] for r in rs) / len(rs)
+            switches = sum(r.get("switches") or 0.0 for r in rs) / len(rs)
             where = Counter()
             for r in rs:
                 for k, v in ((r.get("chain") or {}).get("subtasks") or {}).items():
                     where[k] += v
             out.append({"setting": s, "task": t, "runs": len(rs), "mean": lv["mean"], "ci95": lv["ci95"],
-                        "subtasks": sub, "per_run": [r["success"] for r in rs], "broke_at": dict(where),
+                        "subtasks": sub, "switches": switches, "per_run": [r["success"] for r in rs], "broke_at": dict(where),
                         "modes": dict(sum((Counter((r.get("chain") or {}).get("modes") or {}) for r in rs), Counter()))})
             line += f"{100 * lv['mean']:4.0f}% [{100 * lv['ci95'][0]:3.0f},{100 * lv['ci95'][1]:4.0f}] {sub:4.2f} n{len(rs)} "
         print(line)
@@ -154,6 +160,8 @@ def main() -> int:
     r.add_argument("--workers", type=int, default=2)
     r.add_argument("--pretrainings", type=lambda s: [int(x) for x in s.split(",")], default=[1000, 1001])
     r.add_argument("--episodes", type=int, default=20)
+    r.add_argument("--agents", type=lambda s: s.split(","), default=["gcbc"])
+    r.add_argument("--components", default="gcbc", help="finetune.components of the settings that do not name theirs")
     t = sub.add_parser("table")
     t.add_argument("files", nargs="+")
     args = ap.parse_args()

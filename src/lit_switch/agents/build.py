@@ -89,6 +89,7 @@ def build_agent(name: str, models: dict, settings: AgentSettings, alphas: dict[s
     if name in ("fist_mean", "fist_oracle"):
         return FISTAgent(models["skills"], r, settings.replan_every, sample_z=False, name=name,
                          oracle=name == "fist_oracle")
+    skill = {**skill, "stall": settings.stall}  # the switches' hand-over on a stall
     if name == "switch_rel":
         return SwitchAgent(name, "rel", models["skills"], models["gcbc"], r, **skill)
     if name in ("switch_cls", "switch_cls_hyst", "switch_cls_dwell"):

@@ -16,6 +16,9 @@ Two variants beyond the paper's (its first direction for future work, better swi
 f < threshold - h, so a score hovering at the threshold does not flip the policy each step;
 ``dwell`` D: after a change of policy an env keeps it for at least D steps (a skill, once
 chosen, runs for about its horizon, as FIST's skills do). Both default to 0: the paper's rule.
+``stall`` N (any rule, ``switch.stall``; 0: off, the paper's): where the retrieved demo index has
+not passed its furthest for N steps (the chain report's stall), the other policy acts for the
+next H steps, then the rule decides again; a rule suggested by where the chains break.
 ``rel`` (``switch_rel``): the label of the relative scan (``agents.scan.relative_scan``), read as
 the VAE's: the skills where, on the demo's window, they reproduce its actions better than GCBC.
 """
@@ -58,11 +61,13 @@ class SwitchAgent(Agent):
         replan_every, sample_z: as FIST.
         hysteresis: the band around the threshold (mode cls) inside which the policy stays as it is.
         dwell: the fewest steps a policy holds after a change.
+        stall: steps without progress along the demo after which the other policy takes over for H steps (0: never).
     """
 
     def __init__(self, name: str, mode: str, skill_vae, gcbc, retriever_args: dict, *, classifier=None,
                  threshold: float = 0.5, scan_vae=None, alpha: float | None = None,
-                 replan_every: int = 2, sample_z: bool = True, hysteresis: float = 0.0, dwell: int = 0):
+                 replan_every: int = 2, sample_z: bool = True, hysteresis: float = 0.0, dwell: int = 0,
+                 stall: int = 0):
         if mode not in MODES:
             raise ValueError(f"switch mode {mode!r}: use one of {MODES}")
         if mode == "cls" and classifier is None:
@@ -71,6 +76,8 @@ class SwitchAgent(Agent):
             raise ValueError(f"{name}: mode vae needs scan_vae and alpha")
         if hysteresis < 0 or dwell < 0 or (hysteresis > 0 and mode != "cls"):
             raise ValueError(f"{name}: hysteresis >= 0 (mode cls only) and dwell >= 0, got {hysteresis}, {dwell}")
+        if stall < 0:
+            raise ValueError(f"{name}: stall >= 0 (0: off), got {stall}")
         super().__init__(name, gcbc.hparams.state_view)
         self.mode = mode
         self.gcbc = gcbc
@@ -80,12 +87,16 @@ class SwitchAgent(Agent):
         self.threshold = float(threshold)
         self.scan_vae = scan_vae
         self.alpha = None if alpha is None else float(alpha)
-        self.hysteresis, self.dwell = float(hysteresis), int(dwell)
+        self.hysteresis, self.dwell, self.stall = float(hysteresis), int(dwell), int(stall)
         self.horizon = int((scan_vae or skill_vae).hparams.horizon)  # the scans' window length
 
     def _reset(self, seeds: list[int]) -> None:
         self.current: np.ndarray | None = None  # per env: the policy acting (True: skills), None before the first step
         self.held = np.zeros(len(seeds), dtype=int)  # per env: steps since its last change of policy
+        n = len(seeds)
+        self.furthest = np.full(n, -1)          # per env (stall): the furthest retrieved index so far
+        self.since = np.zeros(n, dtype=int)     # steps since it last grew
+        self.handover = np.zeros(n, dtype=int)  # steps the other policy still acts
         self.retriever = GoalRetriever(self.demo_states, **self.retriever_args)
         self.skills.reset(seeds)
         if self.mode == "vae":
@@ -112,10 +123,23 @@ class SwitchAgent(Agent):
                                          self.dwell)
         return self.current
 
+    def hand_over(self, use: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """``use`` with the stall rule applied (per env): after ``stall`` steps in which the retrieved
+        index has not passed its furthest, the other policy acts for the next H steps."""
+        grew = idx > self.furthest
+        self.furthest = np.maximum(self.furthest, idx)
+        self.since = np.where(grew, 0, self.since + 1)
+        start = (self.since >= self.stall) & (self.handover == 0)
+        self.handover = np.where(start, self.horizon, np.maximum(self.handover - 1, 0))
+        self.since = np.where(start, 0, self.since)
+        return np.where(self.handover > 0, ~use, use)
+
     def _act(self, states: torch.Tensor) -> Step:
         idx, goal = self.retriever.lookup(states)
         use, score = self.decide(states, idx, goal)
         use = self.stick(use, score)
+        if self.stall:
+            use = self.hand_over(use, idx.numpy())
         goals = self.demo_states[goal]
         actions = torch.zeros(len(states), self.demo_actions.shape[1])
         sk, gc = np.flatnonzero(use), np.flatnonzero(~use)

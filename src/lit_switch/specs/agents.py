@@ -26,3 +26,4 @@ class AgentSettings:
     cls_hysteresis: float
     dwell: int
     window: int | None = None  # retrieval.window: None, the whole demo (older configs have no such key)
+    stall: int = 0             # switch.stall: 0, off (likewise)
