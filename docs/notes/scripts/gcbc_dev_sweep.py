@@ -59,6 +59,15 @@ SETTINGS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # name: (fine-
     "l2sp0.1": (("finetune.gcbc.l2sp=0.1",), ()),
     "l2sp0.1_steps20k": (("finetune.gcbc.l2sp=0.1", "finetune.gcbc.max_steps=20000"), ()),
     "learned": (("finetune.components=[gcbc,distance]",), ("retrieval.metric=learned",)),
+    "l2sp0.001": (("finetune.gcbc.l2sp=0.001",), ()),
+    # the neighbours of a 10% demo share: the share halved and doubled, the steps halved and doubled
+    "share05": (("finetune.gcbc.demo_share=0.05",), ()),
+    "share20": (("finetune.gcbc.demo_share=0.2",), ()),
+    "share10_steps2500": (("finetune.gcbc.demo_share=0.1", "finetune.gcbc.max_steps=2500"), ()),
+    "share10_steps10k": (("finetune.gcbc.demo_share=0.1", "finetune.gcbc.max_steps=10000"), ()),
+    "share10_window20": (("finetune.gcbc.demo_share=0.1",), ("retrieval.window=20",)),
+    "share10_h20": (("finetune.gcbc.demo_share=0.1",), ("retrieval.horizon=20",)),
+    "share10_l2sp0.001": (("finetune.gcbc.demo_share=0.1", "finetune.gcbc.l2sp=0.001"), ()),
 }
 
 
