@@ -106,7 +106,7 @@ def do_run(args) -> int:
         for line in Path(args.out).read_text().splitlines():
             r = json.loads(line)
             done.add((r["setting"], r["task"], r["run"]))
-    runs = [r for r in range(args.runs) if r % args.workers == args.worker]
+    runs = [r for r in range(args.runs) if r % args.workers == args.worker and (not args.only_runs or r in args.only_runs)]
     for run in runs:
         for task in args.tasks:
             for setting in args.settings:
@@ -167,6 +167,8 @@ def main() -> int:
     r.add_argument("--runs", type=int, default=6)
     r.add_argument("--worker", type=int, default=0, help="this process takes the runs r with r mod --workers = this")
     r.add_argument("--workers", type=int, default=2)
+    r.add_argument("--only-runs", type=lambda s: [int(x) for x in s.split(",")], default=None,
+                   help="of this worker's runs, only these (a setting pruned after its first runs)")
     r.add_argument("--pretrainings", type=lambda s: [int(x) for x in s.split(",")], default=[1000, 1001])
     r.add_argument("--episodes", type=int, default=20)
     r.add_argument("--agents", type=lambda s: s.split(","), default=["gcbc"])
