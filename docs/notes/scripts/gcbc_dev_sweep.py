@@ -68,6 +68,10 @@ SETTINGS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # name: (fine-
     "share10_window20": (("finetune.gcbc.demo_share=0.1",), ("retrieval.window=20",)),
     "share10_h20": (("finetune.gcbc.demo_share=0.1",), ("retrieval.horizon=20",)),
     "share10_l2sp0.001": (("finetune.gcbc.demo_share=0.1", "finetune.gcbc.l2sp=0.001"), ()),
+    # the switches on a 10% demo share (run with --agents and every component): the stall hand-over
+    "share10_stall20": (("finetune.gcbc.demo_share=0.1",), ("switch.stall=20",)),
+    "share10_stall40": (("finetune.gcbc.demo_share=0.1",), ("switch.stall=40",)),
+    "default_stall20": ((), ("switch.stall=20",)),
 }
 
 
