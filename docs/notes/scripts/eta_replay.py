@@ -9,7 +9,13 @@ the same overrides as the run). At each share of the estimate asked for, it prin
 against the time the run actually took from there. Last line: one JSON object.
 
     PYTHONPATH=src .venv/bin/python docs/notes/scripts/eta_replay.py /tmp/human_rerun.log \
-        preset=human paper.seed=1 paper.heldout.count=0 ... --at 0.25,0.5,0.75
+        preset=human paper.seed=1 paper.heldout.count=0 ... --at 0.25,0.5,0.75 --save docs/notes/logs/x.tsv
+    PYTHONPATH=src .venv/bin/python docs/notes/scripts/eta_replay.py docs/notes/logs/x.tsv --rule last-third
+
+``--save`` writes the replay's jobs (name, start, end, estimate) as a TSV, which the script then
+reads in place of a log and a store (``docs/notes/logs/`` holds those of the runs benchmarks.md
+reports). ``--rule last-third`` replays the rule the display had before: the estimate left at the
+rate of the estimate worked off over the last third of the elapsed time (at least 60 s).
 """
 
 from __future__ import annotations
@@ -19,25 +25,55 @@ import io
 import json
 import re
 import sys
+from pathlib import Path
 
 LINE = re.compile(r"^(?:(\d+)\t)?paper: \[\d+/\d+\] (\S+): ran in ([\d.]+) s .*\(run ([0-9a-f]{32})\)")
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("log")
-    ap.add_argument("--at", default="0.25,0.5,0.75", help="shares of the plan's estimate done")
-    args, overrides = ap.parse_known_args()
+def last_third(base):
+    """``Progress`` with the rule before the per-group one (its ``eta_s`` as it was)."""
 
+    class LastThird(base):
+        def finish(self, name, how, reused, wall_s=None):
+            super().finish(name, how, reused, wall_s)
+            if not reused:
+                self.hist = [*getattr(self, "hist", [(self.t0, 0.0)]), (self.clock(), self.hist_est + self.est.get(name, 0.0))]
+
+        @property
+        def hist_est(self):
+            return getattr(self, "hist", [(self.t0, 0.0)])[-1][1]
+
+        def eta_s(self):
+            if self.first_run is None or self.hist_est <= 0:
+                return None
+            now, hist = self.clock(), self.hist
+            since = now - max((now - self.t0) / 3.0, 60.0)
+            t, e = next(((t, e) for t, e in reversed(hist) if t <= since), hist[0])
+            rate = (self.hist_est - e) / max(now - t, 1e-9)
+            if rate <= 0:
+                rate = self.hist_est / max(now - self.t0, 1e-9)
+            return max(self.total - self.done_est, 0.0) / rate
+
+    return LastThird
+
+
+def read_events(args, overrides) -> tuple[list, dict]:
+    """(events, estimates) from a saved TSV, or from a driver log and the store of ``overrides``."""
+    if args.log.endswith(".tsv"):
+        events, est = [], {}
+        for line in open(args.log, encoding="utf-8").read().splitlines()[1:]:
+            name, start, end, e = line.split("\t")
+            events += [(float(start), 0, name), (float(end), 1, name, float(end) - float(start))]
+            est[name] = float(e)
+        return events, est
     from lit_switch.config import load_config
-    from lit_switch.paper.progress import Progress
     from lit_switch.pipelines.paper import estimates, heldout_draws, plan
     from lit_switch.registry.store import client
 
     cfg = load_config(overrides)
     est = estimates(cfg, plan(cfg, heldout_draws(cfg)))  # the draws: cached where the run made them
     c = client(cfg)
-    events, ran = [], 0
+    events = []
     for line in open(args.log, encoding="utf-8", errors="replace"):
         m = LINE.match(line.strip())
         if not m:
@@ -50,14 +86,33 @@ def main() -> int:
         else:  # a pretraining's run ends before its last fit does: its start, and the job's wall
             start = c.get_run(run_id).info.start_time / 1000.0
             events += [(start, 0, name), (start + wall, 1, name, wall)]
-        ran += 1
+    return events, est
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("log", help="a driver log (with the overrides of its run), or a TSV that --save wrote")
+    ap.add_argument("--at", default="0.25,0.5,0.75", help="shares of the plan's estimate done")
+    ap.add_argument("--rule", default="groups", choices=["groups", "last-third"])
+    ap.add_argument("--save", default=None, help="write the replay's jobs as a TSV")
+    args, overrides = ap.parse_known_args()
+
+    from lit_switch.paper.progress import Progress
+
+    events, est = read_events(args, overrides)
+    ran = sum(1 for ev in events if ev[1] == 1)
     names = {ev[2] for ev in events}
     left_out = sorted(n for n in est if n not in names)  # jobs the plan has now and the run did not (a newer plan)
     est = {n: e for n, e in est.items() if n in names}
     events.sort()
+    if args.save:
+        start = {ev[2]: ev[0] for ev in events if ev[1] == 0}
+        rows = [f"{ev[2]}\t{start[ev[2]]:.3f}\t{ev[0]:.3f}\t{est[ev[2]]:.3f}" for ev in events if ev[1] == 1]
+        Path(args.save).write_text("name\tstart\tend\testimate\n" + "\n".join(rows) + "\n", encoding="utf-8")
     t0, t_end = events[0][0], max(ev[0] for ev in events if ev[1] == 1)
     now = [t0]
-    prog = Progress(est, tty=False, say=lambda _: None, clock=lambda: now[0], stream=io.StringIO())
+    cls = last_third(Progress) if args.rule == "last-third" else Progress
+    prog = cls(est, tty=False, say=lambda _: None, clock=lambda: now[0], stream=io.StringIO())
     marks = [float(x) for x in args.at.split(",")]
     got, first = [], None
     for t, kind, name, *wall in events:
@@ -77,7 +132,7 @@ def main() -> int:
                         "error": round((eta - left) / left, 3) if left > 0 else None})
             print(f"at {100 * share:.0f}% of the estimate ({got[-1]['elapsed_min']} min in): ETA {got[-1]['eta_min']} min, "
                   f"took {got[-1]['left_min']} min, {100 * got[-1]['error']:+.0f}%")
-    print(json.dumps({"name": "eta_replay", "jobs": ran, "plan_jobs_not_in_log": len(left_out), "wall_min": round((t_end - t0) / 60, 1),
+    print(json.dumps({"name": "eta_replay", "rule": args.rule, "jobs": ran, "plan_jobs_not_in_log": len(left_out), "wall_min": round((t_end - t0) / 60, 1),
                       "first": first, "marks": got}))
     return 0
 
