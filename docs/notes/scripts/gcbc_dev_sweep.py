@@ -15,7 +15,9 @@ overrides follow one another in a run, so the fine-tuning is reused (its key is 
 
 ``table`` prints, per setting and task, the mean success over the runs with its two-level 95%
 interval (pretrainings, then runs within them: ``paper.aggregate.cell_levels``), the mean subtasks
-done, and where the failed episodes broke (the chain report); as its last line one JSON object.
+done, the runs, and in how many of them it scored above and below ``default`` on the same run
+(``+a-b``); its JSON adds where the failed episodes broke (the chain report) and the mean policy
+changes per episode. As its last line, one JSON object.
 The store must hold the pretrainings named (``make paper PRESET=human paper.seed=1`` registers
 ``@pretrained-p1000-human`` and ``-p1001-``).
 """
@@ -134,6 +136,7 @@ def do_table(args) -> int:
         r.setdefault("agent", "gcbc")
         r["setting"] = r["setting"] if r["agent"] == "gcbc" else f"{r['setting']}:{r['agent']}"
     out = []
+    base = {(r["task"], r["run"]): r["success"] for r in rows if r["setting"] == "default"}
     settings = list(dict.fromkeys(r["setting"] for r in rows))
     tasks = sorted({r["task"] for r in rows})
     print(f"{'setting':30s} " + " ".join(f"{t:>26s}" for t in tasks))
@@ -152,10 +155,13 @@ def do_table(args) -> int:
             for r in rs:
                 for k, v in ((r.get("chain") or {}).get("subtasks") or {}).items():
                     where[k] += v
+            pairs = [(r["success"], base[(t, r["run"])]) for r in rs if (t, r["run"]) in base and s != "default"]
             out.append({"setting": s, "task": t, "runs": len(rs), "mean": lv["mean"], "ci95": lv["ci95"],
+                        "above_default": sum(a > b for a, b in pairs), "below_default": sum(a < b for a, b in pairs),
                         "subtasks": sub, "switches": switches, "per_run": [r["success"] for r in rs], "broke_at": dict(where),
                         "modes": dict(sum((Counter((r.get("chain") or {}).get("modes") or {}) for r in rs), Counter()))})
-            line += f"{100 * lv['mean']:4.0f}% [{100 * lv['ci95'][0]:3.0f},{100 * lv['ci95'][1]:4.0f}] {sub:4.2f} n{len(rs)} "
+            vs = f"+{out[-1]['above_default']}-{out[-1]['below_default']}" if pairs else "    "
+            line += f"{100 * lv['mean']:4.0f}% [{100 * lv['ci95'][0]:3.0f},{100 * lv['ci95'][1]:4.0f}] {sub:4.2f} n{len(rs)} {vs:5s}"
         print(line)
     print(json.dumps({"name": "gcbc_dev_sweep", "cells": out}))
     return 0
