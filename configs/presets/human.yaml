@@ -16,11 +16,24 @@ data:
     labels: executed
   crop:
     windows: table6
+finetune:
+  gcbc:                  # the one-demo GCBC of this world: the defaults (configs/finetune.yaml), kept on its development
+    max_steps: 5000      # sweep (docs/notes/imitation-log.md, "The one-demo GCBC in the human world"; 6 runs over 2
+    demo_share: 0.02     # pretrainings, tasks 1-2): default 13% [0, 28] / 11% [2, 28]; no share (5-20%), budget
+    ema: 0.999           # (2.5k-20k), look-up (learned, window, goal offset), L2-SP or demo noise above it beyond
+                         # its interval; the demo decides most of it (demo 0: 35-40% on task1, demos 1-2: 0-5%)
 trainer:
   log_every_n_steps: 50
   checkpoint_every_n_steps: 500
+switch:
+  stall: 0               # kept at 0 (the paper's rules): on this world's development runs Switch (VAE) with the
+                         # hand-over after 20 stalled steps had the best mean of tasks 1-2 (12.5% against 10.4%, within
+                         # every interval; docs/notes/imitation-log.md, "The switches on the development runs"), but this
+                         # setting applies to every switch; declaring it needs its own agent name first
 paper:
   out: docs/human        # results.md, results.json and img/ of this world
   readme: README.md      # its headline table, in the README's own block beside the default world's
   readme_block: results-human
   bases: [docs/human, docs/human/rerun-seed1]  # pooled into docs/human/pooled.md and the README block
+  declared: switch_vae   # confirmed on the development runs of tasks 1-2 (Switch (VAE) 16 / 5%, the best of the paper's
+                         # three and of the variants without the stall; the same note)
