@@ -8,7 +8,7 @@ as that start plus the job's wall time, and feeds the starts and ends in time or
 the same overrides as the run). At each share of the estimate asked for, it prints the ETA shown
 against the time the run actually took from there. Last line: one JSON object.
 
-    PYTHONPATH=src .venv/bin/python docs/notes/scripts/eta_replay.py /tmp/human_rerun.log \
+    PYTHONPATH=src .venv/bin/python docs/notes/scripts/eta_replay.py driver.log \
         preset=human paper.seed=1 paper.heldout.count=0 ... --at 0.25,0.5,0.75 --save docs/notes/logs/x.tsv
     PYTHONPATH=src .venv/bin/python docs/notes/scripts/eta_replay.py docs/notes/logs/x.tsv --rule last-third
 

@@ -8,10 +8,10 @@ of override lists: the fine-tuning's and the evaluation's. Settings with the sam
 overrides follow one another in a run, so the fine-tuning is reused (its key is unchanged).
 
     # one process per pretraining, one core each, then the table
-    .venv/bin/python docs/notes/scripts/gcbc_dev_sweep.py run --worker 0 --out /tmp/sweep.jsonl \
+    .venv/bin/python docs/notes/scripts/gcbc_dev_sweep.py run --worker 0 --out sweep.jsonl \
         --tasks task1,task2 --settings default,noise02 &
-    .venv/bin/python docs/notes/scripts/gcbc_dev_sweep.py run --worker 1 --out /tmp/sweep.jsonl ... &
-    .venv/bin/python docs/notes/scripts/gcbc_dev_sweep.py table /tmp/sweep.jsonl
+    .venv/bin/python docs/notes/scripts/gcbc_dev_sweep.py run --worker 1 --out sweep.jsonl ... &
+    .venv/bin/python docs/notes/scripts/gcbc_dev_sweep.py table sweep.jsonl
 
 ``table`` prints, per setting and task, the mean success over the runs with its two-level 95%
 interval (pretrainings, then runs within them: ``paper.aggregate.cell_levels``), the mean subtasks
