@@ -34,24 +34,25 @@ def last_third(base):
     """``Progress`` with the rule before the per-group one (its ``eta_s`` as it was)."""
 
     class LastThird(base):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.hist = [(self.t0, 0.0)]  # (time, estimate of the jobs that ran) at each such job's end
+
         def finish(self, name, how, reused, wall_s=None):
             super().finish(name, how, reused, wall_s)
             if not reused:
-                self.hist = [*getattr(self, "hist", [(self.t0, 0.0)]), (self.clock(), self.hist_est + self.est.get(name, 0.0))]
-
-        @property
-        def hist_est(self):
-            return getattr(self, "hist", [(self.t0, 0.0)])[-1][1]
+                self.hist.append((self.clock(), self.hist[-1][1] + self.est.get(name, 0.0)))
 
         def eta_s(self):
-            if self.first_run is None or self.hist_est <= 0:
+            ran = self.hist[-1][1]
+            if self.first_run is None or ran <= 0:
                 return None
-            now, hist = self.clock(), self.hist
+            now = self.clock()
             since = now - max((now - self.t0) / 3.0, 60.0)
-            t, e = next(((t, e) for t, e in reversed(hist) if t <= since), hist[0])
-            rate = (self.hist_est - e) / max(now - t, 1e-9)
+            t, e = next(((t, e) for t, e in reversed(self.hist) if t <= since), self.hist[0])
+            rate = (ran - e) / max(now - t, 1e-9)
             if rate <= 0:
-                rate = self.hist_est / max(now - self.t0, 1e-9)
+                rate = ran / max(now - self.t0, 1e-9)
             return max(self.total - self.done_est, 0.0) / rate
 
     return LastThird

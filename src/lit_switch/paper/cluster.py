@@ -296,7 +296,7 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
                     progress.fail(name, *_log_of(name, e, specs.get(name)))
                     _raise(name, e)
                 done[name] = rec
-                progress.finish(name, _how(rec, node), rec.reused, wall_s=getattr(rec, "wall_s", None))
+                progress.finish(name, _how(rec, node), rec.reused, wall_s=rec.wall_s)
             for x in [x for x in laters if all(n in done for n in x.needs)]:
                 laters.remove(x)
                 for job in x.make(done):
