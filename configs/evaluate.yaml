@@ -45,6 +45,8 @@ switch:
   dwell: 10              # switch_cls_dwell: steps a policy holds after a change; the skill horizon H (not the paper's)
   stall: 0               # every switch: after N steps without progress along the demo, the other policy acts for H
                          # steps (not the paper's; the chain report's stall) | 0: off
+  vae_stall: 20          # switch_vae_stall: Switch (VAE) with that hand-over after this many steps, whatever stall
+                         # gives the others (the human world's development runs: docs/notes/imitation-log.md)
   alpha_vae: 1.5e-3      # switch_vae: the paper's fixed alpha (fine-tuned VAE), used when alpha_mode=fixed
   alpha_oldvae: 4.0e-3   # switch_oldvae: the paper's fixed alpha (pretrained VAE), used when alpha_mode=fixed
   alpha_mode: auto       # auto: alpha = auto_scale x the VAE's mean error on its own training windows | fixed: the paper's values

@@ -114,7 +114,7 @@ def alphas_for(models, demo) -> dict:
     for name, role in (("switch_vae", "scan_vae"), ("switch_oldvae", "scan_oldvae")):
         _, err = scan_demo(models[role], s, torch.as_tensor(demo.actions), 0.0)
         out[name] = float(np.nanmedian(err))
-    return out
+    return {**out, "switch_vae_stall": out["switch_vae"]}  # the stall variant scans as switch_vae does
 
 
 @pytest.mark.parametrize("name", AGENTS + tuple(VARIANTS))
@@ -137,7 +137,7 @@ def test_batched_acting_equals_acting_env_by_env(name):
         assert batched.traces[i].index == single.traces[0].index
     assert np.isfinite(got).all() and np.abs(got).max() <= 1.0
     assert all(len(tr.policy) == len(obs_seq) for tr in batched.traces)
-    if name in ("switch_vae", "switch_oldvae"):                     # both policies acted in the batch
+    if name in ("switch_vae", "switch_oldvae", "switch_vae_stall"):  # both policies acted in the batch
         assert {p for tr in batched.traces for p in tr.policy} == {"skill", "gcbc"}
 
 
@@ -248,3 +248,42 @@ def test_nn_acts_with_the_demo_action_at_the_nearest_demo_state():
 def test_unknown_agent_is_a_user_error():
     with pytest.raises(UserError, match=r"unknown agent\(s\) \['oracle'\]"):
         build_agent("oracle", {}, agent_settings(load_config()))
+
+
+def test_the_stall_variant_is_switch_vae_with_its_own_stall_and_the_others_keep_theirs():
+    """switch_vae_stall: the VAE scan with the hand-over after switch.vae_stall steps, whatever
+    switch.stall gives the paper's switches (0: their rule as printed)."""
+    from lit_switch.errors import UserError
+    from lit_switch.stages.resolve import check_settings
+
+    models = small_models()
+    alphas = alphas_for(models, random_demo())
+    cfg = load_config(["retrieval.metric=learned"])
+    built = {n: build_agent(n, models, agent_settings(cfg), alphas) for n in ("switch_vae", "switch_vae_stall")}
+    assert built["switch_vae"].stall == 0 and built["switch_vae_stall"].stall == 20
+    assert built["switch_vae_stall"].scan_vae is built["switch_vae"].scan_vae  # the same fine-tuned scan
+    cfg = load_config(["retrieval.metric=learned", "switch.vae_stall=7", "switch.stall=3"])
+    assert build_agent("switch_vae_stall", models, agent_settings(cfg), alphas).stall == 7
+    assert build_agent("switch_vae", models, agent_settings(cfg), alphas).stall == 3
+    with pytest.raises(UserError, match="switch.vae_stall=0: must be >= 1"):
+        check_settings(load_config(["switch.vae_stall=0"]))
+
+
+def test_the_stall_variant_takes_the_alpha_of_the_fine_tuned_scan(monkeypatch):
+    """scan_alphas: switch_vae_stall gets switch_vae's calibration (the same VAE, the same windows)."""
+    from lit_switch.agents.scan import windows
+    from lit_switch.evaluation import assemble
+
+    models, demo = small_models(), random_demo()
+    monkeypatch.setattr(assemble, "is_finetuned", lambda store, uri: True)
+
+    def demo_windows(H):
+        ws, wa, _ = windows(torch.as_tensor(demo.observations[:, :D]), torch.as_tensor(demo.actions), H)
+        return ws, wa
+
+    got = assemble.scan_alphas(None, agent_settings(load_config()), models, {"scan_vae": "x"},
+                               ["switch_vae_stall"], None, demo_windows)
+    assert list(got) == ["switch_vae_stall"] and got["switch_vae_stall"]["calibrated_on"] == "demo"
+    both = assemble.scan_alphas(None, agent_settings(load_config()), models, {"scan_vae": "x"},
+                                ["switch_vae", "switch_vae_stall"], None, demo_windows)
+    assert both["switch_vae"] == both["switch_vae_stall"] == got["switch_vae_stall"]

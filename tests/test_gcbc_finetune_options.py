@@ -146,9 +146,11 @@ def test_the_new_settings_at_null_keep_the_earlier_keys(smoke_cfg):
             del before.finetune.bc[k]
         del before.retrieval["window"]
         del before.switch["stall"]
+        del before.switch["vae_stall"]
     assert key(smoke_cfg()) == key(before)
     assert key(smoke_cfg("finetune.gcbc.l2sp=0.1")) != key(before)
     assert key(smoke_cfg("finetune.gcbc.demo_noise=0.03")) != key(before)
     assert settings_digest(smoke_cfg(), "c") == settings_digest(before, "c")      # make paper's stored jobs stay valid
     assert settings_digest(smoke_cfg("retrieval.window=20"), "c") != settings_digest(before, "c")
     assert settings_digest(smoke_cfg("switch.stall=20"), "c") != settings_digest(before, "c")
+    assert settings_digest(smoke_cfg("switch.vae_stall=10"), "c") != settings_digest(before, "c")

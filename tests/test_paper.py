@@ -221,7 +221,8 @@ def test_a_bad_plan_stops_before_any_job(mlflow_store, fake_dataset, tmp_path):
     with pytest.raises(UserError, match=r"report=maybe is not a report mode: give report=true .* or report=partial"):
         paper([*base, "report=maybe"])
     for bad, msg in (("paper.runs=0", "give at least 1 run"), ("paper.pretrainings=3", "give 1..paper.runs"),
-                     ("paper.declared=gcbc", "paper.declared=gcbc: give one of"), ("paper.reuse=old", "give code"),
+                     ("paper.declared=gcbc", "paper.declared=gcbc: give one of"),
+                     ("paper.declared=switch_vae_stall", "a variant must be one of paper.variants"), ("paper.reuse=old", "give code"),
                      ("paper.heldout.protocols=[dev]", "protocols has dev: give a list of test and/or development"),
                      ("paper.heldout.where=[both]", "where has both: give a list of in_play and/or not_in_play")):
         with pytest.raises(UserError, match=msg):

@@ -136,6 +136,22 @@ def _record(group, task, run, agent_success, ps="null", **labels):
                            wall_s=1.0, reused=False, commit="abc")
 
 
+def test_a_declared_variant_heads_the_readme_block_from_its_own_evaluation_jobs(tmp_path):
+    """paper.declared may name a rule of paper.variants: its cells come from the variant jobs
+    (main_variants), and the block's row and probabilities of improvement are its."""
+    cfg = load_config(["paper.tasks=[task1,task4]", "paper.runs=2", "paper.pretrainings=1", "paper.bootstrap.reps=50",
+                       "paper.variants=[switch_vae_stall]", "paper.declared=switch_vae_stall"])
+    recs = [_record("main", t, r, {"gcbc": [0, 0], "fist": [0, 0], "switch_vae": [1, 0], "switch_cls": [0, 0],
+                                   "switch_oldvae": [0, 0], "replay": [0, 0]}) for t in ("task1", "task4") for r in range(2)]
+    recs += [_record("main_variants", t, r, {"switch_vae_stall": [1, 1]}) for t in ("task1", "task4") for r in range(2)]
+    res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
+    assert res["protocol"]["declared"] == "switch_vae_stall"
+    assert res["tables"]["table2"]["task1"]["switch_vae_stall"]["mean"] == 1.0
+    text = "\n".join(headline.lines(res))
+    assert "| declared: Switch (VAE, stall) | 100% [" in text
+    assert "P(Switch (VAE, stall) > GCBC) = 1.00" in text
+
+
 def test_results_json_holds_runs_means_intervals_and_aggregates_and_the_readme_block_reads_it(tmp_path):
     cfg = load_config(["paper.tasks=[task1,task4]", "paper.runs=3", "paper.pretrainings=1", "paper.bootstrap.reps=50",
                        "paper.declared=switch_vae"])
@@ -190,7 +206,7 @@ def test_a_readme_without_the_worlds_block_fails_before_any_job(tmp_path, monkey
     assert load_config(["preset=default"]).paper.readme_block == "results"
 
 
-def test_a_report_outside_the_project_or_of_another_base_leaves_the_readme_alone(tmp_path):
+def test_a_report_outside_the_project_or_outside_the_bases_leaves_the_readme_alone(tmp_path):
     from lit_switch.config import project_root
     from lit_switch.pipelines.paper import readme_of
 
@@ -199,7 +215,12 @@ def test_a_report_outside_the_project_or_of_another_base_leaves_the_readme_alone
     assert readme_of(cfg, tmp_path / "trial") is None          # paper.out=/tmp/...: a trial, not the repo's results
     assert readme_of(load_config(["preset=default", "paper.readme=null"]), project_root() / "docs") is None
     rerun = load_config(["preset=default", "paper.seed=1", "paper.out=docs/rerun-seed1"])
-    assert readme_of(rerun, project_root() / "docs" / "rerun-seed1") is None  # another base: a rerun, not the headline
+    # a base of paper.bases: the block is the pool's, whichever base ran; a folder outside them is a rerun
+    assert readme_of(rerun, project_root() / "docs" / "rerun-seed1") == project_root().resolve() / "README.md"
+    assert readme_of(rerun, project_root() / "docs" / "rerun-seed7") is None
+    alone = load_config(["preset=default", "paper.bases=[]", "paper.seed=1"])
+    assert readme_of(alone, project_root() / "docs") is None  # no bases named: base 0's alone is the headline
+    assert readme_of(load_config(["preset=default", "paper.bases=[]"]), project_root() / "docs") is not None
 
 
 def test_the_code_digest_follows_every_file_of_src_and_configs(tmp_path):

@@ -26,14 +26,18 @@ trainer:
   log_every_n_steps: 50
   checkpoint_every_n_steps: 500
 switch:
-  stall: 0               # kept at 0 (the paper's rules): on this world's development runs Switch (VAE) with the
-                         # hand-over after 20 stalled steps had the best mean of tasks 1-2 (12.5% against 10.4%, within
-                         # every interval; docs/notes/imitation-log.md, "The switches on the development runs"), but this
-                         # setting applies to every switch; declaring it needs its own agent name first
+  stall: 0               # the paper's three switches keep their rules as printed; the stall hand-over is its own row
+  vae_stall: 20          # switch_vae_stall, the declared variant: on this world's development runs Switch (VAE) with
+                         # the hand-over after 20 stalled steps had the best mean of tasks 1-2 (18 / 7%, 12.5% against
+                         # Switch (VAE)'s 10.4%, within every interval; docs/notes/imitation-log.md, "The switches on
+                         # the development runs"), the rule stated before those rows were read
 paper:
-  out: docs/human        # results.md, results.json and img/ of this world
+  out: docs/human/base2  # results.md, results.json and img/ of this world's test base 2 (paper.seed)
+  seed: 2                # the first base read with the declared variant below; bases 0 and 1 (docs/human/results.md,
+                         # docs/human/rerun-seed1/) were read with Switch (VAE) declared and stay as that record
+                         # (docs/protocol.md, the protocol log)
   readme: README.md      # its headline table, in the README's own block beside the default world's
   readme_block: results-human
-  bases: [docs/human, docs/human/rerun-seed1]  # pooled into docs/human/pooled.md and the README block
-  declared: switch_vae   # confirmed on the development runs of tasks 1-2 (Switch (VAE) 16 / 5%, the best of the paper's
-                         # three and of the variants without the stall; the same note)
+  bases: [docs/human/base2]  # the bases of this declaration, pooled into docs/human/base2/pooled.md and the README block
+  declared: switch_vae_stall  # declared on the development runs of tasks 1-2 before base 2 ran (the rule and figures above)
+  variants: [switch_cls_hyst, switch_cls_dwell, switch_rel, switch_vae_stall]

@@ -2,7 +2,7 @@
 
 Roles (what ``evaluation.assemble`` loads from the registry):
   skills      the skill VAE whose q_psi and decoder act (fine-tuned unless finetune_skills=false)
-  scan_vae    the fine-tuned skill VAE that scans the demo (switch_vae)
+  scan_vae    the fine-tuned skill VAE that scans the demo (switch_vae, switch_vae_stall)
   scan_oldvae the pretrained skill VAE that scans the demo (switch_oldvae)
   distance    the learned distance of the retrieval (retrieval.metric=learned)
   gcbc, bc, classifier
@@ -29,11 +29,13 @@ PAPER_ROLES: dict[str, tuple[str, ...]] = {  # the agents of the paper's tables,
     "switch_oldvae": ("skills", "distance", "gcbc", "scan_oldvae"),
 }
 AGENTS = tuple(PAPER_ROLES)  # the rows of the paper's tables
-# switching rules beyond the paper's (agents.switch): the classifier with hysteresis, or with a dwell
-# and the relative scan (the acting skills against GCBC on the demo itself, no threshold)
+# switching rules beyond the paper's (agents.switch): the classifier with hysteresis, or with a dwell,
+# the relative scan (the acting skills against GCBC on the demo itself, no threshold), and the VAE
+# scan with the hand-over on a stall (switch.vae_stall steps without progress along the demo)
 VARIANTS: dict[str, tuple[str, ...]] = {"switch_cls_hyst": PAPER_ROLES["switch_cls"],
                                         "switch_cls_dwell": PAPER_ROLES["switch_cls"],
-                                        "switch_rel": ("skills", "distance", "gcbc")}
+                                        "switch_rel": ("skills", "distance", "gcbc"),
+                                        "switch_vae_stall": PAPER_ROLES["switch_vae"]}
 # diagnostics of the skill path (the closed-loop probe's oracle rows): FIST with q_psi's mean z,
 # and the decoder with z from q_phi of the demo's own window at the retrieved index
 DIAGNOSTICS: dict[str, tuple[str, ...]] = {"fist_mean": ("skills", "distance"), "fist_oracle": ("skills", "distance")}
@@ -97,5 +99,7 @@ def build_agent(name: str, models: dict, settings: AgentSettings, alphas: dict[s
                            threshold=settings.cls_threshold, **skill,
                            hysteresis=settings.cls_hysteresis if name == "switch_cls_hyst" else 0.0,
                            dwell=settings.dwell if name == "switch_cls_dwell" else 0)
-    scan = models["scan_vae" if name == "switch_vae" else "scan_oldvae"]
+    if name == "switch_vae_stall":  # its own stall, whatever switch.stall gives the others
+        skill = {**skill, "stall": settings.vae_stall}
+    scan = models["scan_oldvae" if name == "switch_oldvae" else "scan_vae"]
     return SwitchAgent(name, "vae", models["skills"], models["gcbc"], r, scan_vae=scan, alpha=alphas[name], **skill)

@@ -144,16 +144,18 @@ def scan_alphas(store: Store, settings: AgentSettings, models: dict, uris: dict,
     """
     mode = settings.alpha_mode
     out = {}
-    for name, role, fixed in (("switch_vae", "scan_vae", settings.alpha_vae),
-                              ("switch_oldvae", "scan_oldvae", settings.alpha_oldvae)):
-        if name not in agents:
+    for names, role, fixed in ((("switch_vae", "switch_vae_stall"), "scan_vae", settings.alpha_vae),
+                               (("switch_oldvae",), "scan_oldvae", settings.alpha_oldvae)):
+        names = [n for n in names if n in agents]  # the stall variant scans as switch_vae does
+        if not names:
             continue
         where = "demo" if is_finetuned(store, uris[role]) else "offline"
         H = int(models[role].hparams.horizon)  # the scan's own window length
         ws, wa = demo_windows(H) if where == "demo" else offline(H)
         auto = calibrate_alpha(models[role], ws, wa, settings.auto_scale)
-        out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode,
-                     "calibrated_on": where}
+        for name in names:
+            out[name] = {"fixed": fixed, "auto": auto, "used": auto if mode == "auto" else fixed, "mode": mode,
+                         "calibrated_on": where}
     return out
 
 

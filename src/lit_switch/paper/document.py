@@ -211,7 +211,7 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
           "as outside.", "", *R.share_table(T["skill_shares"], ["fist", *J.SWITCHES]), ""]
     if T.get("chain"):
         L += ["## Where the chain broke (not in the paper)", "", *R.chain_section(T["chain"], [a for a in ("gcbc", "fist", p.declared)
-                                                                                    if a in agents]), ""]
+                                                                                    if a in with_variants]), ""]
     if T["unseen"]:
         L += ["## Unseen orders (development protocol)", "",
               "Sequences in no play demo, each fine-tuned on one demo the scripted expert recorded.", "",

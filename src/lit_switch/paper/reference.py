@@ -34,4 +34,5 @@ LABELS = {"replay": "replay (open loop)", "nn": "nn (demo look-up)", "bc": "BC",
           "switch_cls": "Switch (CLS)", "switch_oldvae": "Switch (OldVAE)", "switch_vae": "Switch (VAE)",
           "fist_mean": "FIST, mean z (diagnostic)", "fist_oracle": "decoder, q_phi's z (diagnostic)",
           "switch_cls_hyst": "Switch (CLS, hysteresis)", "switch_cls_dwell": "Switch (CLS, dwell)",
+          "switch_vae_stall": "Switch (VAE, stall)",
           "switch_rel": "Switch (relative scan)"}

@@ -327,7 +327,8 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
               **{f"heldout_{w}": ("heldout", [short_name(s) for s in draws.get("test", {}).get(w, [])], {"where": w})
                  for w in ("in_play", "not_in_play")}}
     tables["chain"] = {name: got for name, (grp, ts, match) in chains.items()
-                       if (got := chain_table(records, grp, ts, agents, **match))}
+                       if (got := _merge(chain_table(records, grp, ts, agents, **match),  # and the variants' rows
+                                         chain_table(records, VARIANT_GROUPS.get(grp, ""), ts, variants, **match)))}
     aggs = _all_aggregates(tables, agents, variants, boot)
     commits = sorted({r.commit for r in records if r.commit})
     return {

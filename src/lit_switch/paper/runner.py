@@ -89,7 +89,8 @@ NOT_SETTINGS = ("paper", "report", "pool", "dry_run", "workers", "paths", "evalu
 REUSE = ("code", "any")
 # keys added after runs were stored, at the default that reproduces what those runs did: left out of
 # the digest at that value, so a stored job's key still matches (paper.reuse=any); another value counts
-COMPAT = {"probe.mode": "subtasks", "retrieval.window": None, "switch.stall": 0, "finetune.gcbc.l2sp": None,
+COMPAT = {"probe.mode": "subtasks", "retrieval.window": None, "switch.stall": 0, "switch.vae_stall": 20,
+          "finetune.gcbc.l2sp": None,
           "finetune.gcbc.demo_noise": None, "finetune.bc.l2sp": None, "finetune.bc.demo_noise": None}
 
 

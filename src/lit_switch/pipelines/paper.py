@@ -184,8 +184,10 @@ def _check(cfg: DictConfig) -> None:
     for t in [*p.tasks, *p.unseen, *p.sensitivity.tasks]:
         R.task_names([t])  # an unknown task fails here, before anything runs
     check_grid(int(p.runs), int(p.pretrainings))
-    if str(p.declared) not in J.SWITCHES:
-        raise UserError(f"paper.declared={p.declared}: give one of {', '.join(J.SWITCHES)} (declared on the development protocol)")
+    rows = [*J.SWITCHES, *(str(v) for v in p.variants or [] if str(v).startswith("switch_"))]
+    if str(p.declared) not in rows:
+        raise UserError(f"paper.declared={p.declared}: give one of {', '.join(rows)} (declared on the development "
+                        "protocol; a variant must be one of paper.variants, whose rows the tables hold)")
     if str(p.reuse) not in REUSE:
         raise UserError(f"paper.reuse={p.reuse}: give code (reuse only what the same code ran) or any")
     _subset("paper.heldout.protocols", p.heldout.protocols, ("test", "development"))
@@ -361,15 +363,18 @@ def _subset(key: str, values, allowed: tuple[str, str]) -> None:
 
 
 def readme_of(cfg: DictConfig, out: Path) -> Path | None:
-    """The README whose headline block this report rewrites: ``paper.readme``, but only for base 0
-    (``paper.seed``: another base is a rerun, compared with base 0's results, not a headline) and only
-    when ``results.md`` goes inside the project (``paper.out`` elsewhere, such as a trial under /tmp,
+    """The README whose headline block this report rewrites: ``paper.readme``, but only for a base of
+    ``paper.bases`` (the block is then their pool's) or, where none is named, for base 0 (``paper.seed``:
+    another base is a rerun, compared with base 0's results, not a headline), and only when
+    ``results.md`` goes inside the project (``paper.out`` elsewhere, such as a trial under /tmp,
     leaves the README alone, since its table would then name results that the repo does not hold)."""
     if not cfg.paper.readme:
         return None
-    if int(cfg.paper.seed) != 0:
-        print(f"paper: {cfg.paper.readme} left as it is: paper.seed={cfg.paper.seed} is a rerun base; the "
-              "headline is base 0's", file=sys.stderr)
+    named = bases(cfg)
+    if (out.resolve() not in named) if named else int(cfg.paper.seed) != 0:
+        why = ("paper.out is not one of paper.bases, whose pool the headline is" if named else
+               f"paper.seed={cfg.paper.seed} is a rerun base; the headline is base 0's")
+        print(f"paper: {cfg.paper.readme} left as it is: {why}", file=sys.stderr)
         return None
     root = project_root().resolve()
     if not out.resolve().is_relative_to(root):

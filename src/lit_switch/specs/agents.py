@@ -9,7 +9,7 @@ from dataclasses import dataclass
 class AgentSettings:
     """``retrieval.metric`` / ``.horizon`` / ``.window``, ``fist.replan_every`` / ``.sample_z``, and the
     switches' ``switch.*``: the alpha mode, scale and windows of the auto calibration, the fixed
-    alphas and the classifier's threshold; the variants' ``cls_hysteresis`` and ``dwell``. No
+    alphas and the classifier's threshold; the variants' ``cls_hysteresis``, ``dwell`` and ``vae_stall``. No
     defaults: every field comes from the config (``stages.resolve.agent_settings``), the one place
     their values are set."""
 
@@ -27,3 +27,4 @@ class AgentSettings:
     dwell: int
     window: int | None = None  # retrieval.window: None, the whole demo (older configs have no such key)
     stall: int = 0             # switch.stall: 0, off (likewise)
+    vae_stall: int = 20        # switch.vae_stall: switch_vae_stall's own stall (likewise)

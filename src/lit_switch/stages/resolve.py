@@ -137,6 +137,8 @@ def check_settings(cfg: DictConfig) -> None:
         (str(cfg.evaluate.start) in STARTS, f"evaluate.start={cfg.evaluate.start!r}: use one of {', '.join(STARTS)}"),
         (float(cfg.evaluate.start_std) >= 0, f"evaluate.start_std={cfg.evaluate.start_std}: must be >= 0 (rad)"),
         (int(cfg.switch.get("stall") or 0) >= 0, f"switch.stall={cfg.switch.get('stall')}: must be >= 0 (0: off)"),
+        (int(cfg.switch.get("vae_stall", 20)) >= 1,
+         f"switch.vae_stall={cfg.switch.get('vae_stall')}: must be >= 1 (switch_vae_stall's steps without progress)"),
         (int(cfg.evaluate.block) >= 1, f"evaluate.block={cfg.evaluate.block}: must be >= 1 (episodes per block)"),
     ]
     for ok, msg in checks:
@@ -152,7 +154,8 @@ def agent_settings(cfg: DictConfig) -> AgentSettings:
                          alpha_mode=str(s.alpha_mode), auto_scale=float(s.auto_scale), auto_windows=int(s.auto_windows),
                          alpha_vae=float(s.alpha_vae), alpha_oldvae=float(s.alpha_oldvae),
                          cls_threshold=float(s.cls_threshold), cls_hysteresis=float(s.cls_hysteresis),
-                         dwell=int(s.dwell), window=window_of(cfg), stall=int(s.get("stall") or 0))
+                         dwell=int(s.dwell), window=window_of(cfg), stall=int(s.get("stall") or 0),
+                         vae_stall=int(s.get("vae_stall", 20)))
 
 
 def window_of(cfg: DictConfig) -> int | None:
