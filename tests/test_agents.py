@@ -287,3 +287,24 @@ def test_the_stall_variant_takes_the_alpha_of_the_fine_tuned_scan(monkeypatch):
     both = assemble.scan_alphas(None, agent_settings(load_config()), models, {"scan_vae": "x"},
                                 ["switch_vae", "switch_vae_stall"], None, demo_windows)
     assert both["switch_vae"] == both["switch_vae_stall"] == got["switch_vae_stall"]
+
+
+def test_the_stall_variant_acts_as_switch_vae_under_the_global_stall():
+    """switch_vae_stall at N acts step for step as switch_vae with switch.stall=N (the development
+    sweep's setting), so the declared row is the rule that was measured."""
+    models, demo = small_models(), random_demo()
+    alphas = alphas_for(models, demo)
+    rng = np.random.default_rng(5)
+    obs_seq = [demo.observations[np.full(3, 7)] + rng.normal(scale=0.01, size=(3, 59)) for _ in range(30)]
+    acted = {}
+    for name, over in (("switch_vae", ["switch.stall=4"]), ("switch_vae_stall", ["switch.vae_stall=4"])):
+        agent = build_agent(name, models, agent_settings(load_config(over)), alphas)
+        agent.reset(demo, [1, 2, 3])
+        acted[name] = (np.stack([agent.act(o) for o in obs_seq]), [tr.policy for tr in agent.traces])
+    np.testing.assert_array_equal(acted["switch_vae"][0], acted["switch_vae_stall"][0])
+    assert acted["switch_vae"][1] == acted["switch_vae_stall"][1]
+    plain = build_agent("switch_vae", models, agent_settings(load_config()), alphas)
+    plain.reset(demo, [1, 2, 3])
+    for o in obs_seq:
+        plain.act(o)
+    assert [tr.policy for tr in plain.traces] != acted["switch_vae"][1]  # the hand-over changed who acted
