@@ -144,7 +144,16 @@ def test_a_declared_variant_heads_the_readme_block_from_its_own_evaluation_jobs(
     recs = [_record("main", t, r, {"gcbc": [0, 0], "fist": [0, 0], "switch_vae": [1, 0], "switch_cls": [0, 0],
                                    "switch_oldvae": [0, 0], "replay": [0, 0]}) for t in ("task1", "task4") for r in range(2)]
     recs += [_record("main_variants", t, r, {"switch_vae_stall": [1, 1]}) for t in ("task1", "task4") for r in range(2)]
+    for r in recs:
+        for i, e in enumerate(r.episodes.get("switch_vae_stall", [])):
+            e["switches"] = 3 * i + 2 * r.job.labels["run"]  # runs 0, 1: 0 and 3, then 2 and 5: a mean of 2.5
     res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
+    assert res["tables"]["policy_changes"]["task1"] == {"switch_vae": 0.0, "switch_cls": 0.0, "switch_oldvae": 0.0,
+                                                        "switch_vae_stall": 2.5}
+    from lit_switch.paper.document import document
+
+    doc = document(cfg, res, recs, "make paper", 1.0, [], docs="")
+    assert "| task1 | 0.0 | 0.0 | 0.0 | 2.5 |" in doc.split("## Changes of policy per episode")[1]
     assert res["protocol"]["declared"] == "switch_vae_stall"
     assert res["tables"]["table2"]["task1"]["switch_vae_stall"]["mean"] == 1.0
     text = "\n".join(headline.lines(res))

@@ -209,6 +209,11 @@ def document(cfg: DictConfig, res: dict, records, command: str, wall_s: float, f
           "Share of steps on the skills, pooled over every run's episodes of Tables 2/4 and the unseen orders. "
           "Ideally high inside and low outside (transitions: GCBC's job). Steps of a subtask never completed count "
           "as outside.", "", *R.share_table(T["skill_shares"], ["fist", *J.SWITCHES]), ""]
+    if T.get("policy_changes"):
+        L += ["## Changes of policy per episode (not in the paper)", "",
+              "Each switch's mean number of changes between the skills and GCBC per episode of Tables 2/4, "
+              "over every run's episodes: a rule that flips every few steps hands neither policy a stretch to act.", "",
+              *R.changes_table(T["policy_changes"], [a for a in with_variants if a.startswith("switch_")]), ""]
     if T.get("chain"):
         L += ["## Where the chain broke (not in the paper)", "", *R.chain_section(T["chain"], [a for a in ("gcbc", "fist", p.declared)
                                                                                     if a in with_variants]), ""]

@@ -129,6 +129,15 @@ def share_table(table: dict, agents: list[str]) -> list[str]:
     return rows
 
 
+def changes_table(table: dict, agents: list[str]) -> list[str]:
+    """Tasks x switches: the mean changes of policy per episode."""
+    agents = [a for a in agents if any(a in row for row in table.values())]
+    rows = _head("task", [ref.LABELS.get(a, a) for a in agents])
+    for t, row in table.items():
+        rows.append(f"| {t} | " + " | ".join("–" if (v := row.get(a)) is None else f"{v:.1f}" for a in agents) + " |")
+    return rows
+
+
 def iqm_table(iqm: dict) -> list[str]:
     rows = _head("agent", ["IQM of success [95% CI]"])
     for a, v in iqm.items():

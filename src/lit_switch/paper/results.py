@@ -261,6 +261,22 @@ def _shares(records, tasks, agents) -> dict:
     return out
 
 
+def policy_changes(records, tasks, agents, variants) -> dict:
+    """Per task of Tables 2/4, each switch's mean changes of policy per episode over every run's
+    episodes (the paper's three from the main jobs, the variants from theirs)."""
+    out = {}
+    for t in tasks:
+        row = {}
+        for grp, names in (("main", agents), (VARIANT_GROUPS["main"], variants)):
+            for a in names:
+                eps = [e for r in group(records, grp, task=t) for e in (r.episodes or {}).get(a, [])]
+                if a.startswith("switch_") and eps:
+                    row[a] = float(np.mean([int(e.get("switches", 0)) for e in eps]))
+        if row:
+            out[t] = row
+    return out
+
+
 def _table1(records, cfg: DictConfig, task_names, boot) -> dict:
     """Table 1: FIST per task over datasets x demos (the subtask-local 1-demo cell is Table 2's FIST)."""
     p, out = cfg.paper, {}
@@ -322,6 +338,7 @@ def build(cfg: DictConfig, records, *, world: str, draws: dict, sigma: float | N
     tables["probe"] = {t: rs[0].result for t in tasks if (rs := group(records, "probe", task=t))}
     tables["probe_transits"] = {t: rs[0].result for t in tasks if (rs := group(records, "probe_transits", task=t))}
     tables["skill_shares"] = _shares(records, task_names([*p.tasks, *p.unseen]), ["fist", *SWITCHES])
+    tables["policy_changes"] = policy_changes(records, tasks, agents, variants)
     chains = {"table2": ("main", t23, {}), "table4": ("main", t45, {}), "table3": ("frozen", t23, {}),
               "table5": ("frozen", t45, {}),
               **{f"heldout_{w}": ("heldout", [short_name(s) for s in draws.get("test", {}).get(w, [])], {"where": w})
