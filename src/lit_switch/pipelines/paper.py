@@ -371,7 +371,8 @@ def readme_of(cfg: DictConfig, out: Path) -> Path | None:
     if not cfg.paper.readme:
         return None
     named = bases(cfg)
-    if (out.resolve() not in named) if named else int(cfg.paper.seed) != 0:
+    rerun = out.resolve() not in named if named else int(cfg.paper.seed) != 0
+    if rerun:
         why = ("paper.out is not one of paper.bases, whose pool the headline is" if named else
                f"paper.seed={cfg.paper.seed} is a rerun base; the headline is base 0's")
         print(f"paper: {cfg.paper.readme} left as it is: {why}", file=sys.stderr)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+VAE_STALL = 20  # switch.vae_stall where a config has none (one stored before the key existed)
+
 
 @dataclass(frozen=True)
 class AgentSettings:
@@ -27,4 +29,4 @@ class AgentSettings:
     dwell: int
     window: int | None = None  # retrieval.window: None, the whole demo (older configs have no such key)
     stall: int = 0             # switch.stall: 0, off (likewise)
-    vae_stall: int = 20        # switch.vae_stall: switch_vae_stall's own stall (likewise)
+    vae_stall: int = VAE_STALL  # switch.vae_stall: switch_vae_stall's own stall (likewise)

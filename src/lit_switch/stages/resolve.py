@@ -20,7 +20,7 @@ from lit_switch.errors import UserError
 from lit_switch.evaluation.callback import STARTS, STREAMS, protocol_seeds
 from lit_switch.kitchen.tasks import resolve_task
 from lit_switch.registry.aliases import finetuned_alias, source_alias
-from lit_switch.specs.agents import AgentSettings
+from lit_switch.specs.agents import VAE_STALL, AgentSettings
 from lit_switch.specs.evaluation import EvaluationSpec
 from lit_switch.specs.inputs import DatasetSpec, InputsSpec
 from lit_switch.specs.models import ModelsSpec
@@ -137,7 +137,7 @@ def check_settings(cfg: DictConfig) -> None:
         (str(cfg.evaluate.start) in STARTS, f"evaluate.start={cfg.evaluate.start!r}: use one of {', '.join(STARTS)}"),
         (float(cfg.evaluate.start_std) >= 0, f"evaluate.start_std={cfg.evaluate.start_std}: must be >= 0 (rad)"),
         (int(cfg.switch.get("stall") or 0) >= 0, f"switch.stall={cfg.switch.get('stall')}: must be >= 0 (0: off)"),
-        (int(cfg.switch.get("vae_stall", 20)) >= 1,
+        (int(cfg.switch.get("vae_stall", VAE_STALL)) >= 1,
          f"switch.vae_stall={cfg.switch.get('vae_stall')}: must be >= 1 (switch_vae_stall's steps without progress)"),
         (int(cfg.evaluate.block) >= 1, f"evaluate.block={cfg.evaluate.block}: must be >= 1 (episodes per block)"),
     ]
@@ -155,7 +155,7 @@ def agent_settings(cfg: DictConfig) -> AgentSettings:
                          alpha_vae=float(s.alpha_vae), alpha_oldvae=float(s.alpha_oldvae),
                          cls_threshold=float(s.cls_threshold), cls_hysteresis=float(s.cls_hysteresis),
                          dwell=int(s.dwell), window=window_of(cfg), stall=int(s.get("stall") or 0),
-                         vae_stall=int(s.get("vae_stall", 20)))
+                         vae_stall=int(s.get("vae_stall", VAE_STALL)))
 
 
 def window_of(cfg: DictConfig) -> int | None:
