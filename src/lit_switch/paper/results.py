@@ -268,9 +268,9 @@ def policy_changes(records, tasks, agents, variants) -> dict:
     for t in tasks:
         row = {}
         for grp, names in (("main", agents), (VARIANT_GROUPS["main"], variants)):
-            for a in names:
-                eps = [e for r in group(records, grp, task=t) for e in (r.episodes or {}).get(a, [])]
-                if a.startswith("switch_") and eps:
+            rs = group(records, grp, task=t)
+            for a in (n for n in names if n.startswith("switch_")):
+                if eps := [e for r in rs for e in (r.episodes or {}).get(a, [])]:
                     row[a] = float(np.mean([int(e.get("switches", 0)) for e in eps]))
         if row:
             out[t] = row
