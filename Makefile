@@ -59,13 +59,11 @@ evaluate: $(STAMP) ## evaluate AGENTS on TASK with the registered versions, SEED
 PRESET  ?= default
 paper: $(STAMP) ## the paper's Tables 1-5, Figures 4-5 and our extra studies -> docs/results.md (PRESET=paper: Table 7 scale); jobs as Ray tasks on a local Ray or RAY_ADDRESS's cluster; reruns continue
 	$(BIN)/lit-switch data generate preset=$(PRESET) $(ARGS)
-	$(BIN)/lit-switch pretrain preset=$(PRESET) resume=true $(ARGS)
-	$(BIN)/lit-switch paper preset=$(PRESET) $(ARGS)
+	$(BIN)/lit-switch paper preset=$(PRESET) paper.pretrain_default=true $(ARGS)
 
 paper-dev: $(STAMP) ## the development protocol's held-out sequences (the draw choices are made on), apart from make paper's final tables
 	$(BIN)/lit-switch data generate preset=$(PRESET) $(ARGS)
-	$(BIN)/lit-switch pretrain preset=$(PRESET) resume=true $(ARGS)
-	$(BIN)/lit-switch paper preset=$(PRESET) paper.heldout.protocols=[development] paper.tasks=[] paper.table1.tasks=[] \
+	$(BIN)/lit-switch paper preset=$(PRESET) paper.pretrain_default=true paper.heldout.protocols=[development] paper.tasks=[] paper.table1.tasks=[] \
 	  paper.unseen=[] paper.sensitivity.tasks=[] paper.probe.trials=0 paper.start.sigmas=[] paper.readme=null paper.bases=[] \
 	  paper.out=outputs/paper-dev-$(PRESET) $(ARGS)
 

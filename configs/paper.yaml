@@ -35,6 +35,8 @@ paper:
                              # protocol before any test table ran (results.md's header says on what)
   logs: outputs/paper-logs   # each job's own output (stdout and stderr), one file per job under <logs>/<preset>/base<seed>/,
                              # also logged to the job's MLflow run (logs/); the driver's terminal shows only its display
+  pretrain_default: false    # true: run make pretrain's default pretraining (resume=true) first where the plan reads it
+                             # (make paper and make paper-dev do; a rerun base reads none and skips it); false: require it
   reuse: code                # code: a finished job is reused only when the same code ran it (a digest of src/ and configs/
                              # is in its key) | any: whatever code ran it (say so when you publish the tables)
   cost:                      # dry_run's estimate (paper/cost.py): per optimiser step on one CPU thread, per agent-episode

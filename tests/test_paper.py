@@ -210,6 +210,34 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     assert measured_json(json.loads((tmp_path / "docs-b" / "results.json").read_text())) == first
 
 
+def test_make_paper_pretrains_the_default_only_where_its_plan_reads_it(mlflow_store, fake_dataset, tmp_path,
+                                                                       monkeypatch, capsys):
+    import lit_switch.pipelines.paper as P
+
+    class Stop(Exception):
+        pass
+
+    called = []
+
+    def fake_pretrain(spec):
+        called.append(spec)
+        raise Stop
+
+    def stop(cfg):
+        raise Stop
+
+    monkeypatch.setattr(P, "pretrain", fake_pretrain)
+    monkeypatch.setattr(P, "experiments", stop)  # the first step after the checks: no job runs
+    base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", "workers=1", "paper.heldout.count=0",
+            "paper.pretrain_default=true"]
+    with pytest.raises(Stop):
+        paper(base)  # base 0: its first pretraining is make pretrain's
+    assert len(called) == 1
+    with pytest.raises(Stop):
+        paper([*base, "paper.seed=1"])  # a rerun base pretrains its own, as plan jobs
+    assert len(called) == 1 and "reads the default pretraining (make pretrain's): not run" in capsys.readouterr().err
+
+
 def test_a_bad_plan_stops_before_any_job(mlflow_store, fake_dataset, tmp_path):
     from mlflow.tracking import MlflowClient
 

@@ -218,6 +218,14 @@ def _require_pretrained(cfg: DictConfig) -> None:
                         "machines share a tracking server)")
 
 
+def _pretrain_default(base: list[str]) -> None:
+    """``make pretrain``'s default pretraining with the user's overrides, resumed or reused if it ran."""
+    from lit_switch.stages.resolve_fits import pretrain_spec
+
+    print("paper: the plan reads the default pretraining: lit-switch pretrain resume=true first", file=sys.stderr)
+    pretrain(pretrain_spec(load_config([*base, "resume=true"])))
+
+
 def _missing_line(names: list[str], total: int) -> str:
     more = f" and {len(names) - 6} more" if len(names) > 6 else ""
     return f"{len(names)} of {total} jobs are not in the store yet ({', '.join(names[:6])}{more})"
@@ -261,7 +269,11 @@ def paper(overrides: list[str]) -> Path | None:
         headline.check(readme, str(cfg.paper.readme_block))
     load_dataset(dataset_of(cfg))  # generates the default dataset if missing (as pretrain does)
     if J.reads_default_pretraining(plan(cfg, heldout_draws(cfg, performs=lambda seq: True))):
+        if cfg.paper.pretrain_default:
+            _pretrain_default(base)
         _require_pretrained(cfg)  # before the draws' expert checks; which jobs read it does not depend on them
+    elif cfg.paper.pretrain_default:
+        print("paper: no job of this plan reads the default pretraining (make pretrain's): not run", file=sys.stderr)
     draws = heldout_draws(cfg)  # the expert's check of each candidate: a minute or two, once (cached)
     jobs = plan(cfg, draws)
     if not cfg.demo:
