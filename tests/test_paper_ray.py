@@ -154,6 +154,25 @@ def test_jobs_start_after_their_needs_and_later_families_once_theirs_are_done(lo
 
 
 @needs_netns
+def test_a_stored_job_takes_no_task_and_one_whose_needs_still_run_is_not_looked_up(local_ray, tmp_path):
+    count, log, asked = tmp_path / "ran", [], []
+    jobs = [_job("a", count=count), _job("b", "a", count=count), _job("c", "b", count=count), _job("f", "c", count=count)]
+    later = [Later(("t/id=e",), ("t/id=a",), lambda done: [_job("e", "a", count=count)]),
+             Later(("t/id=g",), ("t/id=b",), lambda done: [_job("g", "b", count=count)])]
+
+    def stored(job):
+        asked.append(job.labels["id"])
+        return Record(job, f"old-{job.labels['id']}", {}, None, 1.0, True) if job.labels["id"] in "abe" else None
+
+    done = run_plan(jobs, _fake, _spec, later=later, log=log.append, stored=stored)
+    assert _short(done) == set("abcefg") and {done[f"t/id={n}"].run_id for n in "abe"} == {"old-a", "old-b", "old-e"}
+    assert len(count.read_text().splitlines()) == 3  # c, f and g ran; a, b and e took no task
+    assert sorted(asked) == list("abceg")  # f needs c, which ran: its key reads what c registers, so it runs
+    assert sum("reused run old-" in line for line in log) == 3 and all(
+        re.match(r"paper: \[\d/6\] t/id=\w: (reused run old-\w|ran in)", line) for line in log)
+
+
+@needs_netns
 def test_a_job_declares_its_cpus_and_gets_them(local_ray):
     done = run_plan([_job("one"), _job("two")], _fake, lambda j: _spec(j, cpus=2 if j.labels["id"] == "two" else 1),
                     log=lambda line: None)

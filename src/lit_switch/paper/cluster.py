@@ -243,14 +243,17 @@ def _started(queue, progress: Progress) -> None:
 
 def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec: Callable[[Job], Spec], *,
              later: Sequence[Later] = (), retries: int = RETRIES, log=None, progress: Progress | None = None,
-             later_estimate: float = 1.0) -> dict[str, Record]:
+             later_estimate: float = 1.0, stored: Callable[[Job], Record | None] | None = None) -> dict[str, Record]:
     """Run ``jobs`` and ``later``'s on the connected Ray cluster; every record by job name.
 
     ``run(spec, placement)``: a job's body on its node (a module-level function, or a partial of
     one: Ray ships it by reference); ``spec(job)``: its ``Spec``. ``progress``: the display
     (``paper.progress``; default: one line per event, each job weighing the same, to ``log`` or
     stderr); ``later_estimate``: the weight of a job ``later`` writes down. Jobs must list their
-    needs before themselves (``plan`` does).
+    needs before themselves (``plan`` does). ``stored(job)``: the job's record where the store
+    already holds it, else None (``runner.find_record``); asked here, on the driver, for each job
+    whose needs are all done, so a rerun's finished jobs take no Ray task and no worker, and the
+    display's ETA weighs only the jobs that will run.
     """
     import dataclasses
 
@@ -268,24 +271,40 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
     names: dict[ray.ObjectRef, str] = {}
     specs: dict[str, Spec] = {}
     queue = _queue()
+    done: dict[str, Record] = {}
+    pending: list = []
 
     def submit(job: Job) -> None:
         missing = [n for n in job.needs if n not in refs]
         if missing:
             raise RuntimeError(f"paper job {job.name} needs {', '.join(missing)}, which no job before it makes")
+        rec = stored(job) if stored is not None and all(n in done for n in job.needs) else None
+        if rec is not None:  # already in the store: its record, as the job would return it, for those that need it
+            refs[job.name], done[job.name] = ray.put((rec, "")), rec
+            progress.finish(job.name, _how(rec, ""), True, wall_s=rec.wall_s)
+            return
         s = spec(job)
         s = dataclasses.replace(s, notify=queue) if queue is not None else s
         ref = remote.options(num_cpus=s.cpus, num_gpus=s.gpus, name=job.name, **options).remote(
             body, s, *(refs[n] for n in job.needs))
         refs[job.name], names[ref], specs[job.name] = ref, job.name, s
+        pending.append(ref)
 
-    for job in jobs:
-        submit(job)
-    done: dict[str, Record] = {}
-    pending = list(refs.values())
+    def release_later() -> None:
+        """Write down (and submit) the jobs of each ``later`` whose needs are all done."""
+        for x in [x for x in laters if all(n in done for n in x.needs)]:
+            laters.remove(x)
+            for job in x.make(done):
+                if job.name in x.names:
+                    progress.add(job.name, later_estimate)
+                    submit(job)
+
     try:
+        for job in jobs:
+            submit(job)
+        release_later()
         while pending:
-            ready, pending = ray.wait(pending, num_returns=1, timeout=1.0)
+            ready, pending[:] = ray.wait(pending, num_returns=1, timeout=1.0)
             _started(queue, progress)
             progress.tick()
             for ref in ready:
@@ -297,13 +316,7 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
                     _raise(name, e)
                 done[name] = rec
                 progress.finish(name, _how(rec, node), rec.reused, wall_s=rec.wall_s)
-            for x in [x for x in laters if all(n in done for n in x.needs)]:
-                laters.remove(x)
-                for job in x.make(done):
-                    if job.name in x.names:
-                        progress.add(job.name, later_estimate)
-                        submit(job)
-                        pending.append(refs[job.name])
+            release_later()
         if laters:
             waiting = sorted({n for x in laters for n in x.needs if n not in done})
             raise RuntimeError(f"paper jobs wait for {', '.join(waiting)}, which no job of this plan makes")

@@ -289,7 +289,7 @@ def paper(overrides: list[str]) -> Path | None:
         if missing:
             print(f"paper: {_missing_line(missing, len(records) + len(missing))}: their cells read –", file=sys.stderr)
     else:
-        records = _run(cfg, base, jobs, world)
+        records = _run(cfg, base, jobs, world, find)
     ran_s = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     res = build(cfg, records, world=world, draws=draws, sigma=demo_sigma(records), task_names=R.task_names)
@@ -396,8 +396,8 @@ def readme_of(cfg: DictConfig, out: Path) -> Path | None:
     return root / str(cfg.paper.readme)
 
 
-def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str) -> list:
-    """Run every job as a Ray task (``paper.cluster``); their records in plan order."""
+def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find) -> list:
+    """Run every job as a Ray task (``paper.cluster``), but those ``find`` reads from the store; their records in plan order."""
     import ray
 
     later = [Later(tuple(names), tuple(needs), make) for names, needs, make in later_jobs(cfg, jobs)]
@@ -411,7 +411,7 @@ def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str) -> lis
                        logs=logs_of(cfg))
         frozen = [est[j.name] for j in jobs if j.group == "frozen"]
         done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later, progress=Progress(est),
-                        later_estimate=sum(frozen) / len(frozen) if frozen else 1.0)
+                        later_estimate=sum(frozen) / len(frozen) if frozen else 1.0, stored=find)
     finally:
         if started:
             ray.shutdown()
