@@ -505,8 +505,8 @@ def test_the_variant_columns_stand_only_in_the_tables_their_jobs_measure():
 
 
 def test_every_link_of_results_md_resolves_from_the_folder_it_is_written_to():
-    """docs/results.md, docs/human/results.md and docs/human/base2/results.md link the same guide pages,
-    each from its own folder."""
+    """docs/results.md, docs/human/results.md, docs/human/base2/results.md and its development draw's
+    (base2/dev) link the same guide pages, each from its own folder."""
     import re
 
     from lit_switch.config import project_root
@@ -519,7 +519,8 @@ def test_every_link_of_results_md_resolves_from_the_folder_it_is_written_to():
             _record("main_variants", "task1", 0, {"switch_rel": [0]})]
     res = build(cfg, recs, world="w", draws={}, sigma=None, task_names=lambda ts: [str(t) for t in ts])
     res["world_standing"] = {"name": "human", "version": 3, "missed": ["route_modes"], "accepted": ["route_modes"]}
-    for folder in (project_root() / "docs", project_root() / "docs" / "human", project_root() / "docs" / "human" / "base2"):
+    human = project_root() / "docs" / "human"
+    for folder in (project_root() / "docs", human, human / "base2", human / "base2" / "dev"):
         text = document(cfg, res, recs, "make paper", 1.0, [], docs=docs_from(folder))
         links = [t.split("#")[0] for t in re.findall(r"\]\(([^)]+)\)", text) if not t.startswith(("http", "img/"))]
         assert len(links) >= 4 and all((folder / t).exists() for t in links), (folder, links)
