@@ -62,6 +62,22 @@ def test_the_eta_weighs_each_group_by_its_own_measured_ratio_over_the_workers_me
     assert abs(p.eta_s() - (0.0 + 5.0 + 10 * (405 / 210)) / workers) < 1e-9  # main/2: used its 5 s; frozen: the overall 405/210
 
 
+def test_the_workers_are_measured_from_the_first_start_not_from_the_store_look_ups_before_it():
+    clock = Clock()
+    p = Progress({"a": 60.0, "b": 60.0, "c": 60.0, "d": 60.0}, tty=False, say=lambda _: None, clock=clock)
+    p.finish("d", "reused run r0", reused=True)
+    clock.t = 60.0  # a minute of look-ups in the store, no job running
+    p.start("a"), p.start("b")
+    clock.t = 90.0
+    p.finish("a", "ran", reused=False, wall_s=30.0)  # ratio 0.5; b has used its 30 s; c: 30 s on the 2 workers
+    assert p.eta_s() == 15.0
+    q = Progress({"a": 60.0, "b": 60.0}, tty=False, say=lambda _: None, clock=clock)
+    q.start("a")  # seen starting late (the driver was still looking jobs up): its own wall is longer
+    clock.t += 1.0
+    q.finish("a", "ran", reused=False, wall_s=30.0)  # 30 job-seconds in 1 s would be 30 workers: one was seen
+    assert q.peak == 1 and q.eta_s() == 30.0
+
+
 def test_on_a_terminal_one_bar_redraws_in_place():
     buf = io.StringIO()
     p = Progress({"a": 1.0, "b": 1.0}, tty=True, stream=buf, clock=Clock())

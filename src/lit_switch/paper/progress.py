@@ -4,7 +4,8 @@ Each job weighs its estimate (``paper.cost``: core-seconds). The ETA is the work
 the workers: each job not done costs its estimate times the measured-to-estimated ratio of its
 group's jobs that ran (a group with none yet: that ratio over every job that ran), a running job
 what of that it has not yet used, and the workers are the job-seconds measured so far over the
-elapsed time. So it carries the host's speed, its load and the number of workers, and a group
+time since the first job started (the driver's store look-ups before it do not count), at most
+the most jobs seen running at once. So it carries the host's speed, its load and the number of workers, and a group
 that runs slower or faster than its estimate (the smoke plan's fine-tunings at 4.4x, a full
 plan's pretraining at 1.7x against its evaluations at 0.9x) weighs only its own jobs. It is shown
 from the first job that ran.
@@ -49,6 +50,8 @@ class Progress:
         self.running: dict[str, float] = {}
         self.done_est = 0.0
         self.first_run: float | None = None
+        self.first_start: float | None = None  # the workers are measured from here, not from the store look-ups before
+        self.peak = 0  # the most jobs seen running at once: the workers cannot be more
         self.measured: dict[str, list[float]] = {}  # group -> [job-seconds, estimated seconds] of its jobs that ran
         self.bar = None
         if self.tty:
@@ -82,7 +85,8 @@ class Progress:
         left = sum(e * ratio(group_of(n)) for n, e in self.est.items() if n not in self.done and n not in self.running)
         left += sum(max(self.est.get(n, 0.0) * ratio(group_of(n)) - (now - t), 0.0) for n, t in self.running.items())
         busy = sum(v[0] for v in self.measured.values()) + sum(now - t for t in self.running.values())
-        workers = max(busy / max(now - self.t0, 1e-9), 1.0)
+        since = self.first_start if self.first_start is not None else self.t0
+        workers = max(min(busy / max(now - since, 1e-9), self.peak), 1.0)
         return left / workers
 
     def _status(self) -> str:
@@ -100,6 +104,8 @@ class Progress:
 
     def start(self, name: str) -> None:
         self.running[name] = self.clock()
+        self.first_start = self.running[name] if self.first_start is None else self.first_start
+        self.peak = max(self.peak, len(self.running))
         self._refresh()
 
     def finish(self, name: str, how: str, reused: bool, wall_s: float | None = None) -> None:
