@@ -13,7 +13,7 @@ report: false                # true: write results.md from what the store holds,
                              # run still going or interrupted): missing cells read –, the header names what is missing
 pool: false                  # true: write the pooled report of paper.bases (pooled.md, pooled.json, the README block)
                              # from their results.json alone, running nothing and reading no store
-dry_run: false               # true: print the plan (every job, its kind and an estimate of its cost) and run nothing
+dry_run: false               # true: print the plan (every job, its kind, an estimate of its cost and whether the store holds it) and run nothing
 paper:
   out: docs                  # results.md, results.json and img/*.png (relative to the project root)
   readme: null               # a README whose <!-- BLOCK:begin/end --> block gets the headline table (the default

@@ -162,6 +162,13 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
     assert [a.path for a in client(smoke_cfg()).list_artifacts(run_id, "logs")] == ["logs/main__task=task1__run=0.log"]
     part = paper([*base, "report=partial"]).read_text()
     assert "**Partial**: 4 jobs are not done yet" in part
+    capsys.readouterr()
+    assert paper([*base, "dry_run=true"]) is None
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.split()[:1] in (["finetune"], ["evaluate"],
+                                                                                               ["pretrain"], ["probe"])]
+    to_run = sorted(r[3] for r in rows if r[2] == "to-run")
+    assert len(to_run) == 4 and all(n.startswith("sensitivity/task=task1/") for n in to_run), to_run
+    assert sum(r[2] == "stored" for r in rows) == len(rows) - 4 > 20  # the demo-centred ones among them
     assert "sensitivity/task=task1/param=cls_threshold/value=0.5" in part.split("## Jobs")[0]
     two = paper([*base, "workers=2"]).read_text()  # runs the sweep's 3, reuses the rest
     assert "Partial" not in two
@@ -236,6 +243,27 @@ def test_make_paper_pretrains_the_default_only_where_its_plan_reads_it(mlflow_st
     with pytest.raises(Stop):
         paper([*base, "paper.seed=1"])  # a rerun base pretrains its own, as plan jobs
     assert len(called) == 1 and "reads the default pretraining (make pretrain's): not run" in capsys.readouterr().err
+
+
+def test_the_dry_run_of_an_empty_store_marks_every_job_to_run_and_creates_nothing(mlflow_store, fake_dataset, tmp_path,
+                                                                                  capsys):
+    from mlflow.tracking import MlflowClient
+
+    from lit_switch.paper.runner import experiments
+
+    before = {e.name for e in MlflowClient().search_experiments()}
+    base = ["preset=smoke", f"out={fake_dataset}", f"paper.out={tmp_path / 'docs'}", "paper.heldout.count=0", "dry_run=true"]
+    assert paper(base) is None
+    out = capsys.readouterr().out
+    rows = [line.split() for line in out.splitlines() if line.split()[:1] in (["finetune"], ["evaluate"], ["pretrain"])]
+    assert len(rows) > 20 and all(r[2] == "to-run" for r in rows)
+    assert "nothing was run" in out and "stored:" not in out
+    assert {e.name for e in MlflowClient().search_experiments()} == before and not (tmp_path / "docs").exists()
+    experiments(load_config(base))  # the jobs' experiments, empty: the store is read, and holds none of them
+    assert paper(base) is None
+    got = capsys.readouterr()
+    assert "looking up the plan's jobs in the store" in got.err and "stored:" not in got.out
+    assert all(line.split()[2] == "to-run" for line in got.out.splitlines() if line.startswith(("finetune", "evaluate")))
 
 
 def test_a_bad_plan_stops_before_any_job(mlflow_store, fake_dataset, tmp_path):

@@ -19,7 +19,7 @@ from collections import defaultdict
 def plan(path: str) -> dict[str, float]:
     out = {}
     for line in open(path):
-        m = re.match(r"^(evaluate|finetune|pretrain|probe)\s+([0-9.]+)\s+(\S+)$", line.strip())
+        m = re.match(r"^(evaluate|finetune|pretrain|probe)\s+([0-9.]+)\s+(?:stored\s+|to-run\s+)?(\S+)$", line.strip())
         if m:
             out[m.group(3)] = float(m.group(2))
     return out

@@ -3,7 +3,8 @@
 A job's cost is core-seconds: optimiser steps x ``paper.cost.step_ms`` of its component (measured
 on one CPU thread, configs/components/*.yaml) plus agent-episodes x ``paper.cost.episode_s``. The
 estimate is a plan's order of magnitude, not a measurement: results.md gives the job-minutes each
-job really took.
+job really took. A job the store already holds (a rerun's) is marked ``stored`` and left out of
+what is left to run.
 """
 
 from __future__ import annotations
@@ -47,23 +48,33 @@ def job_seconds(cfg: DictConfig, job: Job) -> float:
     return total
 
 
-def dry_run(cfg: DictConfig, jobs: list[Job], later) -> str:
-    """The job list (group, kind, name, estimated minutes) and the totals, as text."""
+def dry_run(cfg: DictConfig, jobs: list[Job], later, stored: set[str] = frozenset()) -> str:
+    """The job list (kind, estimated minutes, whether the store holds it, name) and the totals, as
+    text; ``stored``: the names of the jobs a run would reuse, left out of the estimate to run."""
     extra = [n for names, _, _ in later for n in names]
     secs = {j.name: job_seconds(cfg, j) for j in jobs}
-    lines = [f"{'kind':<9} {'est. min':>8}  job"]
-    lines += [f"{j.kind:<9} {secs[j.name] / 60:>8.1f}  {j.name}" for j in jobs]
-    lines += [f"{'evaluate':<9} {'':>8}  {n} (demo-centred: written once sigma is chosen; about as a frozen job)"
-              for n in extra]
+    frozen = [secs[j.name] for j in jobs if j.group == "frozen"]
+    secs.update(dict.fromkeys(extra, sum(frozen) / len(frozen) if frozen else 0.0))
+
+    def state(name: str) -> str:
+        return "stored" if name in stored else "to-run"
+
+    lines = [f"{'kind':<9} {'est. min':>8}  {'state':<6}  job"]
+    lines += [f"{j.kind:<9} {secs[j.name] / 60:>8.1f}  {state(j.name)}  {j.name}" for j in jobs]
+    lines += [f"{'evaluate':<9} {secs[n] / 60:>8.1f}  {state(n)}  {n} (demo-centred: written once sigma is chosen; "
+              "estimated as the mean frozen job)" for n in extra]
     kinds = Counter(j.kind for j in jobs)
     total = sum(secs.values())
-    frozen = [secs[j.name] for j in jobs if j.group == "frozen"]
-    total += len(extra) * (sum(frozen) / len(frozen) if frozen else 0.0)
+    left = sum(v for k, v in secs.items() if k not in stored)
     cores = int(cfg.paper.cost.cores)
     p = cfg.paper
+    n_stored = sum(1 for k in secs if k in stored)
     lines += ["", f"preset {cfg.preset}: {len(jobs) + len(extra)} jobs ({', '.join(f'{v} {k}' for k, v in sorted(kinds.items()))}"
               f", {len(extra)} demo-centred); {p.runs} runs per cell over {p.pretrainings} pretrainings, {p.episodes} test "
               "episodes per run",
               f"estimate: {total / 3600:.1f} core-hours, about {total / 3600 / cores:.1f} h on {cores} cores "
               "(paper.cost; make pretrain's default pretraining not included); nothing was run"]
+    if n_stored:
+        lines.append(f"stored: {n_stored} of {len(secs)} jobs, which a run reuses; the other {len(secs) - n_stored}: "
+                     f"{left / 3600:.1f} core-hours, about {left / 3600 / cores:.1f} h on {cores} cores")
     return "\n".join(lines)

@@ -83,24 +83,35 @@ def play_chains(cfg: DictConfig) -> list[tuple[str, ...]]:
     return plan_sets(int(cfg.seed), int(d.sets), list(d.chains))
 
 
+def _demonstrator(cfg: DictConfig):
+    """The held-out check's demonstrator: (its style, its tag in ``<dataset>/heldout-check.json``)."""
+    from lit_switch.data.generation import expert_version
+    from lit_switch.data.targets import target_style
+    from lit_switch.kitchen.expert.style import Style
+
+    n, arm_std, steps = int(cfg.paper.heldout.check_episodes), float(cfg.kitchen.reset.arm_std), int(cfg.evaluate.max_steps)
+    style = Style(**(target_style(output_dir(cfg)) or {}))
+    return style, f"{expert_version()}/{n}/{arm_std}/{steps}/{fingerprint(style.to_dict())}"
+
+
+def _checks(cfg: DictConfig, tag: str) -> tuple[Path, dict, dict]:
+    """``<dataset>/heldout-check.json``, all it holds, and the answers of the demonstrator ``tag`` names."""
+    path = output_dir(cfg) / "heldout-check.json"
+    cache = json.loads(path.read_text()) if path.is_file() else {}
+    return path, cache, cache.setdefault(tag, {})
+
+
 def expert_performs(cfg: DictConfig):
     """``performs(sequence)``: the world's demonstrator (the style its test demos are recorded with,
     ``data.targets.target_style``) completes ``paper.heldout.check_episodes`` episodes of it from seeds
     of their own, within the episode limit; answers cached in ``<dataset>/heldout-check.json``."""
-    from lit_switch.data.generation import expert_version
     from lit_switch.data.protocol import protocol_seed
-    from lit_switch.data.targets import target_style
     from lit_switch.kitchen.expert import record_episode
-    from lit_switch.kitchen.expert.style import Style
     from lit_switch.kitchen.tasks import short_name
 
     n, arm_std, steps = int(cfg.paper.heldout.check_episodes), float(cfg.kitchen.reset.arm_std), int(cfg.evaluate.max_steps)
-    folder = output_dir(cfg)
-    style = Style(**(target_style(folder) or {}))
-    path = folder / "heldout-check.json"
-    tag = f"{expert_version()}/{n}/{arm_std}/{steps}/{fingerprint(style.to_dict())}"
-    cache = json.loads(path.read_text()) if path.is_file() else {}
-    mine = cache.setdefault(tag, {})
+    style, tag = _demonstrator(cfg)
+    path, cache, mine = _checks(cfg, tag)
 
     def performs(seq) -> bool:
         name = short_name(seq)
@@ -114,6 +125,17 @@ def expert_performs(cfg: DictConfig):
         return mine[name]
 
     return performs
+
+
+def checked_performs(cfg: DictConfig):
+    """``expert_performs``'s answers as far as they are cached, True for a sequence not checked yet:
+    the dry run's draw, which runs no demonstrator (on a rerun, the same draw as the run's)."""
+    from lit_switch.kitchen.tasks import short_name
+
+    if _manifest(cfg) is None:
+        return lambda seq: True
+    mine = _checks(cfg, _demonstrator(cfg)[1])[2]
+    return lambda seq: bool(mine.get(short_name(seq), True))
 
 
 def heldout_draws(cfg: DictConfig, performs=None) -> dict:
@@ -250,6 +272,20 @@ def from_store(cfg: DictConfig, jobs: list[J.Job], find, allow_missing: bool = F
     return list(found.values()), []
 
 
+def stored_jobs(cfg: DictConfig, base: list[str], jobs: list[J.Job]) -> set[str]:
+    """The names of the plan's jobs (the demo-centred ones included) that the store holds, as a run
+    would reuse them; none where the world's dataset or the jobs' experiments are not there yet
+    (the dry run creates nothing)."""
+    from lit_switch.registry.store import client
+
+    names = (cfg.finetune.experiment, cfg.evaluate.experiment, cfg.probe.experiment)
+    if _manifest(cfg) is None or any(client(cfg).get_experiment_by_name(str(n)) is None for n in names):
+        return set()
+    find = partial(find_record, base, world=world_fingerprint(cfg, output_dir(cfg)), stages=STAGES)
+    print(f"paper: looking up the plan's jobs in the store ({len(jobs)} and the demo-centred ones)", file=sys.stderr)
+    return {r.job.name for r in from_store(cfg, jobs, find, allow_missing=True)[0]}
+
+
 def paper(overrides: list[str]) -> Path | None:
     """Run (or reuse) every job, write ``<paper.out>/results.md`` and its figures; return its path
     (None for ``dry_run=true``, which only prints the plan)."""
@@ -260,8 +296,8 @@ def paper(overrides: list[str]) -> Path | None:
     if cfg.pool:
         return write_pool(cfg, "lit-switch paper " + " ".join(base))
     if cfg.dry_run:
-        jobs = plan(cfg, heldout_draws(cfg, performs=lambda seq: True))
-        print(dry_run(cfg, jobs, later_jobs(cfg, jobs)))
+        jobs = plan(cfg, heldout_draws(cfg, performs=checked_performs(cfg)))
+        print(dry_run(cfg, jobs, later_jobs(cfg, jobs), stored_jobs(cfg, base, jobs)))
         return None
     out = (project_root() / str(cfg.paper.out)).resolve()
     readme = readme_of(cfg, out)
