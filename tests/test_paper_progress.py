@@ -78,6 +78,38 @@ def test_the_workers_are_measured_from_the_first_start_not_from_the_store_look_u
     assert q.peak == 1 and q.eta_s() == 30.0
 
 
+def test_a_groups_kinds_keep_their_own_ratios_and_a_resumed_job_sets_none():
+    # base 2's Table 1 rerun: two pretrainings resumed from their checkpoints (8 min of 24 each)
+    # while a third ran from scratch; the resumed walls had the group's ratio at a third, and
+    # the display said 0.7 min with the fresh 24-min pretraining half done
+    clock = Clock()
+    pre = [f"table1/task=task{i}/dataset=ideal" for i in (1, 2, 3)]
+    evals = [f"table1/task=task{i}/dataset=ideal/demos=0/run=0" for i in (1, 2, 3)]
+    kinds = {**dict.fromkeys(pre, "pretrain"), **dict.fromkeys(evals, "evaluate"), "main/1": "finetune"}
+    p = Progress({**dict.fromkeys(pre, 1440.0), **dict.fromkeys(evals, 60.0), "main/1": 100.0}, kinds=kinds,
+                 tty=False, say=lambda _: None, clock=clock)
+    for n in pre:
+        p.start(n)
+    clock.t = 480.0
+    p.finish(pre[0], "ran", reused=False, wall_s=480.0, resumed=True)
+    p.finish(pre[1], "ran", reused=False, wall_s=480.0, resumed=True)
+    p.start(evals[0])
+    clock.t = 510.0
+    p.finish(evals[0], "ran", reused=False, wall_s=30.0)  # evaluations at 0.5; no pretraining measured
+    assert p.measured == {("table1", "evaluate"): [30.0, 60.0]}
+    # left: task3's pretraining at the overall 0.5 less its 510 s, nothing, 2 evaluations at 0.5, main at 0.5
+    left = max(1440 * 0.5 - 510, 0.0) + 2 * 30.0 + 50.0
+    workers = min((960.0 + 30.0 + 510.0) / 510.0, 3)
+    assert abs(p.eta_s() - left / workers) < 1e-9
+    p.finish(pre[2], "ran", reused=False, wall_s=1440.0)  # at its estimate: the pretrain kind at 1.0
+    p.start("main/1")
+    assert p._ratio()("main/1") == (30 + 1440) / (60 + 1440)  # no finetune measured: every job's
+    q = Progress({"pretrain/a": 100.0, "table1/x": 100.0}, kinds={"pretrain/a": "pretrain", "table1/x": "pretrain"},
+                 tty=False, say=lambda _: None, clock=clock)
+    q.finish("pretrain/a", "ran", reused=False, wall_s=200.0)
+    assert q._ratio()("table1/x") == 2.0  # its group has none of its kind yet: its kind's, from another group
+
+
 def test_on_a_terminal_one_bar_redraws_in_place():
     buf = io.StringIO()
     p = Progress({"a": 1.0, "b": 1.0}, tty=True, stream=buf, clock=Clock())

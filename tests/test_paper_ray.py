@@ -77,7 +77,8 @@ def _fake(spec: Spec, where: Placement) -> Record:
     if fail:
         raise ValueError("a bug")
     return Record(spec.job, f"run-{spec.job.labels['id']}",
-                  {"start": t0, "end": time.time(), "node": where.node_id, "cpus": where.cpus}, None, 0.0, False)
+                  {"start": t0, "end": time.time(), "node": where.node_id, "cpus": where.cpus}, None,
+                  float(J.option(spec.job, "wall", "0")), False, resumed=J.option(spec.job, "resumed") == "1")
 
 
 def _spec(job, cpus=1.0):
@@ -170,6 +171,17 @@ def test_a_stored_job_takes_no_task_and_one_whose_needs_still_run_is_not_looked_
     assert sorted(asked) == list("abceg")  # f needs c, which ran: its key reads what c registers, so it runs
     assert sum("reused run old-" in line for line in log) == 3 and all(
         re.match(r"paper: \[\d/6\] t/id=\w: (reused run old-\w|ran in)", line) for line in log)
+
+
+@needs_netns
+def test_a_resumed_jobs_wall_reaches_the_display_as_busy_time_in_no_ratio(local_ray):
+    from lit_switch.paper.progress import Progress
+
+    jobs = [_job("a", wall="30", resumed="1"), _job("b", wall="20")]
+    p = Progress({"t/id=a": 60.0, "t/id=b": 10.0}, kinds={"t/id=a": "pretrain", "t/id=b": "evaluate"}, tty=False,
+                 say=lambda _: None)
+    run_plan(jobs, _fake, _spec, progress=p)
+    assert p.resumed_s == 30.0 and p.measured == {("t", "evaluate"): [20.0, 10.0]}
 
 
 @needs_netns

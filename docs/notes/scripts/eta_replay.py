@@ -12,8 +12,9 @@ against the time the run actually took from there. Last line: one JSON object.
         preset=human paper.seed=1 paper.heldout.count=0 ... --at 0.25,0.5,0.75 --save docs/notes/logs/x.tsv
     PYTHONPATH=src .venv/bin/python docs/notes/scripts/eta_replay.py docs/notes/logs/x.tsv --rule last-third
 
-``--save`` writes the replay's jobs (name, start, end, estimate) as a TSV, which the script then
-reads in place of a log and a store (``docs/notes/logs/`` holds those of the runs benchmarks.md
+``--save`` writes the replay's jobs (name, start, end, estimate, kind) as a TSV, which the script
+then reads in place of a log and a store (a TSV saved without the kind column gets each job's kind
+from its name, ``kind_of``) (``docs/notes/logs/`` holds those of the runs benchmarks.md
 reports). ``--rule last-third`` replays the rule the display had before: the estimate left at the
 rate of the estimate worked off over the last third of the elapsed time (at least 60 s).
 """
@@ -58,21 +59,37 @@ def last_third(base):
     return LastThird
 
 
-def read_events(args, overrides) -> tuple[list, dict]:
-    """(events, estimates) from a saved TSV, or from a driver log and the store of ``overrides``."""
+def kind_of(name: str) -> str:
+    """A job's kind from its name, as the plans make them (checked against every preset's plan)."""
+    group = name.partition("/")[0]
+    if group == "pretrain":
+        return "pretrain"
+    if group == "table1":  # the ideal dataset's pretraining, its 0-demo evaluations, the fine-tunings
+        return "pretrain" if "/demos=" not in name else "evaluate" if "/demos=0/" in name else "finetune"
+    if group == "sensitivity":
+        return "finetune" if "/param=default/" in name else "evaluate"
+    if group in ("main", "heldout", "heldout_dev", "unseen"):
+        return "finetune"
+    return "probe" if group.startswith("probe") else "evaluate"
+
+
+def read_events(args, overrides) -> tuple[list, dict, dict]:
+    """(events, estimates, kinds) from a saved TSV, or from a driver log and the store of ``overrides``."""
     if args.log.endswith(".tsv"):
-        events, est = [], {}
+        events, est, kinds = [], {}, {}
         for line in open(args.log, encoding="utf-8").read().splitlines()[1:]:
-            name, start, end, e = line.split("\t")
+            name, start, end, e, *kind = line.split("\t")
             events += [(float(start), 0, name), (float(end), 1, name, float(end) - float(start))]
-            est[name] = float(e)
-        return events, est
+            est[name], kinds[name] = float(e), kind[0] if kind else kind_of(name)
+        return events, est, kinds
     from lit_switch.config import load_config
     from lit_switch.pipelines.paper import estimates, heldout_draws, plan
     from lit_switch.registry.store import client
 
     cfg = load_config(overrides)
-    est = estimates(cfg, plan(cfg, heldout_draws(cfg)))  # the draws: cached where the run made them
+    jobs = plan(cfg, heldout_draws(cfg))  # the draws: cached where the run made them
+    est = estimates(cfg, jobs)
+    kinds = {n: kind_of(n) for n in est} | {j.name: j.kind for j in jobs}
     c = client(cfg)
     events = []
     for line in open(args.log, encoding="utf-8", errors="replace"):
@@ -87,7 +104,7 @@ def read_events(args, overrides) -> tuple[list, dict]:
         else:  # a pretraining's run ends before its last fit does: its start, and the job's wall
             start = c.get_run(run_id).info.start_time / 1000.0
             events += [(start, 0, name), (start + wall, 1, name, wall)]
-    return events, est
+    return events, est, kinds
 
 
 def main() -> int:
@@ -100,7 +117,7 @@ def main() -> int:
 
     from lit_switch.paper.progress import Progress
 
-    events, est = read_events(args, overrides)
+    events, est, kinds = read_events(args, overrides)
     ran = sum(1 for ev in events if ev[1] == 1)
     names = {ev[2] for ev in events}
     left_out = sorted(n for n in est if n not in names)  # jobs the plan has now and the run did not (a newer plan)
@@ -108,12 +125,12 @@ def main() -> int:
     events.sort()
     if args.save:
         start = {ev[2]: ev[0] for ev in events if ev[1] == 0}
-        rows = [f"{ev[2]}\t{start[ev[2]]:.3f}\t{ev[0]:.3f}\t{est[ev[2]]:.3f}" for ev in events if ev[1] == 1]
-        Path(args.save).write_text("name\tstart\tend\testimate\n" + "\n".join(rows) + "\n", encoding="utf-8")
+        rows = [f"{ev[2]}\t{start[ev[2]]:.3f}\t{ev[0]:.3f}\t{est[ev[2]]:.3f}\t{kinds[ev[2]]}" for ev in events if ev[1] == 1]
+        Path(args.save).write_text("name\tstart\tend\testimate\tkind\n" + "\n".join(rows) + "\n", encoding="utf-8")
     t0, t_end = events[0][0], max(ev[0] for ev in events if ev[1] == 1)
     now = [t0]
     cls = last_third(Progress) if args.rule == "last-third" else Progress
-    prog = cls(est, tty=False, say=lambda _: None, clock=lambda: now[0], stream=io.StringIO())
+    prog = cls(est, kinds=kinds, tty=False, say=lambda _: None, clock=lambda: now[0], stream=io.StringIO())
     marks = [float(x) for x in args.at.split(",")]
     got, first = [], None
     for t, kind, name, *wall in events:

@@ -296,7 +296,7 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
             laters.remove(x)
             for job in x.make(done):
                 if job.name in x.names:
-                    progress.add(job.name, later_estimate)
+                    progress.add(job.name, later_estimate, job.kind)
                     submit(job)
 
     try:
@@ -315,7 +315,7 @@ def run_plan(jobs: Sequence[Job], run: Callable[[Spec, Placement], Record], spec
                     progress.fail(name, *_log_of(name, e, specs.get(name)))
                     _raise(name, e)
                 done[name] = rec
-                progress.finish(name, _how(rec, node), rec.reused, wall_s=rec.wall_s)
+                progress.finish(name, _how(rec, node), rec.reused, wall_s=rec.wall_s, resumed=rec.resumed)
             release_later()
         if laters:
             waiting = sorted({n for x in laters for n in x.needs if n not in done})

@@ -1,11 +1,14 @@
 """The driver's view of a plan: one progress display, weighted by each job's estimated cost, with an ETA.
 
 Each job weighs its estimate (``paper.cost``: core-seconds). The ETA is the work still to do over
-the workers: each job not done costs its estimate times the measured-to-estimated ratio of its
-group's jobs that ran (a group with none yet: that ratio over every job that ran), a running job
-what of that it has not yet used, and the workers are the job-seconds measured so far over the
-time since the first job started (the driver's store look-ups before it do not count), at most
-the most jobs seen running at once. So it carries the host's speed, its load and the number of workers, and a group
+the workers: each job not done costs its estimate times the measured-to-estimated ratio of the
+jobs of its group and kind that ran (Table 1's group holds pretrainings, fine-tunings and
+evaluations; with none yet: the ratio of its kind's jobs, then of every job that ran), a running
+job what of that it has not yet used, and the workers are the job-seconds measured so far over
+the time since the first job started (the driver's store look-ups before it do not count), at
+most the most jobs seen running at once. A job resumed from its checkpoint (an interrupted
+pretraining) counts toward the workers but not toward any ratio: its wall is only the part run
+now. So it carries the host's speed, its load and the number of workers, and a group
 that runs slower or faster than its estimate (the smoke plan's fine-tunings at 4.4x, a full
 plan's pretraining at 1.7x against its evaluations at 0.9x) weighs only its own jobs. It is shown
 from the first job that ran.
@@ -36,14 +39,17 @@ def _minutes(s: float) -> str:
 
 
 class Progress:
-    """``estimates``: job name -> estimated core-seconds (every job of the plan, the later ones included)."""
+    """``estimates``: job name -> estimated core-seconds (every job of the plan, the later ones included);
+    ``kinds``: job name -> its kind (pretrain, finetune, evaluate, probe), where known."""
 
-    def __init__(self, estimates: dict[str, float], *, tty: bool | None = None, say: Callable[[str], None] | None = None,
-                 heartbeat_s: float = 300.0, clock: Callable[[], float] = time.monotonic, stream=None):
+    def __init__(self, estimates: dict[str, float], *, kinds: dict[str, str] | None = None, tty: bool | None = None,
+                 say: Callable[[str], None] | None = None, heartbeat_s: float = 300.0,
+                 clock: Callable[[], float] = time.monotonic, stream=None):
         self.stream = stream or sys.stderr
         self.tty = bool(self.stream.isatty()) if tty is None else tty
         self.say = say or (lambda line: print(line, file=self.stream, flush=True))
         self.est, self.clock, self.heartbeat_s = dict(estimates), clock, float(heartbeat_s)
+        self.kinds = dict(kinds or {})
         self.total = max(sum(self.est.values()), 1e-9)
         self.t0 = self.last_beat = clock()
         self.done: dict[str, bool] = {}  # name -> reused
@@ -52,7 +58,8 @@ class Progress:
         self.first_run: float | None = None
         self.first_start: float | None = None  # the workers are measured from here, not from the store look-ups before
         self.peak = 0  # the most jobs seen running at once: the workers cannot be more
-        self.measured: dict[str, list[float]] = {}  # group -> [job-seconds, estimated seconds] of its jobs that ran
+        self.measured: dict[tuple, list[float]] = {}  # (group, kind) -> [job-seconds, estimated seconds] of its jobs that ran
+        self.resumed_s = 0.0  # the walls of resumed jobs: busy time, in no ratio
         self.bar = None
         if self.tty:
             from tqdm import tqdm
@@ -60,20 +67,42 @@ class Progress:
             self.bar = tqdm(total=len(self.est), file=self.stream, unit="job", dynamic_ncols=True,
                             bar_format="paper {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} jobs [{elapsed}{postfix}]")
 
-    def add(self, name: str, estimate: float) -> None:
+    def add(self, name: str, estimate: float, kind: str | None = None) -> None:
         """A job written down late (``Later``) whose estimate was not in the plan's."""
+        if kind is not None:
+            self.kinds.setdefault(name, kind)
         if name not in self.est:
             self.est[name] = float(estimate)
             self.total += float(estimate)
             if self.bar is not None:
                 self.bar.total = len(self.est)
 
+    def _key(self, name: str) -> tuple[str, str | None]:
+        return group_of(name), self.kinds.get(name)
+
     def _ratio(self) -> Callable[[str], float]:
-        """Measured over estimated seconds of the jobs that ran, per group (every group's where it has none)."""
-        m = sum(v[0] for v in self.measured.values())
-        e = sum(v[1] for v in self.measured.values())
-        overall = m / e if e > 0 else 1.0
-        return lambda g: self.measured[g][0] / self.measured[g][1] if self.measured.get(g, [0, 0])[1] > 0 else overall
+        """A job's measured over estimated seconds: of the jobs of its group and kind that ran, else of
+        its kind's, else of every job's."""
+        def of(keys) -> float | None:
+            m = sum(self.measured[k][0] for k in keys)
+            e = sum(self.measured[k][1] for k in keys)
+            return m / e if e > 0 else None
+
+        overall = of(list(self.measured)) or 1.0
+        by_kind: dict[str | None, float | None] = {}
+
+        def ratio(name: str) -> float:
+            key = self._key(name)
+            if key in self.measured and self.measured[key][1] > 0:
+                return self.measured[key][0] / self.measured[key][1]
+            if key[1] is not None:
+                if key[1] not in by_kind:
+                    by_kind[key[1]] = of([k for k in self.measured if k[1] == key[1]])
+                if by_kind[key[1]] is not None:
+                    return by_kind[key[1]]
+            return overall
+
+        return ratio
 
     def eta_s(self) -> float | None:
         """Seconds to the end (None before the first job that ran): the jobs not done at their group's
@@ -82,9 +111,9 @@ class Progress:
             return None
         now = self.clock()
         ratio = self._ratio()
-        left = sum(e * ratio(group_of(n)) for n, e in self.est.items() if n not in self.done and n not in self.running)
-        left += sum(max(self.est.get(n, 0.0) * ratio(group_of(n)) - (now - t), 0.0) for n, t in self.running.items())
-        busy = sum(v[0] for v in self.measured.values()) + sum(now - t for t in self.running.values())
+        left = sum(e * ratio(n) for n, e in self.est.items() if n not in self.done and n not in self.running)
+        left += sum(max(self.est.get(n, 0.0) * ratio(n) - (now - t), 0.0) for n, t in self.running.items())
+        busy = sum(v[0] for v in self.measured.values()) + self.resumed_s + sum(now - t for t in self.running.values())
         since = self.first_start if self.first_start is not None else self.t0
         workers = max(min(busy / max(now - since, 1e-9), self.peak), 1.0)
         return left / workers
@@ -108,8 +137,9 @@ class Progress:
         self.peak = max(self.peak, len(self.running))
         self._refresh()
 
-    def finish(self, name: str, how: str, reused: bool, wall_s: float | None = None) -> None:
-        """``wall_s``: the job's own wall time (its record's); else the time since its ``start``."""
+    def finish(self, name: str, how: str, reused: bool, wall_s: float | None = None, resumed: bool = False) -> None:
+        """``wall_s``: the job's own wall time (its record's); else the time since its ``start``.
+        ``resumed``: it ran on from a checkpoint, so its wall is part of its work."""
         started = self.running.pop(name, None)
         self.done[name] = reused
         est = self.est.get(name, 0.0)
@@ -118,8 +148,10 @@ class Progress:
             self.first_run = self.first_run if self.first_run is not None else self.clock()
             wall = wall_s if wall_s is not None and wall_s == wall_s else (
                 self.clock() - started if started is not None else None)
-            if wall is not None and est > 0:
-                got = self.measured.setdefault(group_of(name), [0.0, 0.0])
+            if wall is not None and resumed:
+                self.resumed_s += float(wall)
+            elif wall is not None and est > 0:
+                got = self.measured.setdefault(self._key(name), [0.0, 0.0])
                 got[0] += float(wall)
                 got[1] += est
         if self.bar is not None:

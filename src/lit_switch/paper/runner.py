@@ -59,7 +59,8 @@ class Stages:
 @dataclass
 class Record:
     """What a job produced: its MLflow run, the evaluation result and episodes (None for pretrain),
-    and the commit of the code that ran it (None where unknown)."""
+    the commit of the code that ran it (None where unknown), and whether it ran on from a
+    checkpoint (a pretraining interrupted before: ``wall_s`` is then the part run now)."""
 
     job: Job
     run_id: str | None
@@ -68,6 +69,7 @@ class Record:
     wall_s: float
     reused: bool
     commit: str | None = None
+    resumed: bool = False
 
 
 def world_fingerprint(cfg: DictConfig, data_dir: Path) -> str:
@@ -200,7 +202,8 @@ def _pretrain_record(cfg: DictConfig, job: Job, fits: list[dict], reused: bool) 
 
     c = client(cfg)
     fit = sum(c.get_run(r["run_id"]).data.metrics.get("time/fit_s", 0.0) for r in fits)
-    return Record(job, fits[0]["run_id"], None, None, round(fit, 1), reused)
+    resumed = not reused and any(r.get("resumed") and not r.get("skipped") for r in fits)
+    return Record(job, fits[0]["run_id"], None, None, round(fit, 1), reused, resumed=resumed)
 
 
 def _stored(base: list[str], job: Job, world: str) -> Record | None:

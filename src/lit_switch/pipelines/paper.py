@@ -446,7 +446,7 @@ def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find) 
         spec = partial(Spec, base=tuple(base), world=world, cpus=float(cfg.paper.cpus), gpus=float(cfg.paper.gpus),
                        logs=logs_of(cfg))
         frozen = [est[j.name] for j in jobs if j.group == "frozen"]
-        done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later, progress=Progress(est),
+        done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later, progress=Progress(est, kinds={j.name: j.kind for j in jobs}),
                         later_estimate=sum(frozen) / len(frozen) if frozen else 1.0, stored=find)
     finally:
         if started:
