@@ -168,7 +168,8 @@ def test_paper_writes_results_reuses_every_job_and_two_workers_give_the_numbers_
                                                                                                ["pretrain"], ["probe"])]
     to_run = sorted(r[3] for r in rows if r[2] == "to-run")
     assert len(to_run) == 4 and all(n.startswith("sensitivity/task=task1/") for n in to_run), to_run
-    assert sum(r[2] == "stored" for r in rows) == len(rows) - 4 > 20  # the demo-centred ones among them
+    assert len(rows) == 24 and sum(r[2] == "stored" for r in rows) == 20
+    assert [r[2] for r in rows if r[3].startswith("demo_")] == ["stored", "stored"]  # written once sigma is chosen
     assert "sensitivity/task=task1/param=cls_threshold/value=0.5" in part.split("## Jobs")[0]
     two = paper([*base, "workers=2"]).read_text()  # runs the sweep's 3, reuses the rest
     assert "Partial" not in two

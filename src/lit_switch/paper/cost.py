@@ -48,13 +48,20 @@ def job_seconds(cfg: DictConfig, job: Job) -> float:
     return total
 
 
+def plan_seconds(cfg: DictConfig, jobs: list[Job], later) -> dict[str, float]:
+    """Every job's estimated core-seconds, ``later``'s (the demo-centred ones, written down once
+    sigma is chosen) at the mean frozen job's: what the dry run prints and the display weighs."""
+    secs = {j.name: job_seconds(cfg, j) for j in jobs}
+    frozen = [secs[j.name] for j in jobs if j.group == "frozen"]
+    secs.update(dict.fromkeys((n for names, _, _ in later for n in names), sum(frozen) / len(frozen) if frozen else 0.0))
+    return secs
+
+
 def dry_run(cfg: DictConfig, jobs: list[Job], later, stored: set[str] = frozenset()) -> str:
     """The job list (kind, estimated minutes, whether the store holds it, name) and the totals, as
     text; ``stored``: the names of the jobs a run would reuse, left out of the estimate to run."""
     extra = [n for names, _, _ in later for n in names]
-    secs = {j.name: job_seconds(cfg, j) for j in jobs}
-    frozen = [secs[j.name] for j in jobs if j.group == "frozen"]
-    secs.update(dict.fromkeys(extra, sum(frozen) / len(frozen) if frozen else 0.0))
+    secs = plan_seconds(cfg, jobs, later)
 
     def state(name: str) -> str:
         return "stored" if name in stored else "to-run"

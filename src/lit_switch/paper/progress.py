@@ -83,23 +83,18 @@ class Progress:
     def _ratio(self) -> Callable[[str], float]:
         """A job's measured over estimated seconds: of the jobs of its group and kind that ran, else of
         its kind's, else of every job's."""
-        def of(keys) -> float | None:
-            m = sum(self.measured[k][0] for k in keys)
-            e = sum(self.measured[k][1] for k in keys)
-            return m / e if e > 0 else None
-
-        overall = of(list(self.measured)) or 1.0
-        by_kind: dict[str | None, float | None] = {}
+        by_kind: dict[str | None, list[float]] = {}
+        for (_, kind), (m, e) in self.measured.items():
+            got = by_kind.setdefault(kind, [0.0, 0.0])
+            got[0], got[1] = got[0] + m, got[1] + e
+        m, e = sum(v[0] for v in self.measured.values()), sum(v[1] for v in self.measured.values())
+        overall = m / e if e > 0 else 1.0
 
         def ratio(name: str) -> float:
             key = self._key(name)
-            if key in self.measured and self.measured[key][1] > 0:
-                return self.measured[key][0] / self.measured[key][1]
-            if key[1] is not None:
-                if key[1] not in by_kind:
-                    by_kind[key[1]] = of([k for k in self.measured if k[1] == key[1]])
-                if by_kind[key[1]] is not None:
-                    return by_kind[key[1]]
+            for got in (self.measured.get(key), by_kind.get(key[1]) if key[1] is not None else None):
+                if got is not None and got[1] > 0:
+                    return got[0] / got[1]
             return overall
 
         return ratio

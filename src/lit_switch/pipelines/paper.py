@@ -44,7 +44,7 @@ from lit_switch.paper import jobs as J
 from lit_switch.paper import report as R
 from lit_switch.paper.checks import check_demos, held_demos
 from lit_switch.paper.cluster import Later, Spec, connect, layout, run_plan, run_spec
-from lit_switch.paper.cost import dry_run, job_seconds
+from lit_switch.paper.cost import dry_run, plan_seconds
 from lit_switch.paper.document import document, figures
 from lit_switch.paper.heldout import draw_both
 from lit_switch.paper.pool import load as load_results
@@ -356,12 +356,7 @@ def logs_of(cfg: DictConfig) -> str:
 
 def estimates(cfg: DictConfig, jobs: list[J.Job]) -> dict[str, float]:
     """Every job's estimated core-seconds (``paper.cost``), the later ones at the mean frozen job's, as ``dry_run``."""
-    got = {j.name: job_seconds(cfg, j) for j in jobs}
-    frozen = [got[j.name] for j in jobs if j.group == "frozen"]
-    extra = sum(frozen) / len(frozen) if frozen else 0.0
-    for names, _, _ in later_jobs(cfg, jobs):
-        got.update(dict.fromkeys(names, extra))
-    return got
+    return plan_seconds(cfg, jobs, later_jobs(cfg, jobs))
 
 
 def bases(cfg: DictConfig) -> list[Path]:
@@ -446,7 +441,8 @@ def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find) 
         spec = partial(Spec, base=tuple(base), world=world, cpus=float(cfg.paper.cpus), gpus=float(cfg.paper.gpus),
                        logs=logs_of(cfg))
         frozen = [est[j.name] for j in jobs if j.group == "frozen"]
-        done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later, progress=Progress(est, kinds={j.name: j.kind for j in jobs}),
+        progress = Progress(est, kinds={j.name: j.kind for j in jobs})
+        done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later, progress=progress,
                         later_estimate=sum(frozen) / len(frozen) if frozen else 1.0, stored=find)
     finally:
         if started:
