@@ -14,7 +14,9 @@ against the time the run actually took from there. Last line: one JSON object.
 
 ``--save`` writes the replay's jobs (name, start, end, estimate, kind) as a TSV, which the script
 then reads in place of a log and a store (a TSV saved without the kind column gets each job's kind
-from its name, ``kind_of``) (``docs/notes/logs/`` holds those of the runs benchmarks.md
+from its name, ``kind_of``). A sixth column, ``resumed`` (1 or 0), marks a job that ran on from a
+checkpoint, as the display is told; a driver log cannot say it, and such a job's MLflow run starts
+where its first, interrupted attempt did, so its row is written by hand (start: its submission). (``docs/notes/logs/`` holds those of the runs benchmarks.md
 reports). ``--rule last-third`` replays the rule the display had before: the estimate left at the
 rate of the estimate worked off over the last third of the elapsed time (at least 60 s).
 """
@@ -39,8 +41,8 @@ def last_third(base):
             super().__init__(*args, **kwargs)
             self.hist = [(self.t0, 0.0)]  # (time, estimate of the jobs that ran) at each such job's end
 
-        def finish(self, name, how, reused, wall_s=None):
-            super().finish(name, how, reused, wall_s)
+        def finish(self, name, how, reused, wall_s=None, resumed=False):
+            super().finish(name, how, reused, wall_s, resumed)
             if not reused:
                 self.hist.append((self.clock(), self.hist[-1][1] + self.est.get(name, 0.0)))
 
@@ -73,15 +75,18 @@ def kind_of(name: str) -> str:
     return "probe" if group.startswith("probe") else "evaluate"
 
 
-def read_events(args, overrides) -> tuple[list, dict, dict]:
-    """(events, estimates, kinds) from a saved TSV, or from a driver log and the store of ``overrides``."""
+def read_events(args, overrides) -> tuple[list, dict, dict, set]:
+    """(events, estimates, kinds, the resumed jobs) from a saved TSV, or from a driver log and the
+    store of ``overrides`` (no job resumed)."""
     if args.log.endswith(".tsv"):
-        events, est, kinds = [], {}, {}
+        events, est, kinds, resumed = [], {}, {}, set()
         for line in open(args.log, encoding="utf-8").read().splitlines()[1:]:
-            name, start, end, e, *kind = line.split("\t")
+            name, start, end, e, *more = line.split("\t")
             events += [(float(start), 0, name), (float(end), 1, name, float(end) - float(start))]
-            est[name], kinds[name] = float(e), kind[0] if kind else kind_of(name)
-        return events, est, kinds
+            est[name], kinds[name] = float(e), more[0] if more else kind_of(name)
+            if more[1:] == ["1"]:
+                resumed.add(name)
+        return events, est, kinds, resumed
     from lit_switch.config import load_config
     from lit_switch.pipelines.paper import estimates, heldout_draws, plan
     from lit_switch.registry.store import client
@@ -104,7 +109,7 @@ def read_events(args, overrides) -> tuple[list, dict, dict]:
         else:  # a pretraining's run ends before its last fit does: its start, and the job's wall
             start = c.get_run(run_id).info.start_time / 1000.0
             events += [(start, 0, name), (start + wall, 1, name, wall)]
-    return events, est, kinds
+    return events, est, kinds, set()
 
 
 def main() -> int:
@@ -113,11 +118,13 @@ def main() -> int:
     ap.add_argument("--at", default="0.25,0.5,0.75", help="shares of the plan's estimate done")
     ap.add_argument("--rule", default="groups", choices=["groups", "last-third"])
     ap.add_argument("--save", default=None, help="write the replay's jobs as a TSV")
+    ap.add_argument("--minutes", default=None, help="minutes after the first start at which to read the ETA as well "
+                    "(what a heartbeat line would show), e.g. 5,10,15")
     args, overrides = ap.parse_known_args()
 
     from lit_switch.paper.progress import Progress
 
-    events, est, kinds = read_events(args, overrides)
+    events, est, kinds, resumed = read_events(args, overrides)
     ran = sum(1 for ev in events if ev[1] == 1)
     names = {ev[2] for ev in events}
     left_out = sorted(n for n in est if n not in names)  # jobs the plan has now and the run did not (a newer plan)
@@ -125,20 +132,32 @@ def main() -> int:
     events.sort()
     if args.save:
         start = {ev[2]: ev[0] for ev in events if ev[1] == 0}
-        rows = [f"{ev[2]}\t{start[ev[2]]:.3f}\t{ev[0]:.3f}\t{est[ev[2]]:.3f}\t{kinds[ev[2]]}" for ev in events if ev[1] == 1]
-        Path(args.save).write_text("name\tstart\tend\testimate\tkind\n" + "\n".join(rows) + "\n", encoding="utf-8")
+        rows = [f"{ev[2]}\t{start[ev[2]]:.3f}\t{ev[0]:.3f}\t{est[ev[2]]:.3f}\t{kinds[ev[2]]}\t{int(ev[2] in resumed)}"
+                for ev in events if ev[1] == 1]
+        Path(args.save).write_text("name\tstart\tend\testimate\tkind\tresumed\n" + "\n".join(rows) + "\n", encoding="utf-8")
     t0, t_end = events[0][0], max(ev[0] for ev in events if ev[1] == 1)
     now = [t0]
     cls = last_third(Progress) if args.rule == "last-third" else Progress
     prog = cls(est, kinds=kinds, tty=False, say=lambda _: None, clock=lambda: now[0], stream=io.StringIO())
     marks = [float(x) for x in args.at.split(",")]
     got, first = [], None
+    beats = [t0 + 60 * float(x) for x in args.minutes.split(",")] if args.minutes else []
+
+    def heartbeat(upto: float) -> None:
+        while beats and beats[0] <= upto:
+            now[0] = beats.pop(0)
+            eta, left = prog.eta_s(), t_end - now[0]
+            got.append({"minute": round((now[0] - t0) / 60, 1), "eta_min": None if eta is None else round(eta / 60, 1),
+                        "left_min": round(left / 60, 1)})
+            print(f"at minute {got[-1]['minute']}: ETA {got[-1]['eta_min']} min, took {got[-1]['left_min']} min")
+
     for t, kind, name, *wall in events:
+        heartbeat(t)
         now[0] = t
         if kind == 0:
             prog.start(name)
             continue
-        prog.finish(name, "ran", reused=False, wall_s=wall[0])
+        prog.finish(name, "ran", reused=False, wall_s=wall[0], resumed=name in resumed)
         eta = prog.eta_s()
         if first is None and eta is not None:
             first = {"after_s": t - t0, "eta_min": eta / 60, "left_min": (t_end - t) / 60}
