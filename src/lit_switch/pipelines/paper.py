@@ -84,14 +84,15 @@ def play_chains(cfg: DictConfig) -> list[tuple[str, ...]]:
 
 
 def _demonstrator(cfg: DictConfig):
-    """The held-out check's demonstrator: (its style, its tag in ``<dataset>/heldout-check.json``)."""
+    """The held-out check's demonstrator: (episodes per sequence, arm noise, step limit, its style,
+    its tag in ``<dataset>/heldout-check.json``)."""
     from lit_switch.data.generation import expert_version
     from lit_switch.data.targets import target_style
     from lit_switch.kitchen.expert.style import Style
 
     n, arm_std, steps = int(cfg.paper.heldout.check_episodes), float(cfg.kitchen.reset.arm_std), int(cfg.evaluate.max_steps)
     style = Style(**(target_style(output_dir(cfg)) or {}))
-    return style, f"{expert_version()}/{n}/{arm_std}/{steps}/{fingerprint(style.to_dict())}"
+    return n, arm_std, steps, style, f"{expert_version()}/{n}/{arm_std}/{steps}/{fingerprint(style.to_dict())}"
 
 
 def _checks(cfg: DictConfig, tag: str) -> tuple[Path, dict, dict]:
@@ -109,8 +110,7 @@ def expert_performs(cfg: DictConfig):
     from lit_switch.kitchen.expert import record_episode
     from lit_switch.kitchen.tasks import short_name
 
-    n, arm_std, steps = int(cfg.paper.heldout.check_episodes), float(cfg.kitchen.reset.arm_std), int(cfg.evaluate.max_steps)
-    style, tag = _demonstrator(cfg)
+    n, arm_std, steps, style, tag = _demonstrator(cfg)
     path, cache, mine = _checks(cfg, tag)
 
     def performs(seq) -> bool:
@@ -134,7 +134,7 @@ def checked_performs(cfg: DictConfig):
 
     if _manifest(cfg) is None:
         return lambda seq: True
-    mine = _checks(cfg, _demonstrator(cfg)[1])[2]
+    mine = _checks(cfg, _demonstrator(cfg)[-1])[2]
     return lambda seq: bool(mine.get(short_name(seq), True))
 
 
@@ -440,10 +440,9 @@ def _run(cfg: DictConfig, base: list[str], jobs: list[J.Job], world: str, find) 
               f"{sum(est.values()) / 60:.0f} job-minutes; each job's output in {logs_of(cfg)}/", file=sys.stderr)
         spec = partial(Spec, base=tuple(base), world=world, cpus=float(cfg.paper.cpus), gpus=float(cfg.paper.gpus),
                        logs=logs_of(cfg))
-        frozen = [est[j.name] for j in jobs if j.group == "frozen"]
-        progress = Progress(est, kinds={j.name: j.kind for j in jobs})
+        progress = Progress(est, kinds={j.name: j.kind for j in jobs})  # the later jobs' estimates among est's
         done = run_plan(jobs, partial(run_spec, stages=STAGES), spec, later=later, progress=progress,
-                        later_estimate=sum(frozen) / len(frozen) if frozen else 1.0, stored=find)
+                        later_estimate=max((est[n] for x in later for n in x.names), default=1.0), stored=find)
     finally:
         if started:
             ray.shutdown()
